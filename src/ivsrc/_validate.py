@@ -1,0 +1,56 @@
+"""Input checks shared by the public entry points (private module)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Union
+
+import numpy as np
+
+from .errors import ParameterError, ShapeError
+
+ArrayLike = Union[float, Sequence[float], np.ndarray]
+
+
+def scalar(name: str, value: object, *, unit: str = "", low: float | None = None,
+           low_open: bool = True, high: float | None = None) -> float:
+    """Return ``value`` as a finite float inside the given bounds."""
+    suffix = f" [{unit}]" if unit else ""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise ParameterError(name, value, f"a real number{suffix}")
+    x = float(value)
+    if not math.isfinite(x):
+        raise ParameterError(name, x, f"finite{suffix}")
+    if low is not None and (x <= low if low_open else x < low):
+        raise ParameterError(name, x, f"{'>' if low_open else '>='} {low:g}{suffix}")
+    if high is not None and x > high:
+        raise ParameterError(name, x, f"<= {high:g}{suffix}")
+    return x
+
+
+def vector(name: str, value: ArrayLike, n: int, *, unit: str = "",
+           broadcast: bool = False, low: float | None = None,
+           low_open: bool = True) -> np.ndarray:
+    """Return ``value`` as a new finite float array of length ``n``.
+
+    A scalar (or length-1 sequence) is repeated ``n`` times when ``broadcast``.
+    """
+    suffix = f" [{unit}]" if unit else ""
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(name, value, f"an array of {n} real numbers{suffix}") from None
+    if broadcast and arr.size == 1:
+        arr = np.full(n, float(arr.reshape(-1)[0]))
+    if arr.ndim != 1 or arr.shape[0] != n:
+        raise ShapeError(name, (n,), arr.shape)
+    if not np.all(np.isfinite(arr)):
+        raise ParameterError(name, arr.tolist(), f"finite{suffix}")
+    if low is not None:
+        bad = arr <= low if low_open else arr < low
+        if np.any(bad):
+            raise ParameterError(
+                name, float(arr[np.argmax(bad)]), f"{'>' if low_open else '>='} {low:g}{suffix}"
+            )
+    return arr

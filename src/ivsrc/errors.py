@@ -1,0 +1,152 @@
+"""One exception hierarchy for the whole package.
+
+Every error raised on bad input derives from :class:`IvsrcError` and also
+from the built-in class that fits (``ValueError`` or ``TypeError``), so
+callers can catch either. Subclasses carry the offending data as
+attributes; their message names the parameter and what is valid, for
+example ``"pole must be > 0 [1/s], got -6.0"``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = [
+    "IvsrcError",
+    "ParameterError",
+    "ShapeError",
+    "NotHurwitzError",
+    "RobotError",
+    "UnknownRobotError",
+    "UnknownJointError",
+    "URDFError",
+    "OutputPathError",
+]
+
+
+class IvsrcError(Exception):
+    """Base class of every error raised by :mod:`ivsrc`."""
+
+
+class ParameterError(IvsrcError, ValueError):
+    """A parameter has an invalid value.
+
+    Attributes:
+        name: The parameter's name as the caller spelled it.
+        value: The value that was given.
+        valid: A short statement of what is valid, with units.
+    """
+
+    def __init__(self, name: str, value: Any, valid: str) -> None:
+        self.name = name
+        self.value = value
+        self.valid = valid
+        super().__init__(f"{name} must be {valid}, got {_show(value)}")
+
+
+class ShapeError(ParameterError):
+    """An array parameter has the wrong length or shape.
+
+    Attributes:
+        expected: The expected shape.
+        actual: The shape that was given.
+    """
+
+    def __init__(self, name: str, expected: tuple[int, ...], actual: tuple[int, ...]) -> None:
+        self.expected = expected
+        self.actual = actual
+        IvsrcError.__init__(
+            self, f"{name} must have shape {expected}, got shape {actual}"
+        )
+        self.name = name
+        self.value = actual
+        self.valid = f"of shape {expected}"
+
+
+class NotHurwitzError(ParameterError):
+    """The sliding-surface coefficients do not give a Hurwitz polynomial.
+
+    Attributes:
+        kp: The proportional coefficient ``Kp`` [1/s].
+        ki: The integral coefficient ``KI`` [1/s^2].
+    """
+
+    def __init__(self, name: str, kp: float, ki: float) -> None:
+        self.kp = kp
+        self.ki = ki
+        IvsrcError.__init__(
+            self,
+            f"{name} must make lambda^2 + Kp*lambda + KI Hurwitz (Kp > 0 and KI > 0), "
+            f"got Kp={kp!r}, KI={ki!r}",
+        )
+        self.name = name
+        self.value = (kp, ki)
+        self.valid = "Hurwitz (Kp > 0 and KI > 0)"
+
+
+class RobotError(IvsrcError, ValueError):
+    """A robot description cannot be loaded or used."""
+
+
+class UnknownRobotError(RobotError):
+    """A robot name is neither a bundled/example-robot-data name nor a file.
+
+    Attributes:
+        robot: The name that was given.
+        known: The names that are known.
+    """
+
+    def __init__(self, robot: str, known: list[str]) -> None:
+        self.robot = robot
+        self.known = list(known)
+        super().__init__(
+            f"robot must be a URDF path or one of {', '.join(sorted(known))}, got {robot!r}"
+        )
+
+
+class UnknownJointError(RobotError):
+    """A joint name is not a controllable joint of the robot.
+
+    Attributes:
+        joint: The name that was given.
+        available: The joints that can be chosen.
+    """
+
+    def __init__(self, joint: str, available: list[str], why: str = "not in the model") -> None:
+        self.joint = joint
+        self.available = list(available)
+        super().__init__(
+            f"joints must name 1-DOF joints of the robot ({', '.join(available)}); "
+            f"{joint!r} is {why}"
+        )
+
+
+class URDFError(RobotError):
+    """A URDF file is missing or cannot be parsed.
+
+    Attributes:
+        path: The path that was given.
+    """
+
+    def __init__(self, path: str, reason: str) -> None:
+        self.path = path
+        super().__init__(f"robot URDF {path!r} {reason}")
+
+
+class OutputPathError(IvsrcError, ValueError):
+    """An output file cannot be written.
+
+    Attributes:
+        path: The path that was given.
+    """
+
+    def __init__(self, name: str, path: str, reason: str) -> None:
+        self.name = name
+        self.path = path
+        super().__init__(f"{name} must be a writable file path, {path!r} {reason}")
+
+
+def _show(value: Any) -> str:
+    if isinstance(value, float):
+        return repr(value)
+    return repr(value) if isinstance(value, str) else str(value)

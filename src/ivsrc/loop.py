@@ -1,0 +1,225 @@
+"""Per-joint IVSRC loops: one joint's surface, switching term and integral state.
+
+Each joint ``i`` runs its own loop (``shared/paper/NOTES.md``, last open
+point; paper Eqs. 31-33). From the sampled error ``X1 = qd - q`` and
+``X2 = -dq`` it returns the acceleration command::
+
+    v = qdd_d + Kp X2 + KI X1 + kx1 s + kx2 sigma,   sigma = s / (|s| + delta)
+
+(the modified equivalent control of Eq. 32 as corrected by NOTES errata 3,
+plus the continuous switching term of Eq. 33 divided by ``J_N``, which the
+observer multiplies back). For regulation ``qdd_d = 0``.
+
+Discretization of the integral state ``X0`` (the one choice that decides
+whether the sampled loop follows the prediction): the trapezoidal rule
+``X0[k] = X0[k-1] + h (X1[k-1] + X1[k]) / 2``. Under the zero-order hold
+the plant's acceleration is nearly constant over a sample, so ``X1`` is
+nearly quadratic in time and the trapezoid is exact to ``O(h^3)`` per
+step; the rectangle rule ``X0 += h X1`` lags by ``h X1 / 2``, which the loop
+turns into a steady surface offset ``KI h X1(0) / 2`` (0.057 rad/s on the
+paper's arm) and about 0.1 deg of deviation from the prediction.
+
+Joints are independent by construction: all operations are element-wise.
+The arm controller keeps every joint's numbers in one :class:`LoopBank` of
+arrays (for speed); each :class:`JointLoop` is the one place a joint's gains
+and state live, as a view onto its slot of that bank.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from . import _validate
+from .surface import IntegralSlidingSurface
+
+__all__ = ["JointLoop", "LoopBank"]
+
+
+class LoopBank:
+    """The loops of several joints as arrays (element-wise, so independent).
+
+    Args:
+        surfaces: One :class:`IntegralSlidingSurface` per joint.
+        kx1: Linear switching gains ``kx1`` [1/s], > 0; scalar or per joint.
+        kx2: Continuous switching gains ``kx2`` [rad/s^2], > 0.
+        delta: Boundary-layer widths ``delta`` [rad/s], > 0.
+        h: Sample time [s], > 0.
+    """
+
+    def __init__(self, surfaces: Sequence[IntegralSlidingSurface],
+                 kx1: _validate.ArrayLike, kx2: _validate.ArrayLike,
+                 delta: _validate.ArrayLike, h: float) -> None:
+        surfaces = list(surfaces)
+        if not surfaces or not all(isinstance(s, IntegralSlidingSurface) for s in surfaces):
+            raise _validate.ParameterError("surfaces", surfaces,
+                                           "a non-empty list of IntegralSlidingSurface")
+        n = len(surfaces)
+        self.n = n
+        self.h = _validate.scalar("h", h, unit="s", low=0.0)
+        self.kp = np.array([s.kp for s in surfaces])
+        self.ki = np.array([s.ki for s in surfaces])
+        self.special = np.array([s.zero_surface_start for s in surfaces])
+        self.kx1 = _validate.vector("kx1", kx1, n, unit="1/s", broadcast=True, low=0.0)
+        self.kx2 = _validate.vector("kx2", kx2, n, unit="rad/s^2", broadcast=True, low=0.0)
+        self.delta = _validate.vector("delta", delta, n, unit="rad/s", broadcast=True, low=0.0)
+        self.x0 = np.zeros(n)
+        self.x1_prev = np.zeros(n)
+        self.s = np.zeros(n)
+        self.started = np.zeros(n, dtype=bool)
+        self._tmp = np.empty(n)
+
+    def surface(self, i: int) -> IntegralSlidingSurface:
+        """Joint ``i``'s surface."""
+        return IntegralSlidingSurface(float(self.kp[i]), float(self.ki[i]), bool(self.special[i]))
+
+    def reset(self) -> None:
+        """Forget the integral state; the next command starts every joint anew."""
+        self.started[:] = False
+
+    def command(self, x1: np.ndarray, x2: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """Acceleration commands ``v`` [rad/s^2] of all joints into ``out``.
+
+        Advances the integral state by one sample (on the first call after
+        :meth:`reset`, sets it to ``X0(0)`` of Eq. 7 instead).
+        """
+        if self.started.all():
+            self._tmp[:] = x1
+            self._tmp += self.x1_prev
+            self._tmp *= 0.5 * self.h
+            self.x0 += self._tmp
+        else:
+            for i in range(self.n):
+                self._advance_one(i, float(x1[i]), float(x2[i]))
+        self.x1_prev[:] = x1
+        s = self.s
+        np.multiply(self.ki, self.x0, out=s)
+        s += x2
+        s += self.kp * x1
+        # out = Kp X2 + KI X1 + kx1 s + kx2 s / (|s| + delta)
+        np.abs(s, out=self._tmp)
+        self._tmp += self.delta
+        np.divide(s, self._tmp, out=self._tmp)
+        self._tmp *= self.kx2
+        np.multiply(self.kx1, s, out=out)
+        out += self._tmp
+        out += self.kp * x2
+        out += self.ki * x1
+        return out
+
+    def _advance_one(self, i: int, x1: float, x2: float) -> None:
+        if self.started[i]:
+            self.x0[i] += 0.5 * self.h * (self.x1_prev[i] + x1)
+        else:
+            self.x0[i] = self.surface(i).initial_integral(x1, x2)
+            self.started[i] = True
+
+    def command_one(self, i: int, x1: float, x2: float) -> float:
+        """Joint ``i``'s acceleration command [rad/s^2]; touches only slot ``i``."""
+        self._advance_one(i, x1, x2)
+        self.x1_prev[i] = x1
+        s = x2 + self.kp[i] * x1 + self.ki[i] * self.x0[i]
+        self.s[i] = s
+        return float(self.kp[i] * x2 + self.ki[i] * x1 + self.kx1[i] * s
+                     + self.kx2[i] * s / (abs(s) + self.delta[i]))
+
+
+class JointLoop:
+    """One joint's IVSRC loop: surface, switching gains and integral state.
+
+    Created on its own (``JointLoop(surface, kx1, kx2, delta, h)``) it owns a
+    one-joint bank; the loops of an :class:`~ivsrc.controller.IVSRC` are views
+    onto the controller's bank, so setting ``ctrl.loops[1].kx1`` changes that
+    joint and no other.
+
+    Args:
+        surface: The joint's integral sliding surface.
+        kx1: Linear switching gain [1/s], > 0.
+        kx2: Continuous switching gain [rad/s^2], > 0.
+        delta: Boundary layer of ``sigma = s/(|s| + delta)`` [rad/s], > 0.
+        h: Sample time [s], > 0.
+    """
+
+    __slots__ = ("_bank", "_i")
+
+    def __init__(self, surface: IntegralSlidingSurface, kx1: float, kx2: float,
+                 delta: float, h: float) -> None:
+        self._bank = LoopBank([surface], kx1, kx2, delta, h)
+        self._i = 0
+
+    @classmethod
+    def _view(cls, bank: LoopBank, i: int) -> JointLoop:
+        loop = cls.__new__(cls)
+        loop._bank, loop._i = bank, i
+        return loop
+
+    @property
+    def surface(self) -> IntegralSlidingSurface:
+        """The joint's integral sliding surface."""
+        return self._bank.surface(self._i)
+
+    def _set(self, name: str, value: float, unit: str) -> None:
+        getattr(self._bank, name)[self._i] = _validate.scalar(name, value, unit=unit, low=0.0)
+
+    @property
+    def kx1(self) -> float:
+        """Linear switching gain ``kx1`` [1/s]."""
+        return float(self._bank.kx1[self._i])
+
+    @kx1.setter
+    def kx1(self, value: float) -> None:
+        self._set("kx1", value, "1/s")
+
+    @property
+    def kx2(self) -> float:
+        """Continuous switching gain ``kx2`` [rad/s^2]."""
+        return float(self._bank.kx2[self._i])
+
+    @kx2.setter
+    def kx2(self, value: float) -> None:
+        self._set("kx2", value, "rad/s^2")
+
+    @property
+    def delta(self) -> float:
+        """Boundary layer ``delta`` [rad/s]."""
+        return float(self._bank.delta[self._i])
+
+    @delta.setter
+    def delta(self, value: float) -> None:
+        self._set("delta", value, "rad/s")
+
+    @property
+    def h(self) -> float:
+        """Sample time [s]."""
+        return self._bank.h
+
+    @property
+    def x0(self) -> float:
+        """Integral state ``X0`` [rad s] after the last command."""
+        return float(self._bank.x0[self._i])
+
+    @property
+    def s(self) -> float:
+        """Surface value ``s`` [rad/s] at the last command."""
+        return float(self._bank.s[self._i])
+
+    def reset(self) -> None:
+        """Forget the integral state; the next command restarts at ``X0(0)``."""
+        self._bank.started[self._i] = False
+
+    def command(self, x1: float, x2: float) -> float:
+        """Acceleration command ``v`` [rad/s^2] for one sample.
+
+        Args:
+            x1: Position error ``qd - q`` [rad].
+            x2: ``-dq`` [rad/s].
+        """
+        x1 = _validate.scalar("x1", x1, unit="rad")
+        x2 = _validate.scalar("x2", x2, unit="rad/s")
+        return self._bank.command_one(self._i, x1, x2)
+
+    def __repr__(self) -> str:
+        s = self.surface
+        return (f"JointLoop(Kp={s.kp:g}, KI={s.ki:g}, kx1={self.kx1:g}, kx2={self.kx2:g}, "
+                f"delta={self.delta:g}, h={self.h:g})")

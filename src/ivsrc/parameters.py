@@ -1,0 +1,139 @@
+"""Parameter sets: the nominal model the controller believes, the true one the plant is.
+
+Both start from one :class:`~ivsrc.robot.Robot`. A :class:`ParameterSet`
+scales masses and rotational inertias (globally or per link) and adds point
+-mass payloads; :func:`build_model` applies it to a copy of the robot's model.
+The paper's "10 % modeling error" is ``ParameterSet(mass_scale=1.1)`` on the
+plant, its "1 kg unknown payload" a :class:`Payload` of 1 kg at the tip of
+link 2 (``shared/paper/NOTES.md``, "What the paper leaves open").
+
+A *link* here is the rigid body one controlled joint moves, with everything
+rigidly fixed to it: after locking joints (reduced model) Pinocchio merges
+those bodies into one inertia per joint, so a link is named either by its
+joint or by the first link the joint carries.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from . import _validate
+from .errors import ParameterError, UnknownJointError
+from .robot import Robot
+
+__all__ = ["Payload", "ParameterSet", "build_model"]
+
+
+@dataclass(frozen=True)
+class Payload:
+    """A point mass rigidly attached to a frame.
+
+    Attributes:
+        mass: Mass [kg], >= 0.
+        frame: Name of the frame it is attached to; ``None`` means the
+            robot's tip frame (for ``two_link``: the far end of link 2).
+        offset: Position in that frame [m].
+    """
+
+    mass: float
+    frame: str | None = None
+    offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "mass", _validate.scalar(
+            "payload mass", self.mass, unit="kg", low=0.0, low_open=False))
+        object.__setattr__(self, "offset", tuple(_validate.vector(
+            "payload offset", self.offset, 3, unit="m").tolist()))
+
+
+@dataclass(frozen=True)
+class ParameterSet:
+    """Changes applied to the URDF's inertial parameters.
+
+    Attributes:
+        mass_scale: Factor on every link's mass and rotational inertia
+            (about its centre of mass); 1.1 is a +10 % error. > 0.
+        link_scales: Extra factor per link (joint or link name), applied on
+            top of ``mass_scale``.
+        payloads: Point masses added after scaling (not scaled).
+    """
+
+    mass_scale: float = 1.0
+    link_scales: Mapping[str, float] = field(default_factory=dict)
+    payloads: tuple[Payload, ...] = ()
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "mass_scale", _validate.scalar(
+            "mass_scale", self.mass_scale, low=0.0))
+        scales = {str(k): _validate.scalar(f"link_scales[{k!r}]", v, low=0.0)
+                  for k, v in dict(self.link_scales).items()}
+        object.__setattr__(self, "link_scales", scales)
+        payloads = tuple(self.payloads)
+        for p in payloads:
+            if not isinstance(p, Payload):
+                raise ParameterError("payloads", p, "a sequence of Payload")
+        object.__setattr__(self, "payloads", payloads)
+
+    @classmethod
+    def from_errors(cls, mass_error: float = 0.0, payload: float = 0.0,
+                    payload_frame: str | None = None,
+                    payload_offset: Sequence[float] = (0.0, 0.0, 0.0)) -> ParameterSet:
+        """The true parameters of a relative mass error and one payload.
+
+        Args:
+            mass_error: ``e`` in true = nominal x (1 + e); > -1.
+            payload: Payload mass [kg], >= 0 (0 adds none).
+            payload_frame: Frame of the payload (default: the tip frame).
+            payload_offset: Offset in that frame [m].
+        """
+        e = _validate.scalar("mass_error", mass_error, low=-1.0)
+        m = _validate.scalar("payload", payload, unit="kg", low=0.0, low_open=False)
+        loads = (Payload(m, payload_frame, tuple(payload_offset)),) if m > 0 else ()
+        return cls(mass_scale=1.0 + e, payloads=loads)
+
+
+def build_model(robot: Robot, parameters: ParameterSet | None = None) -> pin.Model:
+    """A copy of ``robot.model`` with ``parameters`` applied.
+
+    Args:
+        robot: The robot whose URDF parameters are the starting point.
+        parameters: What to change; ``None`` returns an unchanged copy.
+
+    Raises:
+        UnknownJointError: a link or payload frame is not in the model.
+    """
+    model = pin.Model(robot.model)
+    p = parameters or ParameterSet()
+    per_joint = np.full(model.njoints, p.mass_scale)
+    for key, k in p.link_scales.items():
+        per_joint[_joint_of_link(model, key)] *= k
+    for j in range(1, model.njoints):
+        inertia = model.inertias[j]
+        model.inertias[j] = pin.Inertia(inertia.mass * per_joint[j], inertia.lever,
+                                        inertia.inertia * per_joint[j])
+    for load in p.payloads:
+        frame = load.frame or robot.tip_frame
+        if not model.existFrame(frame):
+            raise ParameterError("payload frame", frame,
+                                 "a frame of the model (for example "
+                                 f"{robot.tip_frame!r})")
+        f = model.frames[model.getFrameId(frame)]
+        point = f.placement.act(np.asarray(load.offset))
+        model.inertias[f.parentJoint] = model.inertias[f.parentJoint] + pin.Inertia(
+            load.mass, point, np.zeros((3, 3)))
+    return model
+
+
+def _joint_of_link(model: pin.Model, key: str) -> int:
+    if model.existJointName(key):
+        return model.getJointId(key)
+    if model.existFrame(key, pin.FrameType.BODY):
+        j = model.frames[model.getFrameId(key, pin.FrameType.BODY)].parentJoint
+        if j > 0:
+            return j
+    raise UnknownJointError(key, [model.names[j] for j in range(1, model.njoints)],
+                            "not a controlled joint or a link it moves")

@@ -1,0 +1,327 @@
+"""Robots: a URDF or example-robot-data name -> a model of the controlled joints.
+
+The joints that are not controlled are locked at a reference configuration
+(Pinocchio reduced model), so every downstream object sees one model whose
+velocity coordinates are exactly the controlled joints, in URDF order.
+
+Robot files come from the ``example-robot-data`` wheel (which, from 4.4 on,
+ships the files only). ``ivsrc`` finds them itself instead of depending on
+``example-robot-data-loaders``, which pins ``example-robot-data`` to 5.0.0:
+the registry below names the handful of arms this library supports by name;
+any other robot is loaded from its URDF path.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from . import _validate
+from .errors import ParameterError, UnknownJointError, UnknownRobotError, URDFError
+
+__all__ = ["Robot", "load_robot", "robot_names", "example_robot_data_dir"]
+
+
+@dataclass(frozen=True)
+class _Entry:
+    urdf: str
+    srdf: str | None = None
+    state: str | None = None
+    joints: tuple[str, ...] | None = None
+    reference: tuple[float, ...] | None = None
+    tip: str | None = None
+    gravity: float = 9.81
+
+
+#: Robots known by name. Paths are relative to example-robot-data's
+#: ``robots`` folder, except ``two_link`` which ships with ivsrc.
+_REGISTRY: dict[str, _Entry] = {
+    "two_link": _Entry(urdf="two_link.urdf", tip="tip", gravity=9.8),
+    "panda": _Entry(
+        urdf="panda_description/urdf/panda.urdf",
+        srdf="panda_description/srdf/panda.srdf",
+        state="default",
+        joints=tuple(f"panda_joint{i}" for i in range(1, 8)),
+        tip="panda_hand_tcp",
+    ),
+    "ur3": _Entry(urdf="ur_description/urdf/ur3_robot.urdf",
+                  reference=(0.0, -1.2, 1.4, -1.6, -1.57, 0.0), tip="tool0"),
+    "ur5": _Entry(urdf="ur_description/urdf/ur5_robot.urdf",
+                  reference=(0.0, -1.2, 1.4, -1.6, -1.57, 0.0), tip="tool0"),
+    "ur10": _Entry(urdf="ur_description/urdf/ur10_robot.urdf",
+                   reference=(0.0, -1.2, 1.4, -1.6, -1.57, 0.0), tip="tool0"),
+    "z1": _Entry(urdf="z1_description/urdf/z1.urdf", srdf="z1_description/srdf/z1.srdf",
+                 state="arm_up"),
+    "double_pendulum": _Entry(urdf="double_pendulum_description/urdf/double_pendulum.urdf"),
+}
+
+
+def robot_names() -> list[str]:
+    """The robot names :func:`load_robot` accepts besides URDF paths."""
+    return sorted(_REGISTRY)
+
+
+def example_robot_data_dir() -> Path:
+    """Folder holding example-robot-data's ``robots`` folder (its package dir).
+
+    ``EXAMPLE_ROBOT_DATA_DIR`` overrides the search of ``sys.path`` for the
+    wheel's ``cmeel.prefix/share``.
+
+    Raises:
+        RobotError: example-robot-data is not installed.
+    """
+    env = os.environ.get("EXAMPLE_ROBOT_DATA_DIR")
+    candidates = [Path(env)] if env else []
+    candidates += [Path(p) / "cmeel.prefix" / "share" for p in sys.path if p]
+    candidates.append(Path(sys.prefix) / "share")
+    for c in candidates:
+        if (c / "example-robot-data" / "robots").is_dir():
+            return c
+    raise URDFError("example-robot-data", "is not installed (pip install example-robot-data)")
+
+
+@dataclass(frozen=True, eq=False)
+class Robot:
+    """A robot reduced to its controlled joints.
+
+    Attributes:
+        name: Short name or URDF stem.
+        model: Pinocchio model of the controlled joints (URDF parameters,
+            gravity set), the base every parameter set starts from.
+        joint_names: The controlled joints, in model order.
+        q_ref: Reference configuration of ``model`` [rad or m].
+        tip_frame: Default frame for a payload ("the tip").
+        urdf_path: The URDF file.
+        package_dirs: Folders that resolve ``package://`` mesh URIs.
+        gravity: Magnitude of gravity along -z [m/s^2].
+    """
+
+    name: str
+    model: pin.Model
+    joint_names: tuple[str, ...]
+    q_ref: np.ndarray
+    tip_frame: str
+    urdf_path: Path
+    package_dirs: tuple[str, ...]
+    gravity: float
+    _full_model: pin.Model = field(repr=False)
+    _locked: tuple[int, ...] = field(repr=False)
+    _q_full: np.ndarray = field(repr=False)
+
+    @property
+    def nv(self) -> int:
+        """Number of controlled joints."""
+        return self.model.nv
+
+    @cached_property
+    def _angle_slices(self) -> tuple[np.ndarray, np.ndarray]:
+        # Unbounded revolute joints store (cos, sin); nq == nv means identity.
+        cos_idx, sin_idx = [], []
+        for j in range(1, self.model.njoints):
+            if self.model.nqs[j] == 2:
+                cos_idx.append(self.model.idx_qs[j])
+                sin_idx.append(self.model.idx_qs[j] + 1)
+        return np.array(cos_idx, dtype=int), np.array(sin_idx, dtype=int)
+
+    @property
+    def continuous(self) -> np.ndarray:
+        """Boolean mask of the joints without limits (continuous joints)."""
+        return np.array([self.model.nqs[j] == 2 for j in range(1, self.model.njoints)])
+
+    def angles(self, q: np.ndarray) -> np.ndarray:
+        """Joint coordinates [rad or m] of a configuration ``q`` (length nq).
+
+        Continuous joints give ``atan2(sin, cos)`` in (-pi, pi].
+        """
+        if self.model.nq == self.model.nv:
+            return np.array(q, dtype=float)
+        out = np.empty(self.model.nv)
+        for j in range(1, self.model.njoints):
+            iq, iv = self.model.idx_qs[j], self.model.idx_vs[j]
+            out[iv] = np.arctan2(q[iq + 1], q[iq]) if self.model.nqs[j] == 2 else q[iq]
+        return out
+
+    def configuration(self, angles: np.ndarray) -> np.ndarray:
+        """Configuration ``q`` (length nq) of joint coordinates (length nv)."""
+        if self.model.nq == self.model.nv:
+            return np.array(angles, dtype=float)
+        q = np.empty(self.model.nq)
+        for j in range(1, self.model.njoints):
+            iq, iv = self.model.idx_qs[j], self.model.idx_vs[j]
+            if self.model.nqs[j] == 2:
+                q[iq], q[iq + 1] = np.cos(angles[iv]), np.sin(angles[iv])
+            else:
+                q[iq] = angles[iv]
+        return q
+
+    @property
+    def reference_angles(self) -> np.ndarray:
+        """Joint coordinates of the reference configuration [rad or m]."""
+        return self.angles(self.q_ref)
+
+    @property
+    def lower_limits(self) -> np.ndarray:
+        """Lower joint limits [rad or m] (-inf where none)."""
+        return self._limits()[0]
+
+    @property
+    def upper_limits(self) -> np.ndarray:
+        """Upper joint limits [rad or m] (+inf where none)."""
+        return self._limits()[1]
+
+    def _limits(self) -> tuple[np.ndarray, np.ndarray]:
+        lo, hi = np.full(self.nv, -np.inf), np.full(self.nv, np.inf)
+        for j in range(1, self.model.njoints):
+            if self.model.nqs[j] == 1:
+                iq, iv = self.model.idx_qs[j], self.model.idx_vs[j]
+                lo[iv] = self.model.lowerPositionLimit[iq]
+                hi[iv] = self.model.upperPositionLimit[iq]
+        return lo, hi
+
+    def visual_model(self) -> pin.GeometryModel:
+        """Visual geometry of the reduced robot (meshes are loaded now)."""
+        geom = pin.buildGeomFromUrdf(
+            self._full_model, str(self.urdf_path), pin.GeometryType.VISUAL,
+            package_dirs=list(self.package_dirs),
+        )
+        if not self._locked:
+            return geom
+        _, reduced = pin.buildReducedModel(self._full_model, geom, list(self._locked), self._q_full)
+        return reduced
+
+
+def _bundled_urdf_dir() -> Path:
+    # An installed wheel carries urdf/ as package data (ivsrc/urdf); a source
+    # checkout (editable install) has it at the top of the repository.
+    here = Path(__file__).resolve().parent
+    for folder in (here / "urdf", here.parents[1] / "urdf"):
+        if (folder / "two_link.urdf").is_file():
+            return folder
+    raise URDFError(str(here / "urdf" / "two_link.urdf"), "is missing from the installation")
+
+
+def _resolve(robot: str | os.PathLike[str]) -> tuple[str, Path, _Entry | None, list[str]]:
+    text = os.fspath(robot)
+    if text in _REGISTRY:
+        entry = _REGISTRY[text]
+        if text == "two_link":
+            return text, _bundled_urdf_dir() / entry.urdf, entry, [str(_bundled_urdf_dir())]
+        share = example_robot_data_dir()
+        return text, share / "example-robot-data" / "robots" / entry.urdf, entry, [str(share)]
+    path = Path(text)
+    if path.suffix.lower() in {".urdf", ".xml"} or path.exists() or os.sep in text:
+        if not path.is_file():
+            raise URDFError(text, "does not exist")
+        dirs = [str(path.parent), str(path.parent.parent)]
+        return path.stem, path, None, dirs
+    raise UnknownRobotError(text, robot_names())
+
+
+def load_robot(
+    robot: str | os.PathLike[str] = "two_link",
+    *,
+    joints: Sequence[str] | None = None,
+    package_dirs: Sequence[str | os.PathLike[str]] | None = None,
+    gravity: float | None = None,
+    reference: Sequence[float] | np.ndarray | None = None,
+) -> Robot:
+    """Load a robot and reduce it to the controlled joints.
+
+    Args:
+        robot: A name from :func:`robot_names` or a path to a URDF file.
+        joints: Names of the 1-DOF joints to control, in any order (the
+            model keeps URDF order). Default: the registry's arm joints, or
+            every 1-DOF joint of a URDF.
+        package_dirs: Extra folders resolving ``package://`` URIs.
+        gravity: Magnitude of gravity along -z [m/s^2]; default 9.8 for
+            ``two_link`` (the paper's value) and 9.81 otherwise.
+        reference: Configuration of the *full* model (length ``nq``) at
+            which the other joints are locked; default the registry's
+            reference (an SRDF state or a listed pose), else the neutral one.
+
+    Returns:
+        The reduced :class:`Robot`.
+
+    Raises:
+        UnknownRobotError: ``robot`` is neither a known name nor a file.
+        URDFError: the URDF does not exist or does not parse.
+        UnknownJointError: a joint is not in the model or is not 1-DOF.
+        ParameterError: ``gravity`` or ``reference`` is invalid.
+    """
+    name, urdf, entry, dirs = _resolve(robot)
+    if package_dirs is not None:
+        dirs = [os.fspath(d) for d in package_dirs] + dirs
+    try:
+        full = pin.buildModelFromUrdf(str(urdf))
+    except (RuntimeError, ValueError) as exc:
+        raise URDFError(str(urdf), f"could not be parsed: {str(exc).splitlines()[0]}") from None
+    g = _validate.scalar("gravity", entry.gravity if gravity is None and entry else
+                         (9.81 if gravity is None else gravity), unit="m/s^2", low=0.0,
+                         low_open=False)
+
+    one_dof = [full.names[j] for j in range(1, full.njoints) if full.nvs[j] == 1]
+    if not one_dof:
+        raise URDFError(str(urdf), "has no 1-DOF joint to control")
+    if joints is None:
+        chosen = list(entry.joints) if entry and entry.joints else one_dof
+    else:
+        if isinstance(joints, str):
+            joints = [joints]
+        chosen = list(joints)
+        if not chosen:
+            raise ParameterError("joints", [], "a non-empty list of joint names")
+        for jn in chosen:
+            if jn not in one_dof:
+                why = "not 1-DOF" if full.existJointName(jn) else "not in the model"
+                raise UnknownJointError(jn, one_dof, why)
+        if len(set(chosen)) != len(chosen):
+            raise ParameterError("joints", chosen, "a list of distinct joint names")
+
+    q_full = _reference(full, urdf, entry, reference)
+    locked = tuple(full.getJointId(n) for n in full.names[1:] if n not in chosen)
+    reduced = pin.buildReducedModel(full, list(locked), q_full) if locked else pin.Model(full)
+    reduced.gravity = pin.Motion(np.array([0.0, 0.0, -g]), np.zeros(3))
+    q_ref = _reduce_configuration(full, reduced, q_full)
+    names = tuple(reduced.names[j] for j in range(1, reduced.njoints))
+    tip = entry.tip if entry and entry.tip else _default_tip(reduced)
+    return Robot(name=name, model=reduced, joint_names=names, q_ref=q_ref, tip_frame=tip,
+                 urdf_path=Path(urdf), package_dirs=tuple(dirs), gravity=g,
+                 _full_model=full, _locked=locked, _q_full=q_full)
+
+
+def _reference(full: pin.Model, urdf: Path, entry: _Entry | None,
+               reference: Sequence[float] | np.ndarray | None) -> np.ndarray:
+    if reference is not None:
+        return _validate.vector("reference", reference, full.nq)
+    q = pin.neutral(full)
+    if entry and entry.srdf and entry.state:
+        srdf = urdf.parents[2] / entry.srdf
+        pin.loadReferenceConfigurations(full, str(srdf), False)
+        q = np.array(full.referenceConfigurations[entry.state])
+    elif entry and entry.reference:
+        idx = [full.idx_qs[j] for j in range(1, full.njoints) if full.nqs[j] == 1]
+        q[idx[: len(entry.reference)]] = entry.reference
+    return q
+
+
+def _reduce_configuration(full: pin.Model, reduced: pin.Model, q_full: np.ndarray) -> np.ndarray:
+    q = np.empty(reduced.nq)
+    for j in range(1, reduced.njoints):
+        jf = full.getJointId(reduced.names[j])
+        q[reduced.idx_qs[j]: reduced.idx_qs[j] + reduced.nqs[j]] = \
+            q_full[full.idx_qs[jf]: full.idx_qs[jf] + full.nqs[jf]]
+    return q
+
+
+def _default_tip(model: pin.Model) -> str:
+    # The deepest frame carried by the last joint: its end effector, if any.
+    last = model.njoints - 1
+    frames = [f for f in model.frames if f.parentJoint == last]
+    return frames[-1].name if frames else model.names[last]

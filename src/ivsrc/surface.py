@@ -1,0 +1,219 @@
+"""The integral sliding surface and its ideal sliding ("predicted") trajectory.
+
+Per joint (``shared/paper/NOTES.md``, Symbols; paper Eqs. 6-10)::
+
+    X1 = qd - q,  X2 = -dq,  X0 = X0(0) + integral of X1
+    s  = X2 + Kp X1 + KI X0                                   (6)
+    X0(0) = -(X2(0) + Kp X1(0)) / KI   =>  s(0) = 0           (7)
+    e'' + Kp e' + KI e = 0,  e = qd - q_s*                    (8)
+    Lambda = [[0, 1], [-KI, -Kp]]                             (10, errata 1)
+
+Eq. (10) as printed swaps ``Kp`` and ``KI``; this module uses the convention
+of Eqs. (6) and (8) throughout (NOTES errata 1): a double pole at ``-p`` is
+``Kp = 2p``, ``KI = p^2``.
+
+The ideal sliding trajectory is computed in closed form,
+``e(t) = exp(m t) [e0 C(t) + (de0 - m e0) t S(t)]`` with ``m = -Kp/2``,
+``d^2 = Kp^2/4 - KI``, ``C = cosh(d t)`` and ``S = sinh(d t)/(d t)`` (their
+trigonometric forms when ``d^2 < 0``). ``S`` is evaluated by a series near
+``d t = 0``, so the formula is exact and smooth through the repeated pole,
+where an eigen-decomposition of ``Lambda`` is defective.
+"""
+
+from __future__ import annotations
+
+import cmath
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _validate
+from .errors import NotHurwitzError, ParameterError
+
+__all__ = ["IntegralSlidingSurface", "PredictedTrajectory", "predict_trajectory"]
+
+
+@dataclass(frozen=True)
+class IntegralSlidingSurface:
+    """One joint's integral sliding surface ``s = X2 + Kp X1 + KI X0``.
+
+    Attributes:
+        kp: Coefficient ``Kp`` of the error [1/s], > 0.
+        ki: Coefficient ``KI`` of the integrated error [1/s^2], > 0.
+        zero_surface_start: ``True`` (the paper's IVSRC) starts the integral
+            state at ``X0(0) = -(X2(0) + Kp X1(0))/KI`` so ``s(0) = 0``
+            (Eq. 7); ``False`` is the conventional ``X0(0) = 0`` (reaching
+            phase and overshoot, kept for baselines).
+    """
+
+    kp: float
+    ki: float
+    zero_surface_start: bool = True
+
+    def __post_init__(self) -> None:
+        kp, ki = self.kp, self.ki
+        for name, value in (("Kp", kp), ("KI", ki)):
+            _validate.scalar(name, value, unit="1/s" if name == "Kp" else "1/s^2")
+        if not (kp > 0 and ki > 0):
+            raise NotHurwitzError("surface", float(kp), float(ki))
+        object.__setattr__(self, "kp", float(kp))
+        object.__setattr__(self, "ki", float(ki))
+
+    @classmethod
+    def from_double_pole(cls, pole: float, *, zero_surface_start: bool = True
+                         ) -> IntegralSlidingSurface:
+        """Surface with a double pole at ``-pole`` (``Kp = 2 pole``, ``KI = pole^2``).
+
+        Args:
+            pole: Magnitude of the double pole [1/s], > 0.
+            zero_surface_start: See the class attribute.
+        """
+        p = _validate.scalar("pole", pole, unit="1/s", low=0.0)
+        return cls(2.0 * p, p * p, zero_surface_start)
+
+    @classmethod
+    def from_poles(cls, p1: complex, p2: complex | None = None, *,
+                   zero_surface_start: bool = True) -> IntegralSlidingSurface:
+        """Surface with closed-loop poles ``p1`` and ``p2`` (left half-plane).
+
+        Args:
+            p1: A pole [1/s], e.g. ``-6`` or ``-4 + 3j``.
+            p2: The other pole; ``None`` means ``conj(p1)`` for a complex
+                ``p1`` and ``p1`` (double pole) for a real one. Complex poles
+                must come as a conjugate pair.
+            zero_surface_start: See the class attribute.
+        """
+        a = complex(p1)
+        b = a.conjugate() if p2 is None else complex(p2)
+        for name, z in (("p1", a), ("p2", b)):
+            if not (cmath.isfinite(z)):
+                raise ParameterError(name, z, "a finite pole [1/s]")
+            if z.real >= 0:
+                raise ParameterError(name, z, "in the open left half-plane (real part < 0) [1/s]")
+        if abs(a.imag + b.imag) > 1e-12 * max(1.0, abs(a), abs(b)):
+            raise ParameterError("p2", b, f"the complex conjugate of p1={a} [1/s]")
+        return cls(-(a + b).real, (a * b).real, zero_surface_start)
+
+    @property
+    def poles(self) -> tuple[complex, complex]:
+        """The roots of ``lambda^2 + Kp lambda + KI`` [1/s]."""
+        m = -0.5 * self.kp
+        d = cmath.sqrt(m * m - self.ki)
+        return (m + d, m - d)
+
+    @property
+    def lambda_matrix(self) -> np.ndarray:
+        """``Lambda = [[0, 1], [-KI, -Kp]]`` of Eq. (10) (errata 1)."""
+        return np.array([[0.0, 1.0], [-self.ki, -self.kp]])
+
+    def initial_integral(self, x1: float, x2: float) -> float:
+        """Initial integral state ``X0(0)`` [rad s] (Eq. 7, or 0)."""
+        if not self.zero_surface_start:
+            return 0.0
+        return -(x2 + self.kp * x1) / self.ki
+
+    def value(self, x0: float, x1: float, x2: float) -> float:
+        """Surface value ``s = X2 + Kp X1 + KI X0`` [rad/s] (Eq. 6)."""
+        return x2 + self.kp * x1 + self.ki * x0
+
+    def error_response(self, t: np.ndarray, e0: float, de0: float
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Ideal sliding error ``e(t)`` and its two derivatives (Eq. 8).
+
+        Args:
+            t: Times [s] from the start, >= 0.
+            e0: ``e(0) = qd - q(0)`` [rad].
+            de0: ``e'(0) = -dq(0)`` [rad/s].
+
+        Returns:
+            ``(e, de, dde)`` [rad, rad/s, rad/s^2], arrays shaped like ``t``.
+        """
+        return _error_response(np.asarray(t, dtype=float), np.array([self.kp]),
+                               np.array([self.ki]), np.array([e0]), np.array([de0]))
+
+
+def _homogeneous(t: np.ndarray, kp: np.ndarray, ki: np.ndarray,
+                 y0: np.ndarray, dy0: np.ndarray) -> np.ndarray:
+    """Solution of y'' + kp y' + ki y = 0 at times t (rows) per joint (columns)."""
+    t = t.reshape(-1, 1)
+    m = -0.5 * kp
+    d2 = m * m - ki
+    x2 = d2 * t * t  # (d t)^2, signed
+    ax = np.sqrt(np.abs(x2))
+    d = np.sqrt(np.abs(d2))
+    small = ax < 1e-4
+    real = (x2 >= 0) & ~small
+    # exp(m t) C(t) and exp(m t) S(t); the real branch as two exponentials so
+    # that neither cosh nor sinh overflows for fast poles.
+    ep = np.exp((m + d) * t)
+    em = np.exp((m - d) * t)
+    emt = np.exp(m * t)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        c = np.where(real, 0.5 * (ep + em), emt * np.cos(ax))
+        s = np.where(real, 0.5 * (ep - em), emt * np.sin(ax)) / np.where(small, 1.0, ax)
+    # Series of cosh/cos and sinh(x)/x, sin(x)/x near 0: exact to round-off there.
+    c = np.where(small, emt * (1.0 + x2 / 2.0 + x2 * x2 / 24.0), c)
+    s = np.where(small, emt * (1.0 + x2 / 6.0 + x2 * x2 / 120.0), s)
+    return y0 * c + (dy0 - m * y0) * t * s
+
+
+def _error_response(t: np.ndarray, kp: np.ndarray, ki: np.ndarray, e0: np.ndarray,
+                    de0: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    # A derivative of a solution solves the same ODE, from the next derivatives.
+    dde0 = -kp * de0 - ki * e0
+    ddde0 = -kp * dde0 - ki * de0
+    shape = t.shape + kp.shape if kp.size > 1 or t.ndim == 0 else t.shape
+    e = _homogeneous(t, kp, ki, e0, de0).reshape(shape)
+    de = _homogeneous(t, kp, ki, de0, dde0).reshape(shape)
+    dde = _homogeneous(t, kp, ki, dde0, ddde0).reshape(shape)
+    return e, de, dde
+
+
+@dataclass(frozen=True)
+class PredictedTrajectory:
+    """The ideal sliding trajectory ``q_s*(t)``, known before the motion.
+
+    Attributes:
+        t: Times [s], shape ``(T,)``.
+        q: Predicted joint coordinates ``q_s*`` [rad], shape ``(T, n)``.
+        v: Predicted velocities [rad/s], shape ``(T, n)``.
+        a: Predicted accelerations [rad/s^2], shape ``(T, n)``.
+        target: The reference ``qd`` it converges to [rad], shape ``(n,)``.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    target: np.ndarray
+
+
+def predict_trajectory(surfaces: list[IntegralSlidingSurface] | tuple[IntegralSlidingSurface, ...],
+                       q0: np.ndarray, target: np.ndarray, t: np.ndarray,
+                       v0: np.ndarray | None = None) -> PredictedTrajectory:
+    """Closed-form ideal sliding trajectory of every joint (Eqs. 8-9).
+
+    Args:
+        surfaces: One surface per joint.
+        q0: Initial joint coordinates [rad], length n.
+        target: Reference ``qd`` [rad], length n.
+        t: Times [s] from the start.
+        v0: Initial velocities [rad/s] (default zero).
+
+    Returns:
+        The :class:`PredictedTrajectory` ``q_s* = qd - e``.
+    """
+    n = len(surfaces)
+    q0 = _validate.vector("q0", q0, n, unit="rad")
+    qd = _validate.vector("target", target, n, unit="rad")
+    dq0 = np.zeros(n) if v0 is None else _validate.vector("v0", v0, n, unit="rad/s")
+    t = np.atleast_1d(np.asarray(t, dtype=float))
+    if t.ndim != 1 or not np.all(np.isfinite(t)) or np.any(t < 0):
+        raise ParameterError("t", "array", "a 1-D array of finite times >= 0 [s]")
+    kp = np.array([s.kp for s in surfaces])
+    ki = np.array([s.ki for s in surfaces])
+    e, de, dde = _error_response(t, kp, ki, qd - q0, -dq0)
+    e, de, dde = (x.reshape(t.size, n) for x in (e, de, dde))
+    return PredictedTrajectory(t=t.copy(), q=qd - e, v=-de, a=-dde, target=qd)
+
+

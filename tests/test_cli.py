@@ -1,0 +1,117 @@
+"""``ivsrc simulate``: defaults, JSON output, per-joint flags and bad input."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from ivsrc.cli import main
+
+
+def run_json(tmp_path, *args: str) -> dict:
+    out = tmp_path / "out.json"
+    assert main(["simulate", *args, "--json", str(out)]) == 0
+    return json.loads(out.read_text())
+
+
+def test_defaults_reproduce_paper_case1(tmp_path):
+    """Defaults are case 1 on two_link and meet its acceptance numbers."""
+    data = run_json(tmp_path)
+    assert data["joint_names"] == ["joint1", "joint2"]
+    assert data["settings"]["target_deg"] == pytest.approx([90.0, -60.0])
+    assert data["settings"]["h"] == 0.002 and data["settings"]["duration"] == pytest.approx(3.0)
+    assert max(data["s0"]) <= 1e-9
+    assert max(data["overshoot_deg"]) <= 0.01
+    assert max(data["max_deviation_deg"]) <= 0.02
+
+
+def test_mass_error_flag_case2(tmp_path):
+    """--mass-error 0.1 (case 2): deviation <= 0.03 deg and no overshoot."""
+    data = run_json(tmp_path, "--mass-error", "0.1")
+    assert max(data["max_deviation_deg"]) <= 0.03
+    assert max(data["overshoot_deg"]) <= 0.01
+    assert data["settings"]["mass_error"] == 0.1
+
+
+def test_payload_changes_the_plant(tmp_path):
+    """--payload 1 puts 1 kg at the tip: the peak torque of joint 1 rises."""
+    base = run_json(tmp_path, "--duration", "0.5")
+    loaded = run_json(tmp_path, "--duration", "0.5", "--payload", "1")
+    assert loaded["peak_torque"][0] > base["peak_torque"][0] + 2.0
+    assert loaded["settings"]["payload_frame"] == "tip"
+
+
+def test_per_joint_lists_are_accepted(tmp_path):
+    """--pole/--kx1/--kx2/--delta take one value per joint, in joint order."""
+    data = run_json(tmp_path, "--pole", "6", "12", "--kx1", "20", "30", "--kx2", "10", "5",
+                    "--delta", "0.05", "0.1", "--duration", "0.5")
+    assert data["settings"]["pole"] == [6.0, 12.0]
+    assert data["settings"]["kx1"] == [20.0, 30.0]
+
+
+def test_joint_subset_on_panda(tmp_path):
+    """--joints selects a subset; the JSON reports those joints in model order."""
+    data = run_json(tmp_path, "--robot", "panda", "--joints", "panda_joint4", "panda_joint2",
+                    "--duration", "0.5")
+    assert data["joint_names"] == ["panda_joint2", "panda_joint4"]
+    assert data["settings"]["target_deg"] == pytest.approx(data["settings"]["q0_deg"])
+
+
+def test_prints_table(capsys):
+    """Without --json it prints one row per joint."""
+    assert main(["simulate", "--duration", "0.2"]) == 0
+    out = capsys.readouterr().out
+    assert "joint1" in out and "joint2" in out
+
+
+BAD = [
+    (["--pole", "-6"], "pole must be > 0"),
+    (["--pole", "0"], "pole must be > 0"),
+    (["--kx1", "0"], "kx1 must be > 0"),
+    (["--delta", "-0.05"], "delta must be > 0"),
+    (["--h", "0"], "h must be > 0"),
+    (["--h", "nan"], "h must be finite"),
+    (["--duration", "-1"], "duration must be > 0"),
+    (["--mass-error", "-1"], "mass_error must be > -1"),
+    (["--payload", "-1"], "payload must be >= 0"),
+    (["--target-deg", "90"], r"--target-deg must have shape \(2,\)"),
+    (["--target-deg", "90", "nan"], "--target-deg must be finite"),
+    (["--kx1", "1", "2", "3"], r"--kx1 must have shape \(2,\)"),
+    (["--robot", "nope"], "robot must be a URDF path or one of"),
+    (["--robot", "/no/such.urdf"], "does not exist"),
+    (["--robot", "ur5", "--joints", "elbow"], "'elbow' is not in the model"),
+    (["--payload", "1", "--payload-frame", "hand"], "payload frame must be a frame"),
+    (["--json", "/no/such/dir/x.json"], "--json must be a writable file path"),
+    (["--h", "abc"], "invalid float value"),
+]
+
+
+@pytest.mark.parametrize("args,message", BAD)
+def test_bad_input_exits_2_with_one_line(args, message):
+    """Bad input prints one line naming the parameter to stderr, exits 2, no traceback."""
+    proc = subprocess.run([sys.executable, "-m", "ivsrc", "simulate", *args],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert "Traceback" not in proc.stderr
+    import re
+    assert re.search(message, lines[0]), lines[0]
+
+
+def test_unwritable_json_fails_before_simulating(tmp_path):
+    """--json into a missing folder fails at once (before the simulation runs)."""
+    assert main(["simulate", "--duration", "1000", "--json", str(tmp_path / "a" / "b.json")]) == 2
+
+
+def test_json_matches_python_api(tmp_path, two_link, paper_controller):
+    """The CLI's deviation equals the library's on the same scenario."""
+    import ivsrc
+
+    data = run_json(tmp_path, "--duration", "1")
+    res = ivsrc.simulate(ivsrc.Plant(two_link), paper_controller(two_link), [0.0, 0.0], 1.0)
+    np.testing.assert_allclose(data["max_deviation_deg"], np.rad2deg(res.max_deviation))

@@ -1,0 +1,81 @@
+"""The arm controller: loops + observer, on sampled measurements only."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import ivsrc
+
+PAPER_TARGET = np.deg2rad([90.0, -60.0])
+
+
+def test_first_torque_is_nominal_computed_torque(two_link, paper_controller):
+    """At t = 0 (s = 0, qdd_est = 0): tau = M_N (Kp X2 + KI X1) + nle_N (NOTES open points)."""
+    ctrl = paper_controller(two_link)
+    q0, v0 = np.array([0.1, 0.2]), np.array([0.3, -0.1])
+    ctrl.reset(q0, v0)
+    tau = ctrl.step(0.0, q0, v0)
+    model = two_link.model
+    data = model.createData()
+    m = pin.crba(model, data, q0)
+    m = np.triu(m) + np.triu(m, 1).T
+    accel = 12 * -v0 + 36 * (PAPER_TARGET - q0)
+    np.testing.assert_allclose(tau, m @ accel + pin.nonLinearEffects(model, data, q0, v0),
+                               rtol=1e-12)
+    np.testing.assert_allclose(ctrl.surface_values, 0.0, atol=1e-15)
+
+
+def test_torque_depends_only_on_measurements(two_link, paper_controller):
+    """Two controllers fed the same measurements return the same torques (no plant access)."""
+    a, b = paper_controller(two_link), paper_controller(two_link)
+    rng = np.random.default_rng(1)
+    q, v = np.zeros(2), np.zeros(2)
+    a.reset(q, v)
+    b.reset(q, v)
+    for k in range(10):
+        q, v = q + 0.01 * rng.normal(size=2), rng.normal(size=2)
+        np.testing.assert_array_equal(a.step(k * 0.002, q, v), b.step(k * 0.002, q, v))
+
+
+def test_nominal_parameters_change_the_torque(two_link, paper_controller):
+    """The controller believes its nominal set: +10 % masses give +10 % first torque."""
+    a = paper_controller(two_link)
+    b = paper_controller(two_link, nominal=ivsrc.ParameterSet(mass_scale=1.1))
+    for c in (a, b):
+        c.reset(np.zeros(2), np.zeros(2))
+    np.testing.assert_allclose(b.step(0.0, np.zeros(2), np.zeros(2)),
+                               1.1 * a.step(0.0, np.zeros(2), np.zeros(2)), rtol=1e-12)
+
+
+def test_prediction_needs_reset(two_link, paper_controller):
+    """Asking for the prediction before reset() is a clear error."""
+    with pytest.raises(ivsrc.ParameterError, match="reset"):
+        paper_controller(two_link).prediction(np.zeros(3))
+
+
+def test_surface_count_must_match_joints(two_link):
+    """One surface per joint: three surfaces for two joints is refused."""
+    with pytest.raises(ivsrc.ParameterError, match="one IntegralSlidingSurface per joint"):
+        ivsrc.IVSRC(two_link, PAPER_TARGET, surfaces=ivsrc.surfaces_from_poles(6, 3))
+
+
+@pytest.mark.parametrize("target", [[1.0], [1.0, float("nan")], [1.0, float("inf")]])
+def test_bad_target_rejected(two_link, target):
+    """The target must hold one finite angle per joint."""
+    with pytest.raises(ivsrc.ParameterError, match="target must"):
+        ivsrc.IVSRC(two_link, target, surfaces=ivsrc.surfaces_from_poles(6, 2))
+
+
+def test_gain_lists_of_wrong_length_rejected(two_link):
+    """Per-joint gains must have one value per joint (or one for all)."""
+    with pytest.raises(ivsrc.ShapeError, match=r"kx1 must have shape \(2,\)"):
+        ivsrc.IVSRC(two_link, PAPER_TARGET, surfaces=ivsrc.surfaces_from_poles(6, 2),
+                    kx1=[1, 2, 3])
+
+
+def test_reset_rejects_nan_state(two_link, paper_controller):
+    """A NaN initial state is refused rather than producing NaN torques."""
+    with pytest.raises(ivsrc.ParameterError, match="q0 must be finite"):
+        paper_controller(two_link).reset(np.array([np.nan, 0.0]), np.zeros(2))

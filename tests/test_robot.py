@@ -1,0 +1,145 @@
+"""Loading robots: names, URDF paths, joint subsets, reference and errors."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import ivsrc
+from ivsrc.robot import example_robot_data_dir
+
+ERD = example_robot_data_dir() / "example-robot-data" / "robots"
+
+
+def test_two_link_by_name_has_two_joints(two_link):
+    """The short name two_link loads the bundled 2-DOF URDF."""
+    assert two_link.joint_names == ("joint1", "joint2")
+    assert two_link.urdf_path.is_file()
+    assert two_link.tip_frame == "tip"
+
+
+def test_urdf_path_loads_same_model(two_link):
+    """A plain URDF path gives the same dynamics as the short name."""
+    robot = ivsrc.load_robot(str(two_link.urdf_path), gravity=9.8)
+    assert robot.joint_names == two_link.joint_names
+    for a, b in zip(robot.model.inertias, two_link.model.inertias, strict=True):
+        np.testing.assert_allclose(a.toDynamicParameters(), b.toDynamicParameters())
+
+
+def test_panda_default_locks_fingers(panda):
+    """panda controls its 7 arm joints; the fingers are locked (reduced model)."""
+    assert panda.joint_names == tuple(f"panda_joint{i}" for i in range(1, 8))
+    assert panda.model.nq == panda.model.nv == 7
+
+
+def test_panda_reference_is_srdf_default(panda):
+    """The reference configuration comes from the SRDF's 'default' state."""
+    np.testing.assert_allclose(panda.reference_angles[[1, 3]], [-0.785398, -2.35619])
+
+
+@pytest.mark.parametrize("name,n", [("ur5", 6), ("ur3", 6), ("double_pendulum", 2)])
+def test_example_robot_data_names_load(name, n):
+    """Registry names resolve to example-robot-data files."""
+    assert ivsrc.load_robot(name).nv == n
+
+
+def test_joint_subset_keeps_urdf_order(ur5):
+    """joints=[...] in any order keeps those joints, in model order."""
+    robot = ivsrc.load_robot("ur5", joints=["elbow_joint", "shoulder_lift_joint"])
+    assert robot.joint_names == ("shoulder_lift_joint", "elbow_joint")
+
+
+def test_locked_joints_change_dynamics_by_reference():
+    """Locked joints sit at the reference: a different reference, a different M."""
+    a = ivsrc.load_robot("ur5", joints=["shoulder_lift_joint", "elbow_joint"])
+    ref = np.array(a._q_full)
+    ref[3] += 1.0  # wrist_1
+    b = ivsrc.load_robot("ur5", joints=["shoulder_lift_joint", "elbow_joint"], reference=ref)
+    q = a.q_ref
+    ma = pin.crba(a.model, a.model.createData(), q)
+    mb = pin.crba(b.model, b.model.createData(), q)
+    assert not np.allclose(ma, mb)
+
+
+def test_gravity_is_configurable():
+    """gravity=g sets the model's gravity to -g along z."""
+    robot = ivsrc.load_robot("two_link", gravity=1.62)
+    np.testing.assert_array_equal(robot.model.gravity.linear, [0.0, 0.0, -1.62])
+
+
+def test_visual_model_of_panda_resolves_package_meshes(panda):
+    """Visual meshes with package:// URIs resolve through the package dirs."""
+    geom = panda.visual_model()
+    assert geom.ngeoms > 0
+    assert all(Path(g.meshPath).is_file() for g in geom.geometryObjects)
+
+
+def test_continuous_joints_angle_round_trip():
+    """Continuous joints (cos, sin) convert to angles and back."""
+    robot = ivsrc.load_robot(ERD / "double_pendulum_description" / "urdf"
+                             / "double_pendulum_continuous.urdf")
+    assert robot.model.nq == 4 and robot.nv == 2
+    angles = np.array([2.5, -3.0])
+    np.testing.assert_allclose(robot.angles(robot.configuration(angles)), angles)
+
+
+def test_unknown_robot_name_is_clear():
+    """An unknown name lists the known ones."""
+    with pytest.raises(ivsrc.UnknownRobotError, match="must be a URDF path or one of .*panda"):
+        ivsrc.load_robot("pandaa")
+
+
+def test_missing_urdf_is_clear(tmp_path):
+    """A URDF path that does not exist is named in the error."""
+    with pytest.raises(ivsrc.URDFError, match="does not exist"):
+        ivsrc.load_robot(tmp_path / "nope.urdf")
+
+
+def test_malformed_urdf_is_clear(tmp_path):
+    """A file that is not a URDF gives a URDFError, not a RuntimeError."""
+    bad = tmp_path / "bad.urdf"
+    bad.write_text("<robot name='x'><link name='a'><joint></robot")
+    with pytest.raises(ivsrc.URDFError, match="could not be parsed"):
+        ivsrc.load_robot(bad)
+
+
+def test_urdf_without_joints_is_clear(tmp_path):
+    """A URDF with no 1-DOF joint cannot be controlled."""
+    one = tmp_path / "one.urdf"
+    one.write_text("<robot name='one'><link name='a'/></robot>")
+    with pytest.raises(ivsrc.URDFError, match="no 1-DOF joint"):
+        ivsrc.load_robot(one)
+
+
+def test_unknown_joint_is_clear():
+    """A joint name not in the model lists the joints that exist."""
+    with pytest.raises(ivsrc.UnknownJointError, match="'elbow' is not in the model"):
+        ivsrc.load_robot("ur5", joints=["elbow"])
+
+
+def test_empty_joint_list_is_rejected():
+    """joints=[] is rejected rather than controlling nothing."""
+    with pytest.raises(ivsrc.ParameterError, match="joints must be a non-empty list"):
+        ivsrc.load_robot("two_link", joints=[])
+
+
+@pytest.mark.parametrize("g", [-9.8, float("nan"), "9.8"])
+def test_bad_gravity_is_rejected(g):
+    """gravity must be a finite number >= 0."""
+    with pytest.raises(ivsrc.ParameterError, match="gravity must be"):
+        ivsrc.load_robot("two_link", gravity=g)
+
+
+def test_reference_of_wrong_length_is_rejected():
+    """A reference configuration of the wrong length is a ShapeError."""
+    with pytest.raises(ivsrc.ShapeError, match=r"reference must have shape \(2,\)"):
+        ivsrc.load_robot("two_link", reference=[0.0, 0.0, 0.0])
+
+
+def test_errors_are_value_errors():
+    """Every robot error is also a ValueError for generic callers."""
+    with pytest.raises(ValueError):
+        ivsrc.load_robot("nope")

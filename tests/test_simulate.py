@@ -1,0 +1,143 @@
+"""The sampled closed loop on the ABA plant, and the paper's acceptance numbers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import ivsrc
+from ivsrc.robot import example_robot_data_dir
+
+DEG = 180 / np.pi
+
+
+def run(robot, controller, q0, duration=3.0, truth=None, **kwargs):
+    return ivsrc.simulate(ivsrc.Plant(robot, truth), controller, q0, duration, **kwargs)
+
+
+def test_rk4_converges_at_fourth_order(two_link):
+    """Free motion under constant torque: halving dt cuts the error ~16x (RK4)."""
+    plant = ivsrc.Plant(two_link)
+    q0, v0, tau = np.array([0.3, 0.2]), np.array([1.0, -2.0]), np.array([0.5, 0.1])
+
+    def final(steps: int) -> np.ndarray:
+        q, v = q0, v0
+        for _ in range(steps):
+            q, v = plant.rk4(q, v, tau, 0.2 / steps)
+        return np.concatenate([q, v])
+
+    ref = final(3200)
+    e1 = np.linalg.norm(final(50) - ref)
+    e2 = np.linalg.norm(final(100) - ref)
+    assert 12 < e1 / e2 < 20
+
+
+def test_zero_torque_pendulum_conserves_energy(two_link):
+    """Unforced, the RK4 plant keeps kinetic + potential energy to 1e-7 J over 1 s."""
+    plant = ivsrc.Plant(two_link)
+    model, data = plant.model, plant.data
+    q, v = np.array([0.0, 0.5]), np.zeros(2)
+
+    def energy(q, v):
+        return pin.computeKineticEnergy(model, data, q, v) + pin.computePotentialEnergy(
+            model, data, q)
+
+    e0 = energy(q, v)
+    for _ in range(1000):
+        q, v = plant.rk4(q, v, np.zeros(2), 0.001)
+    assert abs(energy(q, v) - e0) < 1e-7
+
+
+def test_case1_no_reaching_no_overshoot_tight_tracking(two_link, paper_controller):
+    """Case 1: s(0) = 0, no overshoot, max |q - q_s*| <= 0.02 deg on both joints."""
+    res = run(two_link, paper_controller(two_link), [0.0, 0.0])
+    assert np.all(res.s0 <= 1e-9)
+    assert np.all(res.overshoot * DEG <= 0.01)
+    assert np.all(res.max_deviation * DEG <= 0.02)
+
+
+def test_case2_mass_error_tracking(two_link, paper_controller):
+    """Case 2 (+10 % masses and inertias): deviation <= 0.03 deg, no overshoot."""
+    res = run(two_link, paper_controller(two_link), [0.0, 0.0],
+              truth=ivsrc.ParameterSet.from_errors(mass_error=0.1))
+    assert np.all(res.max_deviation * DEG <= 0.03)
+    assert np.all(res.overshoot * DEG <= 0.01)
+
+
+def test_conventional_integral_surface_has_reaching_phase(two_link):
+    """With X0(0) = 0 the surface starts away from zero (the paper's criticism)."""
+    surfaces = ivsrc.surfaces_from_poles(6, 2, zero_surface_start=False)
+    ctrl = ivsrc.IVSRC(two_link, np.deg2rad([90, -60]), surfaces=surfaces)
+    res = run(two_link, ctrl, [0.0, 0.0])
+    assert np.all(res.s0 > 1.0)
+    assert np.any(res.max_deviation * DEG > 1.0)
+
+
+@pytest.mark.parametrize("robot_name,moves", [
+    ("panda", [0.5, 0.4, -0.6, 0.3, 0.7, -0.5, 0.8]),
+    ("ur5", [0.5, -0.4, 0.6, 0.3, -0.7, 0.8]),
+])
+def test_example_robot_data_arm_tracks_prediction(robot_name, moves, request, paper_controller):
+    """Panda and UR5, every joint moving 0.3-0.8 rad, +10 % masses: deviation <= 0.02 deg."""
+    robot = request.getfixturevalue(robot_name)
+    q0 = robot.reference_angles
+    ctrl = paper_controller(robot, target=q0 + np.array(moves),
+                            surfaces=ivsrc.surfaces_from_poles(6, robot.nv))
+    res = run(robot, ctrl, q0, truth=ivsrc.ParameterSet.from_errors(mass_error=0.1))
+    assert np.all(res.max_deviation * DEG <= 0.02)
+
+
+def test_substeps_agree(two_link, paper_controller):
+    """One RK4 step per 2 ms sample is already converged: 4 sub-steps change q < 1e-6 rad."""
+    a = run(two_link, paper_controller(two_link), [0.0, 0.0], duration=1.0)
+    b = run(two_link, paper_controller(two_link), [0.0, 0.0], duration=1.0, substeps=4)
+    assert np.max(np.abs(a.q - b.q)) < 1e-6
+
+
+def test_continuous_joints_take_the_short_way():
+    """Continuous joints integrate through pin.integrate and follow the wrapped prediction."""
+    urdf = (example_robot_data_dir() / "example-robot-data" / "robots" /
+            "double_pendulum_description/urdf/double_pendulum_continuous.urdf")
+    robot = ivsrc.load_robot(urdf)
+    ctrl = ivsrc.IVSRC(robot, [3.0, -2.5], surfaces=ivsrc.surfaces_from_poles(6, 2))
+    res = run(robot, ctrl, [-3.0, 2.5])
+    assert np.all(res.max_deviation * DEG < 0.05)
+    # -3 -> 3 the short way is down through -pi: about -0.28 rad of travel.
+    assert res.q[-1, 0] == pytest.approx(3.0 - 2 * np.pi, abs=1e-4)
+
+
+def test_result_shapes_and_sampling(two_link, paper_controller):
+    """Samples at k h for k = 0..duration/h, one column per joint."""
+    res = run(two_link, paper_controller(two_link), [0.0, 0.0], duration=0.1)
+    assert res.t.shape == (51,) and res.q.shape == (51, 2) and res.tau.shape == (51, 2)
+    np.testing.assert_allclose(np.diff(res.t), 0.002)
+    assert res.joint_names == ("joint1", "joint2")
+
+
+@pytest.mark.parametrize("duration", [0.0, -1.0, float("nan")])
+def test_bad_duration_rejected(two_link, paper_controller, duration):
+    """The duration must be > 0."""
+    with pytest.raises(ivsrc.ParameterError, match="duration must be"):
+        run(two_link, paper_controller(two_link), [0.0, 0.0], duration=duration)
+
+
+@pytest.mark.parametrize("substeps", [0, 1.5, True])
+def test_bad_substeps_rejected(two_link, paper_controller, substeps):
+    """substeps must be an integer >= 1."""
+    with pytest.raises(ivsrc.ParameterError, match="substeps must be an integer >= 1"):
+        run(two_link, paper_controller(two_link), [0.0, 0.0], substeps=substeps)
+
+
+def test_wrong_length_initial_state_rejected(two_link, paper_controller):
+    """q0 must have one angle per joint."""
+    with pytest.raises(ivsrc.ShapeError, match=r"q0 must have shape \(2,\)"):
+        run(two_link, paper_controller(two_link), [0.0])
+
+
+def test_divergence_is_an_error_not_nan(two_link):
+    """A sample time far too long for the gains ends in a clear error, not NaN arrays."""
+    ctrl = ivsrc.IVSRC(two_link, np.deg2rad([90, -60]), surfaces=ivsrc.surfaces_from_poles(6, 2),
+                       kx1=2000.0, h=0.05)
+    with pytest.raises(ivsrc.ParameterError, match="diverged"):
+        run(two_link, ctrl, [0.0, 0.0], duration=3.0)
