@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 
@@ -90,17 +91,31 @@ BAD = [
 ]
 
 
+def exit_code(argv: list[str]) -> int:
+    """main()'s status, whether returned or raised by argparse as SystemExit."""
+    try:
+        return main(argv)
+    except SystemExit as exc:
+        return int(exc.code)
+
+
 @pytest.mark.parametrize("args,message", BAD)
-def test_bad_input_exits_2_with_one_line(args, message):
-    """Bad input prints one line naming the parameter to stderr, exits 2, no traceback."""
+def test_bad_input_exits_2_with_one_line(args, message, capsys):
+    """Bad input prints one line naming the parameter to stderr and exits 2."""
+    assert exit_code(["simulate", *args]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1, lines
+    assert re.search(message, lines[0]), lines[0]
+
+
+@pytest.mark.parametrize("args", [["--pole", "-6"], ["--robot", "nope"], ["--h", "abc"]])
+def test_process_prints_no_traceback(args):
+    """As a process, bad input exits 2 with one stderr line and no traceback."""
     proc = subprocess.run([sys.executable, "-m", "ivsrc", "simulate", *args],
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1, proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
     assert "Traceback" not in proc.stderr
-    import re
-    assert re.search(message, lines[0]), lines[0]
 
 
 def test_unwritable_json_fails_before_simulating(tmp_path):
@@ -115,3 +130,70 @@ def test_json_matches_python_api(tmp_path, two_link, paper_controller):
     data = run_json(tmp_path, "--duration", "1")
     res = ivsrc.simulate(ivsrc.Plant(two_link), paper_controller(two_link), [0.0, 0.0], 1.0)
     np.testing.assert_allclose(data["max_deviation_deg"], np.rad2deg(res.max_deviation))
+
+
+def design_json(tmp_path, *args: str) -> tuple[int, dict]:
+    out = tmp_path / "design.json"
+    code = main(["design", *args, "--json", str(out)])
+    return code, json.loads(out.read_text())
+
+
+def test_design_without_robot_has_documented_keys(tmp_path):
+    """ivsrc design --json holds the theorems' numbers under the documented keys."""
+    code, data = design_json(tmp_path, "--kappa", "2.715")
+    assert code == 0
+    for key in ("K", "kappa", "eps1_over_gamma", "eps2_over_gamma", "gamma",
+                "tight_eps1_over_gamma", "eta", "alpha1", "beta1", "condition_39",
+                "sampled_loop_ok"):
+        assert key in data
+    assert data["K"] == pytest.approx(4.18, abs=0.005)
+    assert round(data["eta"], 4) == 0.0371
+    assert data["condition_39"] is True and data["sampled_loop_ok"] is True
+    assert data["tight_eps1_over_gamma"] == pytest.approx(2 / (np.e * 6))
+
+
+def test_design_sampled_loop_flag_follows_h(tmp_path):
+    """h (kx1 + kx2/delta) = 0.01 * 220 = 2.2 > 2: the sampled loop is reported unstable."""
+    _, data = design_json(tmp_path, "--h", "0.01")
+    assert data["sampled_loop_ok"] is False
+
+
+def test_design_for_robot_then_simulate_case3(tmp_path):
+    """Designed gains (0.2 deg, 10 %, 1 kg) fed to ivsrc simulate keep case 3 within 0.2 deg."""
+    code, data = design_json(tmp_path, "--robot", "two_link", "--mass-error", "0.1",
+                             "--payload", "1", "--epsilon1-deg", "0.2", "--samples", "50")
+    assert code == 0 and data["ok"]
+    assert data["sampled_loop_ok"] and data["observer_ok"]
+    assert isinstance(data["certified"], bool)
+    gains = [str(x) for k in ("kx1", "kx2", "delta") for x in data[k]]
+    sim = run_json(tmp_path, "--mass-error", "0.1", "--payload", "1",
+                   "--kx1", *gains[0:2], "--kx2", *gains[2:4], "--delta", *gains[4:6])
+    assert max(sim["max_deviation_deg"]) <= 0.2
+
+
+def test_design_without_solution_exits_1(tmp_path, capsys):
+    """No gains for 0.01 deg under a 1 kg payload: exit status 1 and the reason printed."""
+    code, data = design_json(tmp_path, "--robot", "two_link", "--payload", "1", "1",
+                             "--epsilon1-deg", "0.01", "--duration", "1", "--samples", "10")
+    assert code == 1 and data["ok"] is False and data["kx1"] is None
+    assert "no design" in capsys.readouterr().out
+
+
+DESIGN_BAD = [
+    (["--kappa", "7"], "kappa must be < 6"),
+    (["--epsilon1-deg", "0"], "--epsilon1-deg must be > 0"),
+    (["--N", "-1"], "N must be >= 0"),
+    (["--pole", "6", "8"], r"--pole must have shape \(1,\)"),
+    (["--robot", "two_link", "--mass-error", "0.1", "0.2", "0.3"],
+     r"--mass-error must have shape \(2,\)"),
+    (["--robot", "two_link", "--payload", "-1"], "payload must be >= 0"),
+]
+
+
+@pytest.mark.parametrize("args,message", DESIGN_BAD)
+def test_design_bad_input_exits_2(args, message, capsys):
+    """Bad design input: one line naming the parameter, exit status 2."""
+    assert exit_code(["design", *args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1
+    assert re.search(message, err[0]), err[0]

@@ -1,28 +1,34 @@
-"""Command line: ``ivsrc simulate``.
+"""Command line: ``ivsrc simulate`` and ``ivsrc design``.
 
 Angles on the command line are in degrees (labelled ``-deg``); everything
 inside is SI (NOTES item 7). Bad input prints one line, ``ivsrc: error: ...``,
-to stderr and exits with status 2, without a traceback.
+to stderr and exits with status 2, without a traceback. ``ivsrc design``
+exits with status 1 when no gains meet the accuracy (the report says why).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import math
 import sys
 from collections.abc import Sequence
-from typing import NoReturn
+from typing import Any, NoReturn
 
 import numpy as np
 
 from . import _validate
 from .controller import IVSRC, surfaces_from_poles
+from .design import DesignReport, design, sampled_loop_check
 from .errors import IvsrcError, ShapeError
-from .parameters import ParameterSet
-from .result import SimulationResult, check_writable
-from .robot import load_robot
+from .parameters import ParameterSet, UncertaintySet
+from .result import SimulationResult, check_writable, write_text_atomic
+from .robot import Robot, load_robot
 from .simulate import Plant, simulate
+from .surface import IntegralSlidingSurface
+from .theorems import theorem1, theorem2
 
-__all__ = ["main", "build_parser", "run_simulate"]
+__all__ = ["main", "build_parser", "run_simulate", "run_design"]
 
 _PAPER_TARGET_DEG = (90.0, -60.0)
 
@@ -30,6 +36,36 @@ _PAPER_TARGET_DEG = (90.0, -60.0)
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> NoReturn:
         self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _add_motion(p: argparse.ArgumentParser, *, robot_default: str | None) -> None:
+    """Flags shared by ``simulate`` and ``design``: robot, motion, surface, sampling."""
+    p.add_argument("--robot", default=robot_default,
+                   help="robot name (two_link, panda, ur5, ...) or URDF path"
+                        + (f" [{robot_default}]" if robot_default else ""))
+    p.add_argument("--joints", nargs="+", metavar="NAME",
+                   help="controlled joints; the others are locked at the reference")
+    p.add_argument("--package-dir", action="append", default=None, metavar="DIR",
+                   help="folder resolving package:// URIs (repeatable)")
+    p.add_argument("--q0-deg", nargs="+", type=float, metavar="DEG",
+                   help="initial joint angles [deg] (default: 0 on two_link, else the "
+                        "robot's reference)")
+    p.add_argument("--target-deg", nargs="+", type=float, metavar="DEG",
+                   help="target joint angles [deg] (default: 90 -60 on two_link, else q0)")
+    p.add_argument("--pole", nargs="+", type=float, default=[6.0],
+                   help="double pole of each joint's surface [1/s] [6]")
+    p.add_argument("--kx1", nargs="+", type=float, default=[20.0], help="kx1 [1/s] [20]")
+    p.add_argument("--kx2", nargs="+", type=float, default=[10.0], help="kx2 [rad/s^2] [10]")
+    p.add_argument("--delta", nargs="+", type=float, default=[0.05],
+                   help="boundary layer delta [rad/s] [0.05]")
+    p.add_argument("--h", type=float, default=0.002, help="sample time [s] [0.002]")
+    p.add_argument("--duration", type=float, default=3.0, help="simulated time [s] [3]")
+    p.add_argument("--substeps", type=int, default=1, help="RK4 steps per sample [1]")
+    p.add_argument("--gravity", type=float, default=None,
+                   help="gravity [m/s^2] (default 9.8 on two_link, else 9.81)")
+    p.add_argument("--payload-frame", default=None,
+                   help="frame carrying the payload (default: the robot's tip frame)")
+    p.add_argument("--json", metavar="PATH", help="write the results as JSON")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -41,45 +77,40 @@ def build_parser() -> argparse.ArgumentParser:
         description="Simulate IVSRC on a URDF arm. Defaults reproduce the paper's case 1 on "
                     "two_link: q0 = 0, target (90, -60) deg, double pole 6, kx1 = 20, "
                     "kx2 = 10, delta = 0.05, h = 2 ms, 3 s.")
-    sim.add_argument("--robot", default="two_link",
-                     help="robot name (two_link, panda, ur5, ...) or URDF path [two_link]")
-    sim.add_argument("--joints", nargs="+", metavar="NAME",
-                     help="controlled joints; the others are locked at the reference")
-    sim.add_argument("--package-dir", action="append", default=None, metavar="DIR",
-                     help="folder resolving package:// URIs (repeatable)")
-    sim.add_argument("--q0-deg", nargs="+", type=float, metavar="DEG",
-                     help="initial joint angles [deg] (default: 0 on two_link, else the "
-                          "robot's reference)")
-    sim.add_argument("--target-deg", nargs="+", type=float, metavar="DEG",
-                     help="target joint angles [deg] (default: 90 -60 on two_link, else q0)")
-    sim.add_argument("--pole", nargs="+", type=float, default=[6.0],
-                     help="double pole of each joint's surface [1/s] [6]")
-    sim.add_argument("--kx1", nargs="+", type=float, default=[20.0], help="kx1 [1/s] [20]")
-    sim.add_argument("--kx2", nargs="+", type=float, default=[10.0],
-                     help="kx2 [rad/s^2] [10]")
-    sim.add_argument("--delta", nargs="+", type=float, default=[0.05],
-                     help="boundary layer delta [rad/s] [0.05]")
-    sim.add_argument("--h", type=float, default=0.002, help="sample time [s] [0.002]")
-    sim.add_argument("--duration", type=float, default=3.0, help="simulated time [s] [3]")
-    sim.add_argument("--substeps", type=int, default=1, help="RK4 steps per sample [1]")
-    sim.add_argument("--gravity", type=float, default=None,
-                     help="gravity [m/s^2] (default 9.8 on two_link, else 9.81)")
+    _add_motion(sim, robot_default="two_link")
     sim.add_argument("--mass-error", type=float, default=0.0,
                      help="true masses and inertias = nominal x (1 + e) [0]")
     sim.add_argument("--payload", type=float, default=0.0,
                      help="unknown payload [kg] at the tip of the last link [0]")
-    sim.add_argument("--payload-frame", default=None,
-                     help="frame carrying the payload (default: the robot's tip frame)")
     sim.add_argument("--frozen-inertia", action="store_true",
                      help="freeze J_N at q0 instead of evaluating it at each sample")
-    sim.add_argument("--json", metavar="PATH", help="write the metrics and settings as JSON")
+
+    des = sub.add_parser(
+        "design", help="Theorems 1 and 2, and gains for a prescribed accuracy",
+        description="Without --robot: evaluate Theorems 1 and 2 for the given numbers. With "
+                    "--robot: find per-joint kx1, kx2, delta that keep max |q - q_s*| <= "
+                    "epsilon1 over every corner of the uncertainty set (--mass-error, "
+                    "--payload), and report every check. --kx1/--kx2/--delta are the "
+                    "starting gains.")
+    _add_motion(des, robot_default=None)
+    des.add_argument("--epsilon1-deg", type=float, default=0.2,
+                     help="prescribed accuracy eps1 [deg] [0.2]")
+    des.add_argument("--kappa", type=float, default=None,
+                     help="decay rate of Theorem 1 [1/s] (default: the one minimising K/kappa)")
+    des.add_argument("--N", type=float, default=5.0, dest="n_bound",
+                     help="bound on the resultant disturbance |n1| [rad/s^2], without --robot [5]")
+    des.add_argument("--mass-error", nargs="+", type=float, default=[0.0],
+                     help="mass and inertia error: e for [-e, +e], or LOW HIGH [0]")
+    des.add_argument("--payload", nargs="+", type=float, default=[0.0],
+                     help="payload [kg]: m for [0, m], or LOW HIGH [0]")
+    des.add_argument("--bound", choices=("paper", "tight"), default="paper",
+                     help="factor that certifies eps1 from eta: K/kappa or the tight one [paper]")
+    des.add_argument("--samples", type=int, default=200,
+                     help="random configurations for the observer check [200]")
     return parser
 
 
-def run_simulate(args: argparse.Namespace) -> SimulationResult:
-    """Build everything ``ivsrc simulate`` describes and run it."""
-    if args.json:
-        check_writable(args.json, "--json")
+def _robot_and_motion(args: argparse.Namespace) -> tuple[Robot, np.ndarray, np.ndarray]:
     robot = load_robot(args.robot, joints=args.joints, package_dirs=args.package_dir,
                        gravity=args.gravity)
     n = robot.nv
@@ -94,25 +125,91 @@ def run_simulate(args: argparse.Namespace) -> SimulationResult:
                          ("--delta", args.delta)):
         if len(values) not in (1, n):
             raise ShapeError(flag, (n,), (len(values),))
-    surfaces = surfaces_from_poles(args.pole, n)
-    truth = ParameterSet.from_errors(args.mass_error, args.payload, args.payload_frame)
-    controller = IVSRC(robot, target, surfaces=surfaces, kx1=args.kx1, kx2=args.kx2,
-                       delta=args.delta, h=args.h,
-                       frozen_inertia_at=q0 if args.frozen_inertia else None)
-    plant = Plant(robot, truth)
-    settings = {
+    return robot, q0, target
+
+
+def _settings(args: argparse.Namespace, robot: Robot, q0: np.ndarray,
+              target: np.ndarray) -> dict[str, Any]:
+    return {
         "robot": args.robot, "joint_names": list(robot.joint_names),
         "q0_deg": np.rad2deg(q0).tolist(), "target_deg": np.rad2deg(target).tolist(),
         "pole": list(args.pole), "kx1": list(args.kx1), "kx2": list(args.kx2),
         "delta": list(args.delta), "gravity": robot.gravity, "mass_error": args.mass_error,
         "payload": args.payload, "payload_frame": args.payload_frame or robot.tip_frame,
-        "frozen_inertia": bool(args.frozen_inertia),
     }
-    return simulate(plant, controller, q0, args.duration, substeps=args.substeps,
+
+
+def run_simulate(args: argparse.Namespace) -> SimulationResult:
+    """Build everything ``ivsrc simulate`` describes and run it."""
+    if args.json:
+        check_writable(args.json, "--json")
+    robot, q0, target = _robot_and_motion(args)
+    truth = ParameterSet.from_errors(args.mass_error, args.payload, args.payload_frame)
+    controller = IVSRC(robot, target, surfaces=surfaces_from_poles(args.pole, robot.nv),
+                       kx1=args.kx1, kx2=args.kx2, delta=args.delta, h=args.h,
+                       frozen_inertia_at=q0 if args.frozen_inertia else None)
+    settings = _settings(args, robot, q0, target)
+    settings["frozen_inertia"] = bool(args.frozen_inertia)
+    return simulate(Plant(robot, truth), controller, q0, args.duration, substeps=args.substeps,
                     settings=settings)
 
 
-def _report(result: SimulationResult) -> str:
+def _interval(flag: str, values: list[float]) -> float | tuple[float, float]:
+    if len(values) == 1:
+        return values[0]
+    if len(values) == 2:
+        return (values[0], values[1])
+    raise ShapeError(flag, (2,), (len(values),))
+
+
+def run_design(args: argparse.Namespace) -> tuple[dict[str, Any], DesignReport | None]:
+    """``ivsrc design``: the theorems' numbers, or the full procedure with ``--robot``."""
+    if args.json:
+        check_writable(args.json, "--json")
+    eps1 = math.radians(_validate.scalar("--epsilon1-deg", args.epsilon1_deg, unit="deg",
+                                         low=0.0))
+    if args.robot is None:
+        for flag in ("pole", "kx1", "kx2", "delta"):
+            if len(getattr(args, flag)) != 1:
+                raise ShapeError(f"--{flag}", (1,), (len(getattr(args, flag)),))
+        surface = IntegralSlidingSurface.from_double_pole(args.pole[0])
+        t1 = theorem1(surface, args.kappa)
+        t2 = theorem2(args.kx1[0], args.kx2[0], args.delta[0], args.n_bound)
+        loop = sampled_loop_check(args.kx1, args.kx2, args.delta, args.h)
+        gamma = t1.gamma_for(eps1)
+        tight_gamma = t1.gamma_for(eps1, tight=True)
+        out = {
+            "pole": args.pole[0], "Kp": surface.kp, "KI": surface.ki,
+            "K": t1.K, "kappa": t1.kappa, "kappa_optimal": args.kappa is None,
+            "eps1_over_gamma": t1.eps1_over_gamma, "eps2_over_gamma": t1.eps2_over_gamma,
+            "epsilon1": eps1, "epsilon1_deg": args.epsilon1_deg, "gamma": gamma,
+            "tight_eps1_over_gamma": t1.tight_eps1_over_gamma,
+            "tight_eps2_over_gamma": t1.tight_eps2_over_gamma, "tight_gamma": tight_gamma,
+            "kx1": args.kx1[0], "kx2": args.kx2[0], "delta": args.delta[0], "N": args.n_bound,
+            "eta": t2.eta, "alpha1": t2.alpha1, "beta1": t2.beta1,
+            "condition_39": t2.condition_39,
+            "certified": bool(t2.condition_39 and t2.eta <= gamma),
+            "certified_tight": bool(t2.condition_39 and t2.eta <= tight_gamma),
+            "certified_eps1_deg": math.degrees(t1.eps1_for(t2.eta)),
+            "tight_certified_eps1_deg": math.degrees(t1.eps1_for(t2.eta, tight=True)),
+            "h": args.h, "sampled_loop_slope_h": loop.slope_h[0],
+            "sampled_loop_limit": loop.limit, "sampled_loop_ok": loop.ok,
+        }
+        return out, None
+    robot, q0, target = _robot_and_motion(args)
+    box = UncertaintySet(_interval("--mass-error", args.mass_error),
+                         _interval("--payload", args.payload), args.payload_frame)
+    report = design(robot, q0, target, surfaces=surfaces_from_poles(args.pole, robot.nv),
+                    eps1=eps1, h=args.h, uncertainty=box, bound=args.bound, kx1=args.kx1,
+                    kx2=args.kx2, delta=args.delta, duration=args.duration,
+                    substeps=args.substeps, samples=args.samples)
+    out = report.to_dict()
+    out["settings"] = _settings(args, robot, q0, target)
+    out["settings"].update({"h": args.h, "duration": args.duration, "bound": args.bound})
+    return out, report
+
+
+def _report_simulate(result: SimulationResult) -> str:
     m = result.metrics()
     width = max(len(j) for j in result.joint_names)
     lines = [f"{'joint':<{width}}  max|q-q_s*| [deg]  |s(0)| [rad/s]  overshoot [deg]"
@@ -123,6 +220,45 @@ def _report(result: SimulationResult) -> str:
     return "\n".join(lines)
 
 
+def _report_design(out: dict[str, Any], report: DesignReport | None) -> str:
+    if report is None:
+        keys = ["K", "kappa", "eps1_over_gamma", "eps2_over_gamma", "gamma",
+                "tight_eps1_over_gamma", "tight_eps2_over_gamma", "eta", "alpha1", "beta1",
+                "condition_39", "certified", "certified_tight", "certified_eps1_deg",
+                "tight_certified_eps1_deg", "sampled_loop_slope_h", "sampled_loop_ok"]
+        return "\n".join(f"{k:<26} {out[k]:.6g}" if isinstance(out[k], float)
+                         else f"{k:<26} {out[k]}" for k in keys)
+    lines = []
+    obs, loop = report.observer, report.sampled_loop
+    lines.append(f"observer (inertia-weighted): {'pass' if obs.weighted_ok else 'FAIL'}, "
+                 f"margin {obs.weighted_margin:.3g}, rho in [{obs.rho_min:.3g}, "
+                 f"{obs.rho_max:.3g}], worst at {obs.weighted_worst_corner}")
+    lines.append(f"observer (Euclidean, sufficient only): "
+                 f"{'pass' if obs.euclidean_ok else 'fail'}, ||I - J^-1 J_N|| up to "
+                 f"{obs.euclidean_norm:.3g}")
+    lines.append(f"sampled loop: {'pass' if loop.ok else 'FAIL'}, spectral radius "
+                 f"{loop.radius:.3g}, h (kx1 + kx2/delta) = "
+                 f"{', '.join(f'{x:.3g}' for x in loop.slope_h)} (equal-slope limit "
+                 f"{loop.limit:.3g})")
+    if not report.ok:
+        lines.append("no design:")
+        lines += [f"  {p}" for p in report.problems]
+        return "\n".join(lines)
+    width = max(len(j) for j in report.joint_names)
+    lines.append(f"{'joint':<{width}}  {'kx1':>9} {'kx2':>9} {'delta':>7}  "
+                 f"max|q-q_s*| [deg]  N [rad/s^2]  eta [rad/s]  certified eps1 [deg]")
+    for j in report.joints:
+        lines.append(f"{j.name:<{width}}  {j.kx1:9.4g} {j.kx2:9.4g} {j.delta:7.4g}  "
+                     f"{math.degrees(j.max_deviation):17.4f}  {j.n_bound:11.4g}  "
+                     f"{j.theorem2.eta:11.4g}  {math.degrees(j.certified_eps1):10.4g} "
+                     f"({'yes' if j.certified else 'no'})")
+    lines.append(f"eps1 = {math.degrees(report.eps1):g} deg met in simulation on every "
+                 f"corner; Theorems 1 and 2 ({report.bound} bound) "
+                 f"{'certify it' if report.certified else 'do not certify it'}")
+    lines += [f"note: {c}" for c in report.choices]
+    return "\n".join(lines)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``ivsrc`` command; returns the exit status."""
     parser = build_parser()
@@ -130,16 +266,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "simulate":
             result = run_simulate(args)
-            print(_report(result))
+            print(_report_simulate(result))
             if args.json:
                 result.write_json(args.json)
                 print(f"wrote {args.json}")
+            return 0
+        out, report = run_design(args)
+        print(_report_design(out, report))
+        if args.json:
+            write_text_atomic(args.json, json.dumps(out, indent=2, allow_nan=False) + "\n",
+                              name="--json")
+            print(f"wrote {args.json}")
+        return 0 if report is None or report.ok else 1
     except IvsrcError as exc:
         print(f"ivsrc: error: {exc}", file=sys.stderr)
         return 2
-    return 0
 
 
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(main())
-

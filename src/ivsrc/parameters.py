@@ -137,3 +137,66 @@ def _joint_of_link(model: pin.Model, key: str) -> int:
             return j
     raise UnknownJointError(key, [model.names[j] for j in range(1, model.njoints)],
                             "not a controlled joint or a link it moves")
+
+
+def _interval(name: str, value: float | tuple[float, float], *, symmetric: bool,
+              unit: str, low: float, low_open: bool) -> tuple[float, float]:
+    if isinstance(value, (tuple, list)):
+        if len(value) != 2:
+            raise ParameterError(name, value, f"a number or a (low, high) pair [{unit}]")
+        lo = _validate.scalar(name, value[0], unit=unit, low=low, low_open=low_open)
+        hi = _validate.scalar(name, value[1], unit=unit, low=low, low_open=low_open)
+        if hi < lo:
+            raise ParameterError(name, value, f"a (low, high) pair with low <= high [{unit}]")
+        return lo, hi
+    if symmetric:
+        x = abs(_validate.scalar(name, value, unit=unit))
+        _validate.scalar(name, -x, unit=unit, low=low, low_open=low_open)
+        return -x, x
+    return 0.0, _validate.scalar(name, value, unit=unit, low=low, low_open=low_open)
+
+
+@dataclass(frozen=True)
+class UncertaintySet:
+    """A box of true parameter sets around the nominal one.
+
+    Attributes:
+        mass_error: Relative error ``e`` of every link's mass and rotational
+            inertia (true = nominal x (1 + e)): a number ``e`` means
+            ``[-|e|, +|e|]`` (so it contains ``ivsrc simulate --mass-error e``),
+            a pair ``(low, high)`` that interval, e.g. ``(0.0, 0.1)``; each > -1.
+        payload: Unknown payload [kg]: a number ``m`` means ``[0, m]``, a
+            pair that interval; each >= 0.
+        payload_frame: Frame of the payload (default: the robot's tip frame).
+        payload_offset: Offset in that frame [m].
+    """
+
+    mass_error: float | tuple[float, float] = 0.0
+    payload: float | tuple[float, float] = 0.0
+    payload_frame: str | None = None
+    payload_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "mass_error", _interval(
+            "mass_error", self.mass_error, symmetric=True, unit="1", low=-1.0, low_open=True))
+        object.__setattr__(self, "payload", _interval(
+            "payload", self.payload, symmetric=False, unit="kg", low=0.0, low_open=False))
+
+    def corners(self) -> list[tuple[str, ParameterSet]]:
+        """The box's corners and its nominal point, as ``(label, ParameterSet)``.
+
+        The label reads like the CLI flags, e.g. ``"mass_error=+0.1 payload=1kg"``.
+        """
+        out: list[tuple[str, ParameterSet]] = []
+        seen: set[tuple[float, float]] = set()
+        m_lo, m_hi = self.mass_error  # type: ignore[misc]
+        p_lo, p_hi = self.payload  # type: ignore[misc]
+        for e in sorted({0.0 if m_lo <= 0.0 <= m_hi else m_lo, m_lo, m_hi}):
+            for m in sorted({p_lo, p_hi}):
+                if (e, m) in seen:
+                    continue
+                seen.add((e, m))
+                label = f"mass_error={e:+g} payload={m:g}kg"
+                out.append((label, ParameterSet.from_errors(
+                    e, m, self.payload_frame, self.payload_offset)))
+        return out

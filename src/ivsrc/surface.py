@@ -133,14 +133,19 @@ class IntegralSlidingSurface:
 
 
 def _homogeneous(t: np.ndarray, kp: np.ndarray, ki: np.ndarray,
-                 y0: np.ndarray, dy0: np.ndarray) -> np.ndarray:
-    """Solution of y'' + kp y' + ki y = 0 at times t (rows) per joint (columns)."""
+                 y0: np.ndarray, dy0: np.ndarray, shift: float = 0.0) -> np.ndarray:
+    """Solution of y'' + kp y' + ki y = 0 at times t (rows) per joint (columns).
+
+    ``shift`` returns ``y(t) exp(shift t)`` instead, computed inside the
+    exponentials so that neither factor under- or overflows on its own.
+    """
     t = t.reshape(-1, 1)
-    m = -0.5 * kp
-    d2 = m * m - ki
+    m0 = -0.5 * kp
+    m = m0 + shift
+    d2 = m0 * m0 - ki
     x2 = d2 * t * t  # (d t)^2, signed
     ax = np.sqrt(np.abs(x2))
-    d = np.sqrt(np.abs(d2))
+    d = np.sqrt(np.maximum(d2, 0.0))  # only the real branch uses it
     small = ax < 1e-4
     real = (x2 >= 0) & ~small
     # exp(m t) C(t) and exp(m t) S(t); the real branch as two exponentials so
@@ -154,7 +159,7 @@ def _homogeneous(t: np.ndarray, kp: np.ndarray, ki: np.ndarray,
     # Series of cosh/cos and sinh(x)/x, sin(x)/x near 0: exact to round-off there.
     c = np.where(small, emt * (1.0 + x2 / 2.0 + x2 * x2 / 24.0), c)
     s = np.where(small, emt * (1.0 + x2 / 6.0 + x2 * x2 / 120.0), s)
-    return y0 * c + (dy0 - m * y0) * t * s
+    return y0 * c + (dy0 - m0 * y0) * t * s
 
 
 def _error_response(t: np.ndarray, kp: np.ndarray, ki: np.ndarray, e0: np.ndarray,

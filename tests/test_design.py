@@ -1,0 +1,159 @@
+"""The design procedure and the checks a sampled loop needs."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import ivsrc
+from ivsrc.design import (
+    design,
+    estimate_disturbance_bound,
+    observer_check,
+    sampled_loop_check,
+)
+from ivsrc.parameters import UncertaintySet
+
+TARGET = np.deg2rad([90.0, -60.0])
+PAPER_BOX = UncertaintySet(mass_error=0.1, payload=1.0)
+
+
+def test_uncertainty_corners_cover_the_box():
+    """mass_error=0.1 means [-0.1, 0.1] (plus the nominal), payload=1 means [0, 1] kg."""
+    labels = [label for label, _ in PAPER_BOX.corners()]
+    assert "mass_error=+0.1 payload=1kg" in labels and "mass_error=-0.1 payload=0kg" in labels
+    assert len(labels) == 6
+
+
+def test_uncertainty_interval_is_validated():
+    """A (low, high) pair with low > high is refused."""
+    with pytest.raises(ivsrc.ParameterError, match="low <= high"):
+        UncertaintySet(mass_error=(0.1, -0.1))
+
+
+def test_euclidean_condition_fails_needlessly_under_payload(two_link):
+    """1 kg on two_link: ||I - J^-1 J_N|| exceeds 2, the inertia-weighted form passes."""
+    check = observer_check(two_link, UncertaintySet(payload=1.0), samples=50)
+    assert check.euclidean_norm > 2.0 and not check.euclidean_ok
+    assert check.weighted_ok and 0 < check.rho_min < check.rho_max <= 1.0 + 1e-12
+
+
+def test_observer_check_reports_worst_case(two_link):
+    """The worst case is reported with its configuration and corner."""
+    check = observer_check(two_link, PAPER_BOX, samples=20)
+    assert check.weighted_worst_corner.endswith("payload=1kg")
+    assert len(check.weighted_worst_q) == 2
+    assert check.configurations == 21
+
+
+def test_observer_fails_when_nominal_is_far_too_heavy(two_link):
+    """A nominal 2.5x heavier than the truth has rho = 2.5: the design refuses, saying why."""
+    rep = design(two_link, [0, 0], TARGET, surfaces=ivsrc.surfaces_from_poles(6, 2),
+                 eps1=math.radians(0.2), nominal=ivsrc.ParameterSet(mass_scale=2.5), samples=10)
+    assert not rep.ok and rep.kx1 is None
+    assert "observer condition fails" in rep.problems[0]
+
+
+def test_equal_slopes_matrix_check_agrees_with_scalar_limit(two_link):
+    """With equal slopes the spectral-radius test flips exactly at h k_s = 4/rho - 2."""
+    nominal = ivsrc.build_model(two_link, ivsrc.ParameterSet(mass_scale=1.5))
+    import pinocchio as pin
+
+    q = np.array([0.3, -0.4])
+    jn = pin.crba(nominal, nominal.createData(), q)
+    jt = pin.crba(two_link.model, two_link.model.createData(), q)
+    jn, jt = (np.triu(m) + np.triu(m, 1).T for m in (jn, jt))
+    limit = 4 / 1.5 - 2
+    for frac, stable in ((0.98, True), (1.02, False)):
+        k = frac * limit / 0.002
+        check = sampled_loop_check([k, k], [1e-9, 1e-9], [1.0, 1.0], 0.002, 1.5,
+                                   pairs=[("c", q, jn, jt)])
+        assert check.ok is stable
+
+
+def test_unequal_slopes_can_be_unstable_where_each_joint_is_not(two_link):
+    """Slopes (280, 720) 1/s under 1 kg: each below the equal-slope limit, jointly unstable.
+
+    Inertia coupling makes the spectral radius exceed 1; the simulation agrees.
+    """
+    box = UncertaintySet(payload=(1.0, 1.0))
+    from ivsrc.design import _configurations, _inertia_pairs
+
+    pairs = _inertia_pairs(two_link, box, None, _configurations(two_link, 0, 0, [[0, 0]]))
+    check = sampled_loop_check([80, 520], [10, 10], [0.05, 0.05], 0.002, 1.0, pairs=pairs)
+    assert check.radius > 1.0 and not check.ok
+    assert all(s < 2.0 for s in check.slope_h)
+    ctrl = ivsrc.IVSRC(two_link, TARGET, surfaces=ivsrc.surfaces_from_poles(6, 2),
+                       kx1=[80, 520], kx2=10, delta=0.05)
+    res = ivsrc.simulate(ivsrc.Plant(two_link, ivsrc.ParameterSet.from_errors(payload=1.0)),
+                         ctrl, [0, 0], 3.0)
+    assert np.max(np.rad2deg(res.max_deviation)) > 10.0
+
+
+def test_disturbance_estimate_recovers_known_n1():
+    """With s built from s[k+1] = s[k] + h (n1 - kx1 s - kx2 sigma), the estimate is max |n1|."""
+    h, kx1, kx2, delta = 0.002, 20.0, 10.0, 0.05
+    n1 = 3.0 * np.sin(np.arange(500) * 0.05)
+    s = np.zeros(501)
+    for k in range(500):
+        s[k + 1] = s[k] + h * (n1[k] - kx1 * s[k] - kx2 * s[k] / (abs(s[k]) + delta))
+    z = np.zeros((501, 1))
+    res = ivsrc.SimulationResult(t=np.arange(501) * h, q=z, v=z, tau=z, s=s.reshape(-1, 1),
+                                 q_pred=z, v_pred=z, target=np.zeros(1), joint_names=("j",))
+    est = estimate_disturbance_bound(res, [kx1], [kx2], [delta])
+    assert est[0] == pytest.approx(np.max(np.abs(n1)), rel=1e-9)
+
+
+@pytest.fixture(scope="module")
+def paper_design():
+    robot = ivsrc.load_robot("two_link")
+    return design(robot, [0, 0], TARGET, surfaces=ivsrc.surfaces_from_poles(6, 2),
+                  eps1=math.radians(0.2), uncertainty=PAPER_BOX, samples=100)
+
+
+def test_paper_design_meets_eps1_on_case3(paper_design, two_link):
+    """The designed gains keep case 3 (cold start) within 0.2 deg on both joints."""
+    rep = paper_design
+    assert rep.ok and rep.sampled_loop.ok and rep.observer.weighted_ok
+    ctrl = ivsrc.IVSRC(two_link, TARGET, surfaces=ivsrc.surfaces_from_poles(6, 2),
+                       kx1=rep.kx1, kx2=rep.kx2, delta=rep.delta)
+    res = ivsrc.simulate(ivsrc.Plant(two_link, ivsrc.ParameterSet.from_errors(0.1, 1.0)),
+                         ctrl, [0, 0], 3.0)
+    assert np.all(np.rad2deg(res.max_deviation) <= 0.2)
+
+
+def test_paper_design_reports_certification(paper_design):
+    """The report states per joint whether the theorems certify eps1, with eta and N."""
+    for j in paper_design.joints:
+        assert j.n_bound > 0 and j.theorem2.eta > 0
+        assert j.certified == (j.certified_eps1 <= paper_design.eps1 and j.theorem2.condition_39)
+    assert paper_design.certified == all(j.certified for j in paper_design.joints)
+
+
+def test_paper_gains_miss_case3(paper_design):
+    """The starting (paper's printed) gains miss 0.2 deg on link 2 in the payload corners."""
+    worst = max(paper_design.start_deviations.values(), key=lambda v: v[1])
+    assert math.degrees(worst[1]) > 0.2
+
+
+def test_infeasible_accuracy_says_what_fails(two_link):
+    """An accuracy no gain reaches at this h returns no gains and names joint and remedy."""
+    rep = design(two_link, [0, 0], TARGET, surfaces=ivsrc.surfaces_from_poles(6, 2),
+                 eps1=math.radians(0.01), uncertainty=UncertaintySet(payload=(1.0, 1.0)),
+                 samples=10, duration=1.0)
+    assert not rep.ok and rep.kx1 is None
+    assert any("smaller h" in p for p in rep.problems)
+    assert all(d[1] > math.radians(0.01) for d in rep.deviations.values())
+
+
+@pytest.mark.parametrize("bad,match", [({"eps1": 0.0}, "eps1 must be > 0"),
+                                       ({"bound": "loose"}, "bound must be"),
+                                       ({"h": -1.0}, "h must be > 0")])
+def test_design_rejects_bad_input(two_link, bad, match):
+    """Bad design inputs raise ParameterError naming the parameter."""
+    kwargs = dict(surfaces=ivsrc.surfaces_from_poles(6, 2), eps1=math.radians(0.2))
+    kwargs.update(bad)
+    with pytest.raises(ivsrc.ParameterError, match=match):
+        design(two_link, [0, 0], TARGET, **kwargs)
