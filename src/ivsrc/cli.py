@@ -107,6 +107,15 @@ def build_parser() -> argparse.ArgumentParser:
                      help="factor that certifies eps1 from eta: K/kappa or the tight one [paper]")
     des.add_argument("--samples", type=int, default=200,
                      help="random configurations for the observer check [200]")
+
+    rep = sub.add_parser(
+        "reproduce", help="reproduce the paper's Section 3: figures, results.json, results.md",
+        description="Run cases 1-3, surfaces 1-3 and four baselines on two_link and write "
+                    "Figures 3-8 (and two more), results.json and results.md into --out.")
+    rep.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    rep.add_argument("--no-design", action="store_true",
+                     help="skip IVSRC with designed gains (the paper's gains only)")
+    rep.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser
 
 
@@ -259,6 +268,24 @@ def _report_design(out: dict[str, Any], report: DesignReport | None) -> str:
     return "\n".join(lines)
 
 
+def run_reproduce(args: argparse.Namespace) -> list[str]:
+    """``ivsrc reproduce``: every run, then the files; returns the paths written."""
+    from tqdm import tqdm
+
+    from .reproduce import reproduce, write_reproduction
+
+    runs = 3 + 2 + 1 + (0 if args.no_design else 3) + 12 + 8
+    with tqdm(total=runs, disable=args.no_progress, unit="step", file=sys.stderr,
+              dynamic_ncols=True) as bar:
+        def tick(label: str) -> None:
+            bar.set_description(label[:40])
+            bar.update(1)
+
+        result = reproduce(with_design=not args.no_design, progress=tick)
+        paths = write_reproduction(result, args.out, progress=tick)
+    return [str(p) for p in paths]
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``ivsrc`` command; returns the exit status."""
     parser = build_parser()
@@ -270,6 +297,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             if args.json:
                 result.write_json(args.json)
                 print(f"wrote {args.json}")
+            return 0
+        if args.command == "reproduce":
+            for path in run_reproduce(args):
+                print(f"wrote {path}")
             return 0
         out, report = run_design(args)
         print(_report_design(out, report))

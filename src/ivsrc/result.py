@@ -18,7 +18,7 @@ import numpy as np
 
 from .errors import OutputPathError
 
-__all__ = ["SimulationResult", "write_text_atomic", "check_writable"]
+__all__ = ["SimulationResult", "write_text_atomic", "check_writable", "publish"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -137,6 +137,18 @@ def check_writable(path: str | os.PathLike[str], name: str) -> Path:
     return p
 
 
+def publish(tmp: str, path: str | os.PathLike[str]) -> None:
+    """Give a finished temporary file the usual permissions and rename it into place.
+
+    ``mkstemp`` creates files readable by their owner only; a result file
+    should get what any new file gets (0666 less the umask).
+    """
+    mask = os.umask(0)
+    os.umask(mask)
+    os.chmod(tmp, 0o666 & ~mask)
+    os.replace(tmp, path)
+
+
 def write_text_atomic(path: str | os.PathLike[str], text: str, *, name: str = "path") -> None:
     """Write ``text`` to ``path`` through a temporary file and a rename.
 
@@ -148,7 +160,7 @@ def write_text_atomic(path: str | os.PathLike[str], text: str, *, name: str = "p
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             fh.write(text)
-        os.replace(tmp, p)
+        publish(tmp, p)
     except BaseException as exc:
         if os.path.exists(tmp):
             os.unlink(tmp)
