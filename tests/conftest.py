@@ -37,3 +37,67 @@ def _paper_controller(robot: ivsrc.Robot, **kwargs) -> ivsrc.IVSRC:
 def paper_controller():
     """Factory: IVSRC with the paper's surface 1 and gains on a robot."""
     return _paper_controller
+
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMEDRIVER = "/usr/bin/chromedriver"
+
+
+@pytest.fixture(scope="session")
+def browser():
+    """A real headless Chromium (Debian's package) driven by Selenium.
+
+    Skips with the reason when no browser is installed; under CI (CI=true)
+    a missing browser fails instead, since .ci/run installs it.
+    """
+    import os
+    import shutil
+
+    missing = [p for p in (CHROMIUM, CHROMEDRIVER) if not shutil.which(p)]
+    try:
+        from selenium import webdriver
+        from selenium.webdriver.chrome.service import Service
+    except ImportError:
+        missing.append("the selenium package")
+    if missing:
+        reason = (f"browser tests need {', '.join(missing)} "
+                  "(apt-get install chromium chromium-driver; pip install '.[test]')")
+        if os.environ.get("CI") == "true":
+            pytest.fail(reason)
+        pytest.skip(reason)
+    opts = webdriver.ChromeOptions()
+    opts.binary_location = CHROMIUM
+    for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-quic",
+                "--no-first-run", "--disable-background-networking",
+                "--disable-component-update", "--disable-sync", "--window-size=900,640"):
+        opts.add_argument(arg)
+    opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    driver = webdriver.Chrome(service=Service(CHROMEDRIVER), options=opts)
+    yield driver
+    driver.quit()
+
+
+@pytest.fixture(scope="session", autouse=True)
+def no_leftover_processes():
+    """After the whole suite, no meshcat server or browser started by it is alive."""
+    yield
+    import time
+
+    import psutil
+
+    deadline = time.monotonic() + 10
+    while True:
+        left = [p for p in psutil.Process().children(recursive=True)
+                if _is_viewer_or_browser(p)]
+        if not left or time.monotonic() > deadline:
+            break
+        time.sleep(0.2)
+    assert not left, f"processes left behind: {[(p.pid, p.name()) for p in left]}"
+
+
+def _is_viewer_or_browser(proc) -> bool:
+    try:
+        cmd = " ".join(proc.cmdline())
+    except Exception:  # noqa: BLE001 - a process that vanished is not left over
+        return False
+    return "meshcat" in cmd or "chrom" in cmd

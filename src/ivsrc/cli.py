@@ -84,6 +84,10 @@ def build_parser() -> argparse.ArgumentParser:
                      help="unknown payload [kg] at the tip of the last link [0]")
     sim.add_argument("--frozen-inertia", action="store_true",
                      help="freeze J_N at q0 instead of evaluating it at each sample")
+    sim.add_argument("--record", metavar="HTML",
+                     help="write a standalone HTML animation: robot and predicted ghost")
+    sim.add_argument("--fps", type=float, default=30.0,
+                     help="frame rate of the --record animation [1/s] [30]")
 
     des = sub.add_parser(
         "design", help="Theorems 1 and 2, and gains for a prescribed accuracy",
@@ -148,10 +152,13 @@ def _settings(args: argparse.Namespace, robot: Robot, q0: np.ndarray,
     }
 
 
-def run_simulate(args: argparse.Namespace) -> SimulationResult:
-    """Build everything ``ivsrc simulate`` describes and run it."""
+def run_simulate(args: argparse.Namespace) -> tuple[SimulationResult, Robot]:
+    """Build everything ``ivsrc simulate`` describes and run it; returns result and robot."""
     if args.json:
         check_writable(args.json, "--json")
+    if args.record:
+        check_writable(args.record, "--record")
+        _validate.scalar("--fps", args.fps, unit="1/s", low=0.0)
     robot, q0, target = _robot_and_motion(args)
     truth = ParameterSet.from_errors(args.mass_error, args.payload, args.payload_frame)
     controller = IVSRC(robot, target, surfaces=surfaces_from_poles(args.pole, robot.nv),
@@ -159,8 +166,9 @@ def run_simulate(args: argparse.Namespace) -> SimulationResult:
                        frozen_inertia_at=q0 if args.frozen_inertia else None)
     settings = _settings(args, robot, q0, target)
     settings["frozen_inertia"] = bool(args.frozen_inertia)
-    return simulate(Plant(robot, truth), controller, q0, args.duration, substeps=args.substeps,
-                    settings=settings)
+    result = simulate(Plant(robot, truth), controller, q0, args.duration,
+                      substeps=args.substeps, settings=settings)
+    return result, robot
 
 
 def _interval(flag: str, values: list[float]) -> float | tuple[float, float]:
@@ -292,11 +300,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         if args.command == "simulate":
-            result = run_simulate(args)
+            result, robot = run_simulate(args)
             print(_report_simulate(result))
             if args.json:
                 result.write_json(args.json)
                 print(f"wrote {args.json}")
+            if args.record:
+                from .viewer import record
+
+                rec = record(result, robot, args.record, fps=args.fps)
+                print(f"wrote {rec.path} ({rec.size_bytes / 1e6:.1f} MB, {rec.frames} frames "
+                      f"at {rec.fps:g} fps)")
             return 0
         if args.command == "reproduce":
             for path in run_reproduce(args):

@@ -1,0 +1,295 @@
+"""Meshcat scene, animation, recordings in a real browser, and the live server."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import numpy as np
+import pinocchio as pin
+import psutil
+import pytest
+
+import ivsrc
+from ivsrc.viewer import GHOST_PATH, ROBOT_PATH, LiveViewer, RecordingWindow, record
+
+PANDA_MOVES = np.array([0.5, 0.4, -0.6, 0.3, 0.7, -0.5, 0.8])
+
+
+@pytest.fixture(scope="module")
+def two_link_case3(two_link):
+    """Case 3 with the paper's gains: a visible deviation (up to 1.4 deg) to check."""
+    ctrl = ivsrc.IVSRC(two_link, np.deg2rad([90, -60]), surfaces=ivsrc.surfaces_from_poles(6, 2))
+    return ivsrc.simulate(ivsrc.Plant(two_link, ivsrc.ParameterSet.from_errors(0.1, 1.0)), ctrl,
+                          [0, 0], 3.0)
+
+
+@pytest.fixture(scope="module")
+def panda_run(panda):
+    q0 = panda.reference_angles
+    ctrl = ivsrc.IVSRC(panda, q0 + PANDA_MOVES, surfaces=ivsrc.surfaces_from_poles(6, 7))
+    return ivsrc.simulate(ivsrc.Plant(panda, ivsrc.ParameterSet.from_errors(0.1, 1.0)), ctrl,
+                          q0, 3.0)
+
+
+@pytest.fixture(scope="module")
+def recordings(tmp_path_factory, two_link, two_link_case3, panda, panda_run):
+    folder = tmp_path_factory.mktemp("rec")
+    return {
+        "two_link": (two_link, two_link_case3, record(two_link_case3, two_link,
+                                                      folder / "two_link.html")),
+        "panda": (panda, panda_run, record(panda_run, panda, folder / "panda.html", fps=60)),
+    }
+
+
+@pytest.fixture(scope="module", params=["two_link", "panda"])
+def page(request, browser, recordings):
+    """A recording loaded once in the browser: (robot, result, recording, load log)."""
+    robot, result, rec = recordings[request.param]
+    browser.get(rec.path.as_uri())
+    for _ in range(600):
+        if browser.execute_script("return window.ivsrcReady === true"):
+            break
+        time.sleep(0.05)
+    log = browser.get_log("browser")
+    browser.execute_script("viewer.animator.pause();")
+    return robot, result, rec, log
+
+
+def test_recording_is_standalone(recordings):
+    """The file embeds the viewer script and the scene: no URL to fetch anything from."""
+    _, _, rec = recordings["two_link"]
+    html = rec.path.read_text()
+    assert "MeshCat.Viewer" in html and "ivsrcCommands" in html
+    assert "http://" not in html.split("ivsrcCommands")[1]
+    assert rec.size_bytes == rec.path.stat().st_size
+
+
+def test_recording_animates_both_robots(recordings):
+    """Robot and ghost nodes are all animated, at 1/fps frames, for the whole duration."""
+    robot, result, rec = recordings["two_link"]
+    n_geoms = robot.visual_model().ngeoms
+    assert len(rec.nodes) == 2 * n_geoms
+    assert sum(p.startswith(ROBOT_PATH) for p in rec.nodes) == n_geoms
+    assert sum(p.startswith(GHOST_PATH) for p in rec.nodes) == n_geoms
+    assert rec.duration == pytest.approx(result.t[-1])
+    assert rec.frames == 91
+
+
+def test_recording_opens_no_port(two_link, two_link_case3, tmp_path):
+    """Recording starts no server: no new listening socket and no child process."""
+    me = psutil.Process()
+    before = {c.laddr for c in psutil.net_connections("inet") if c.status == "LISTEN"}
+    record(two_link_case3, two_link, tmp_path / "r.html")
+    after = {c.laddr for c in psutil.net_connections("inet") if c.status == "LISTEN"}
+    assert after <= before
+    assert not me.children()
+
+
+def test_unwritable_recording_is_an_error(two_link, two_link_case3, tmp_path):
+    """A path in a missing folder fails with OutputPathError and writes nothing."""
+    with pytest.raises(ivsrc.OutputPathError, match="--record must be a writable file path"):
+        record(two_link_case3, two_link, tmp_path / "missing" / "r.html")
+
+
+def test_result_of_another_robot_is_refused(panda, two_link_case3, tmp_path):
+    """A two_link result cannot drive a Panda scene."""
+    with pytest.raises(ivsrc.ParameterError, match="result must be a result on the robot"):
+        record(two_link_case3, panda, tmp_path / "r.html")
+
+
+def test_ghost_has_its_own_tinted_material(panda):
+    """The robot keeps Panda's .dae meshes; each ghost node is a translucent tinted mesh.
+
+    meshcat ignores colour overrides for .dae files, hence the ghost's own material.
+    """
+    import meshcat
+    import umsgpack
+    from meshcat.servers.tree import find_node
+
+    from ivsrc.viewer import GHOST_RGBA, Scene
+
+    window = RecordingWindow()
+    scene = Scene(panda, meshcat.Visualizer(window=window))
+    for path in scene.node_paths():
+        cmd = umsgpack.unpackb(find_node(window.tree, ["meshcat", *path.split("/")]).object)
+        obj = cmd["object"]
+        if path.startswith(ROBOT_PATH):
+            assert obj["object"]["type"] == "_meshfile_object", path
+        else:
+            assert obj["object"]["type"] == "Mesh", path
+            (material,) = obj["materials"]
+            assert material["transparent"] and material["opacity"] == pytest.approx(GHOST_RGBA[3])
+
+
+@pytest.mark.browser
+def test_page_loads_without_script_errors(browser, page):
+    """The recording loads in headless Chromium without a script error."""
+    assert browser.execute_script("return window.ivsrcReady === true")
+    severe = [e for e in page[3] if e["level"] == "SEVERE"]
+    assert not severe, severe
+
+
+@pytest.mark.browser
+def test_clip_duration_and_tracks(browser, page):
+    """One action per animated node of both robots, two tracks each, lasting the simulation."""
+    _, result, rec, _ = page
+    duration, tracks = browser.execute_script(
+        "return [viewer.animator.duration, viewer.animator.actions.map(a => "
+        "a._clip.tracks.map(t => t.name))]")
+    assert duration == pytest.approx(result.t[-1], abs=1e-6)
+    assert len(tracks) == len(rec.nodes)
+    assert all(sorted(t) == [".position", ".quaternion"] for t in tracks)
+
+
+def object_pixels(png: bytes) -> int:
+    """Pixels that differ from their row's background (a vertical gradient)."""
+    import io
+
+    from PIL import Image
+
+    img = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=float)
+    img = img[30:]  # below the controls bar
+    background = np.median(img, axis=1, keepdims=True)
+    return int(np.sum(np.max(np.abs(img - background), axis=2) > 40))
+
+
+@pytest.mark.browser
+def test_canvas_shows_the_robot(browser, page):
+    """The WebGL frame is not blank, and what it draws besides the scenery is the robots.
+
+    With grid, axes, traces and marker hidden, hiding robot and ghost too leaves
+    (almost) nothing drawn.
+    """
+    browser.execute_script("viewer.animator.seek(1.0); viewer.set_dirty();")
+    time.sleep(0.4)
+    everything = object_pixels(browser.get_screenshot_as_png())
+    groups = [["Grid", "Axes", "meshcat/ivsrc/traces", "meshcat/ivsrc/target"],
+              ["meshcat/ivsrc/robot", "meshcat/ivsrc/ghost"]]
+
+    def show(paths: list[str], visible: bool) -> int:
+        for path in paths:
+            browser.execute_script(f"viewer.scene_tree.find({path.split('/')!r})"
+                                   f".object.visible = {str(visible).lower()};")
+        browser.execute_script("viewer.set_dirty();")
+        time.sleep(0.4)
+        return object_pixels(browser.get_screenshot_as_png())
+
+    try:
+        robots = show(groups[0], False)
+        nothing = show(groups[1], False)
+    finally:
+        show(groups[0] + groups[1], True)
+    assert everything > robots > 1000
+    assert nothing < 0.05 * robots
+
+
+def geometry_distance(robot, result, t: float, geom: int) -> float:
+    """|placement of geometry `geom` at q(t) - at q_pred(t)| [m] from the result's numbers."""
+    geo = robot.visual_model()
+    data, gdata = robot.model.createData(), pin.GeometryData(geo)
+    k = int(round(t / (result.t[1] - result.t[0])))
+    pos = []
+    for q in (result.q[k], result.q_pred[k]):
+        pin.forwardKinematics(robot.model, data, robot.configuration(q))
+        pin.updateGeometryPlacements(robot.model, data, geo, gdata)
+        pos.append(gdata.oMg[geom].translation.copy())
+    return float(np.linalg.norm(pos[0] - pos[1]))
+
+
+@pytest.mark.browser
+@pytest.mark.parametrize("t", [0.1, 0.5, 1.5])
+def test_robots_apart_by_simulated_deviation(browser, page, t):
+    """At frame t (a keyframe) robot and ghost tips are apart by |FK(q(t)) - FK(q_s*(t))|."""
+    robot, result, rec, _ = page
+    name = robot.name
+    last = robot.visual_model().ngeoms - 1
+    node = rec.nodes[last].split("/")[-1]
+    d_browser = browser.execute_script(f"""
+        viewer.animator.seek({t});
+        var a = viewer.scene_tree.find(['meshcat','ivsrc','robot','visuals','{node}']).object;
+        var b = viewer.scene_tree.find(['meshcat','ivsrc','ghost','visuals','{node}']).object;
+        viewer.scene.updateMatrixWorld(true);
+        var ea = a.matrixWorld.elements, eb = b.matrixWorld.elements;
+        return Math.hypot(ea[12] - eb[12], ea[13] - eb[13], ea[14] - eb[14]);""")
+    expected = geometry_distance(robot, result, t, last)
+    assert d_browser == pytest.approx(expected, rel=1e-4, abs=2e-6)
+    if name == "two_link" and t == 0.1:
+        assert expected > 1e-3  # the check is not vacuous: 1.4 deg of deviation there
+
+
+def listening_addresses(pid: int) -> set[str]:
+    return {c.laddr.ip for c in psutil.Process(pid).net_connections("inet")
+            if c.status == psutil.CONN_LISTEN}
+
+
+def test_live_server_listens_on_loopback_only(two_link):
+    """Every listening socket of the live viewer's server is on 127.0.0.1."""
+    with LiveViewer(two_link) as live:
+        addresses = listening_addresses(live.pid)
+        assert addresses == {"127.0.0.1"}
+        assert live.url.startswith("http://127.0.0.1:")
+
+
+def test_live_server_stops_on_close(two_link):
+    """close() ends the server process."""
+    live = LiveViewer(two_link)
+    pid = live.pid
+    live.close()
+    assert not alive(pid)
+
+
+def test_live_server_dies_with_a_killed_script(tmp_path):
+    """A script killed with SIGKILL leaves no server behind."""
+    script = tmp_path / "s.py"
+    script.write_text(textwrap.dedent("""
+        import sys, time, ivsrc
+        from ivsrc.viewer import LiveViewer
+        live = LiveViewer(ivsrc.load_robot("two_link"))
+        print(live.pid, flush=True)
+        time.sleep(60)
+    """))
+    proc = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
+    try:
+        server = int(proc.stdout.readline())
+        assert psutil.pid_exists(server)
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()
+        deadline = time.monotonic() + 10
+        while alive(server) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert not alive(server)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        proc.stdout.close()
+
+
+def alive(pid: int) -> bool:
+    try:
+        return psutil.Process(pid).status() != psutil.STATUS_ZOMBIE
+    except psutil.NoSuchProcess:
+        return False
+
+
+@pytest.mark.browser
+def test_live_viewer_serves_the_animation(browser, two_link, two_link_case3):
+    """A browser connected to the live server receives robot, ghost and the animation."""
+    with LiveViewer(two_link) as live:
+        browser.get(live.url)
+        time.sleep(1.0)
+        live.show(two_link_case3)
+        n = 0
+        for _ in range(100):
+            n = browser.execute_script("return viewer.animator.actions.length")
+            if n:
+                break
+            time.sleep(0.1)
+        assert n == 2 * two_link.visual_model().ngeoms
+        assert browser.execute_script("return viewer.animator.duration") == pytest.approx(3.0)
+    browser.get("about:blank")
