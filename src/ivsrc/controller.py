@@ -111,6 +111,7 @@ class IVSRC:
         self.nominal_model = build_model(robot, nominal)
         self.observer = TimeDelayObserver(self.nominal_model, self.h, frozen_q)
         self._continuous = robot.continuous
+        self._any_continuous = bool(self._continuous.any())
         self._flat = robot.model.nq == robot.model.nv
         self._q0: np.ndarray | None = None
         self._v0: np.ndarray | None = None
@@ -131,7 +132,7 @@ class IVSRC:
     def _errors(self, q: np.ndarray, v: np.ndarray) -> None:
         ang = q if self._flat else self.robot.angles(q)
         np.subtract(self.target, ang, out=self._x1)
-        if self._continuous.any():
+        if self._any_continuous:
             c = self._continuous
             self._x1[c] = (self._x1[c] + np.pi) % (2.0 * np.pi) - np.pi
         np.negative(v, out=self._x2)

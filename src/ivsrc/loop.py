@@ -31,7 +31,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from . import _validate
+from . import _kernels, _validate
+from .errors import ParameterError
 from .surface import IntegralSlidingSurface
 
 __all__ = ["JointLoop", "LoopBank"]
@@ -53,8 +54,7 @@ class LoopBank:
                  delta: _validate.ArrayLike, h: float) -> None:
         surfaces = list(surfaces)
         if not surfaces or not all(isinstance(s, IntegralSlidingSurface) for s in surfaces):
-            raise _validate.ParameterError("surfaces", surfaces,
-                                           "a non-empty list of IntegralSlidingSurface")
+            raise ParameterError("surfaces", surfaces, "a non-empty list of IntegralSlidingSurface")
         n = len(surfaces)
         self.n = n
         self.h = _validate.scalar("h", h, unit="s", low=0.0)
@@ -68,7 +68,7 @@ class LoopBank:
         self.x1_prev = np.zeros(n)
         self.s = np.zeros(n)
         self.started = np.zeros(n, dtype=bool)
-        self._tmp = np.empty(n)
+        self._all_started = False
 
     def surface(self, i: int) -> IntegralSlidingSurface:
         """Joint ``i``'s surface."""
@@ -77,6 +77,7 @@ class LoopBank:
     def reset(self) -> None:
         """Forget the integral state; the next command starts every joint anew."""
         self.started[:] = False
+        self._all_started = False
 
     def command(self, x1: np.ndarray, x2: np.ndarray, out: np.ndarray) -> np.ndarray:
         """Acceleration commands ``v`` [rad/s^2] of all joints into ``out``.
@@ -84,28 +85,13 @@ class LoopBank:
         Advances the integral state by one sample (on the first call after
         :meth:`reset`, sets it to ``X0(0)`` of Eq. 7 instead).
         """
-        if self.started.all():
-            self._tmp[:] = x1
-            self._tmp += self.x1_prev
-            self._tmp *= 0.5 * self.h
-            self.x0 += self._tmp
-        else:
-            for i in range(self.n):
-                self._advance_one(i, float(x1[i]), float(x2[i]))
-        self.x1_prev[:] = x1
-        s = self.s
-        np.multiply(self.ki, self.x0, out=s)
-        s += x2
-        s += self.kp * x1
-        # out = Kp X2 + KI X1 + kx1 s + kx2 s / (|s| + delta)
-        np.abs(s, out=self._tmp)
-        self._tmp += self.delta
-        np.divide(s, self._tmp, out=self._tmp)
-        self._tmp *= self.kx2
-        np.multiply(self.kx1, s, out=out)
-        out += self._tmp
-        out += self.kp * x2
-        out += self.ki * x1
+        if self._all_started:
+            _kernels.loop_command(x1, x2, self.kp, self.ki, self.kx1, self.kx2, self.delta,
+                                  0.5 * self.h, self.x0, self.x1_prev, self.s, out)
+            return out
+        for i in range(self.n):
+            out[i] = self.command_one(i, float(x1[i]), float(x2[i]))
+        self._all_started = bool(self.started.all())
         return out
 
     def _advance_one(self, i: int, x1: float, x2: float) -> None:
@@ -207,6 +193,7 @@ class JointLoop:
     def reset(self) -> None:
         """Forget the integral state; the next command restarts at ``X0(0)``."""
         self._bank.started[self._i] = False
+        self._bank._all_started = False
 
     def command(self, x1: float, x2: float) -> float:
         """Acceleration command ``v`` [rad/s^2] for one sample.

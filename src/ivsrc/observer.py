@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from . import _validate
+from . import _kernels, _validate
 
 __all__ = ["TimeDelayObserver"]
 
@@ -42,6 +42,7 @@ class TimeDelayObserver:
 
     def __init__(self, nominal: pin.Model, h: float, frozen_q: np.ndarray | None = None) -> None:
         self.h = _validate.scalar("h", h, unit="s", low=0.0)
+        self._inv_h = 1.0 / self.h
         self._model = pin.Model(nominal)
         self._data = self._model.createData()
         self._inertial = pin.Model(nominal)
@@ -89,15 +90,11 @@ class TimeDelayObserver:
             A new array with the torque to hold until the next sample.
         """
         acc = self._acc
-        # accel - (v - v_prev) / h
-        np.subtract(v, self.v_prev, out=acc)
-        acc *= -1.0 / self.h
-        acc += accel
+        _kernels.acceleration_error(accel, v, self.v_prev, self._inv_h, acc)
         if self._frozen is None:
             tau = pin.rnea(self._inertial, self._idata, q, self._zero_v, acc)
         else:
             tau = self._frozen @ acc
         tau += self.tau_prev
         self.tau_prev[:] = tau
-        self.v_prev[:] = v
         return tau

@@ -16,7 +16,7 @@ from collections.abc import Callable
 import numpy as np
 import pinocchio as pin
 
-from . import _validate
+from . import _kernels, _validate
 from .controller import Controller
 from .errors import ParameterError
 from .parameters import ParameterSet, build_model
@@ -39,6 +39,7 @@ class Plant:
         self.parameters = parameters or ParameterSet()
         self.model = build_model(robot, self.parameters)
         self.data = self.model.createData()
+        self._flat = self.model.nq == self.model.nv
 
     def acceleration(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """Forward dynamics ``ddq = ABA(q, v, tau)`` [rad/s^2]."""
@@ -47,22 +48,31 @@ class Plant:
     def rk4(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float
             ) -> tuple[np.ndarray, np.ndarray]:
         """One RK4 step of length ``dt`` [s] under constant torque ``tau``."""
-        m, d, aba, integ = self.model, self.data, pin.aba, pin.integrate
+        m, d, aba = self.model, self.data, pin.aba
         half = 0.5 * dt
+        if self._flat:
+            # nq == nv: pin.integrate is an addition, and the stage arithmetic
+            # runs in compiled kernels (four calls instead of a dozen numpy ops).
+            stage = _kernels.rk4_stage
+            a1 = aba(m, d, q, v, tau)
+            q2, v2 = stage(q, v, v, a1, half)
+            a2 = aba(m, d, q2, v2, tau)
+            q3, v3 = stage(q, v, v2, a2, half)
+            a3 = aba(m, d, q3, v3, tau)
+            q4, v4 = stage(q, v, v3, a3, dt)
+            a4 = aba(m, d, q4, v4, tau)
+            return _kernels.rk4_finish(q, v, v2, v3, v4, a1, a2, a3, a4, dt / 6.0)
+        integ = pin.integrate
         a1 = aba(m, d, q, v, tau)
         v2 = v + half * a1
-        q2 = integ(m, q, half * v)
-        a2 = aba(m, d, q2, v2, tau)
+        a2 = aba(m, d, integ(m, q, half * v), v2, tau)
         v3 = v + half * a2
-        q3 = integ(m, q, half * v2)
-        a3 = aba(m, d, q3, v3, tau)
+        a3 = aba(m, d, integ(m, q, half * v2), v3, tau)
         v4 = v + dt * a3
-        q4 = integ(m, q, dt * v3)
-        a4 = aba(m, d, q4, v4, tau)
+        a4 = aba(m, d, integ(m, q, dt * v3), v4, tau)
         sixth = dt / 6.0
-        q_next = integ(m, q, sixth * (v + 2.0 * (v2 + v3) + v4))
-        v_next = v + sixth * (a1 + 2.0 * (a2 + a3) + a4)
-        return q_next, v_next
+        return (integ(m, q, sixth * (v + 2.0 * (v2 + v3) + v4)),
+                v + sixth * (a1 + 2.0 * (a2 + a3) + a4))
 
 
 def simulate(plant: Plant, controller: Controller, q0: _validate.ArrayLike, duration: float,

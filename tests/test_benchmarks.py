@@ -1,0 +1,22 @@
+"""The benchmark suite runs (a smoke run: CI does not time anything)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+BENCH = Path(__file__).resolve().parents[1] / "benchmarks" / "run.py"
+
+
+def test_quick_benchmark_run_writes_its_tables(tmp_path):
+    """`benchmarks/run.py --quick` executes every benchmark and writes JSON and Markdown."""
+    subprocess.run([sys.executable, str(BENCH), "--quick", "--out", str(tmp_path)], check=True,
+                   capture_output=True, text=True, timeout=600)
+    data = json.loads((tmp_path / "results.json").read_text())
+    assert set(data) >= {"step", "closed_loop", "scaling", "memory", "machine"}
+    assert set(data["step"]) == {"two_link", "ur5", "panda", "chain30"}
+    for row in data["step"].values():
+        assert all(v["median"] > 0 for v in row.values())
+    assert "Controller step" in (tmp_path / "results.md").read_text()
