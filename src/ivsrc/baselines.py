@@ -104,7 +104,26 @@ class ConventionalSMC(_Regulator):
         return self.observer.torque(q, v, accel)
 
 
-class PDGravity(_Regulator):
+class _GainRegulator(_Regulator):
+    """A regulator with per-joint ``kp``, ``kd`` and a nominal model of its own."""
+
+    _units = ("", "")
+
+    def __init__(self, robot: Robot, target: _validate.ArrayLike, *, kp: _validate.ArrayLike,
+                 kd: _validate.ArrayLike, h: float = 0.002,
+                 nominal: ParameterSet | None = None) -> None:
+        super().__init__(robot, target, h)
+        n = robot.nv
+        self.kp = _validate.vector("kp", kp, n, unit=self._units[0], broadcast=True, low=0.0)
+        self.kd = _validate.vector("kd", kd, n, unit=self._units[1], broadcast=True, low=0.0)
+        self._model = build_model(robot, nominal)
+        self._data = self._model.createData()
+
+    def reset(self, q0: np.ndarray, v0: np.ndarray) -> None:
+        """Nothing to remember between samples."""
+
+
+class PDGravity(_GainRegulator):
     """Joint PD with gravity compensation from the nominal model.
 
     Args:
@@ -116,18 +135,7 @@ class PDGravity(_Regulator):
         nominal: Parameters the controller believes.
     """
 
-    def __init__(self, robot: Robot, target: _validate.ArrayLike, *, kp: _validate.ArrayLike,
-                 kd: _validate.ArrayLike, h: float = 0.002,
-                 nominal: ParameterSet | None = None) -> None:
-        super().__init__(robot, target, h)
-        n = robot.nv
-        self.kp = _validate.vector("kp", kp, n, unit="N m/rad", broadcast=True, low=0.0)
-        self.kd = _validate.vector("kd", kd, n, unit="N m s/rad", broadcast=True, low=0.0)
-        self._model = build_model(robot, nominal)
-        self._data = self._model.createData()
-
-    def reset(self, q0: np.ndarray, v0: np.ndarray) -> None:
-        """Nothing to remember between samples."""
+    _units = ("N m/rad", "N m s/rad")
 
     def step(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Torque [N m] for the measurement at ``t``."""
@@ -137,7 +145,7 @@ class PDGravity(_Regulator):
         return tau
 
 
-class ComputedTorque(_Regulator):
+class ComputedTorque(_GainRegulator):
     """Computed torque on the nominal model: ``tau = rnea_N(q, dq, Kp e + Kd de)``.
 
     Args:
@@ -149,18 +157,7 @@ class ComputedTorque(_Regulator):
         nominal: Parameters the controller believes.
     """
 
-    def __init__(self, robot: Robot, target: _validate.ArrayLike, *, kp: _validate.ArrayLike,
-                 kd: _validate.ArrayLike, h: float = 0.002,
-                 nominal: ParameterSet | None = None) -> None:
-        super().__init__(robot, target, h)
-        n = robot.nv
-        self.kp = _validate.vector("kp", kp, n, unit="1/s^2", broadcast=True, low=0.0)
-        self.kd = _validate.vector("kd", kd, n, unit="1/s", broadcast=True, low=0.0)
-        self._model = build_model(robot, nominal)
-        self._data = self._model.createData()
-
-    def reset(self, q0: np.ndarray, v0: np.ndarray) -> None:
-        """Nothing to remember between samples."""
+    _units = ("1/s^2", "1/s")
 
     def step(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Torque [N m] for the measurement at ``t``."""

@@ -19,7 +19,12 @@ from .loop import JointLoop, LoopBank
 from .observer import TimeDelayObserver
 from .parameters import ParameterSet, build_model
 from .robot import Robot
-from .surface import IntegralSlidingSurface, PredictedTrajectory, predict_trajectory
+from .surface import (
+    IntegralSlidingSurface,
+    PredictedTrajectory,
+    per_joint_surfaces,
+    predict_trajectory,
+)
 
 __all__ = ["Controller", "IVSRC", "surfaces_from_poles"]
 
@@ -95,12 +100,7 @@ class IVSRC:
         self.robot = robot
         self.h = _validate.scalar("h", h, unit="s", low=0.0)
         self.target = _validate.vector("target", target, n, unit="rad")
-        if isinstance(surfaces, IntegralSlidingSurface):
-            surfaces = [surfaces] * n
-        surfaces = list(surfaces)
-        if len(surfaces) != n:
-            raise ParameterError("surfaces", f"{len(surfaces)} surfaces",
-                                 f"one IntegralSlidingSurface per joint ({n})")
+        surfaces = per_joint_surfaces(surfaces, n)
         self._bank = LoopBank(surfaces, kx1, kx2, delta, self.h)
         self.loops: tuple[JointLoop, ...] = tuple(JointLoop._view(self._bank, i)
                                                   for i in range(n))

@@ -43,7 +43,7 @@ from .parameters import ParameterSet, UncertaintySet, build_model
 from .result import SimulationResult
 from .robot import Robot
 from .simulate import Plant, simulate
-from .surface import IntegralSlidingSurface
+from .surface import IntegralSlidingSurface, per_joint_surfaces
 from .theorems import Theorem1, Theorem2, sampled_loop_limit, theorem1, theorem2
 
 __all__ = [
@@ -408,12 +408,7 @@ def design(robot: Robot, q0: _validate.ArrayLike, target: _validate.ArrayLike, *
         raise ParameterError("bound", bound, "'paper' or 'tight'")
     q0a = _validate.vector("q0", q0, n, unit="rad")
     qd = _validate.vector("target", target, n, unit="rad")
-    if isinstance(surfaces, IntegralSlidingSurface):
-        surfaces = [surfaces] * n
-    surfaces = list(surfaces)
-    if len(surfaces) != n:
-        raise ParameterError("surfaces", f"{len(surfaces)} surfaces",
-                             f"one IntegralSlidingSurface per joint ({n})")
+    surfaces = per_joint_surfaces(surfaces, n)
     k1 = _validate.vector("kx1", kx1, n, unit="1/s", broadcast=True, low=0.0)
     k2 = _validate.vector("kx2", kx2, n, unit="rad/s^2", broadcast=True, low=0.0)
     dl = _validate.vector("delta", delta, n, unit="rad/s", broadcast=True, low=0.0)

@@ -23,6 +23,7 @@ where an eigen-decomposition of ``Lambda`` is defective.
 from __future__ import annotations
 
 import cmath
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,7 +31,8 @@ import numpy as np
 from . import _validate
 from .errors import NotHurwitzError, ParameterError
 
-__all__ = ["IntegralSlidingSurface", "PredictedTrajectory", "predict_trajectory"]
+__all__ = ["IntegralSlidingSurface", "PredictedTrajectory", "predict_trajectory",
+           "per_joint_surfaces"]
 
 
 @dataclass(frozen=True)
@@ -222,3 +224,19 @@ def predict_trajectory(surfaces: list[IntegralSlidingSurface] | tuple[IntegralSl
     return PredictedTrajectory(t=t.copy(), q=qd - e, v=-de, a=-dde, target=qd)
 
 
+
+
+def per_joint_surfaces(surfaces: IntegralSlidingSurface | Sequence[IntegralSlidingSurface],
+                       n: int) -> list[IntegralSlidingSurface]:
+    """One surface per joint: a single surface is repeated ``n`` times.
+
+    Raises:
+        ParameterError: a list of the wrong length, or not of surfaces.
+    """
+    if isinstance(surfaces, IntegralSlidingSurface):
+        return [surfaces] * n
+    out = list(surfaces)
+    if len(out) != n or not all(isinstance(x, IntegralSlidingSurface) for x in out):
+        raise ParameterError("surfaces", f"{len(out)} items",
+                             f"one IntegralSlidingSurface per joint ({n})")
+    return out

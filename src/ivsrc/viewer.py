@@ -36,7 +36,6 @@ import os
 import signal
 import subprocess
 import sys
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -53,8 +52,8 @@ from meshcat.servers.zmqserver import VIEWER_ROOT
 from pinocchio.visualize import MeshcatVisualizer
 
 from . import _validate
-from .errors import IvsrcError, OutputPathError, ParameterError
-from .result import SimulationResult, check_writable, publish
+from .errors import IvsrcError, ParameterError
+from .result import SimulationResult, check_writable, write_text_atomic
 from .robot import Robot
 
 __all__ = ["Scene", "record", "check_recording_path", "LiveViewer", "RecordingWindow",
@@ -370,18 +369,7 @@ def record(result: SimulationResult, robot: Robot, path: str | os.PathLike[str],
     frames, duration = scene.animate(result, fps=fps)
     distance = 2.6 * scene._radius
     html = window.static_html(camera=(center, center + distance * _VIEW / np.linalg.norm(_VIEW)))
-    fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(html)
-        publish(tmp, out)
-    except BaseException as exc:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        if isinstance(exc, OSError):
-            raise OutputPathError("--record", str(path),
-                                  f"could not be written: {exc.strerror}") from None
-        raise
+    write_text_atomic(out, html, name="--record")
     return Recording(path=out, size_bytes=out.stat().st_size, frames=frames, fps=fps,
                      duration=duration, nodes=tuple(scene.node_paths()))
 
