@@ -9,41 +9,65 @@ import sys
 import textwrap
 import time
 
+import meshcat
 import numpy as np
 import pinocchio as pin
 import psutil
 import pytest
 
 import ivsrc
-from ivsrc.viewer import GHOST_PATH, ROBOT_PATH, LiveViewer, RecordingWindow, record
+from ivsrc.cli import build_parser, main, run_simulate
+from ivsrc.viewer import (
+    GHOST_PATH,
+    ROBOT_PATH,
+    LiveViewer,
+    Recording,
+    RecordingWindow,
+    Scene,
+    record,
+    trajectories,
+)
 
 PANDA_MOVES = np.array([0.5, 0.4, -0.6, 0.3, 0.7, -0.5, 0.8])
 
 
+TWO_LINK_ARGS = ["simulate", "--mass-error", "0.1", "--payload", "1"]
+PANDA_ARGS = ["simulate", "--robot", "panda", "--target-deg", "30", "-20", "-35", "-115", "40",
+              "60", "90", "--mass-error", "0.1", "--payload", "1"]
+
+
+def cli_run(args: list[str]):
+    """The result and robot `ivsrc simulate ARGS` computes (same code path as the CLI)."""
+    return run_simulate(build_parser().parse_args(args))
+
+
 @pytest.fixture(scope="module")
-def two_link_case3(two_link):
+def two_link_case3():
     """Case 3 with the paper's gains: a visible deviation (up to 1.4 deg) to check."""
-    ctrl = ivsrc.IVSRC(two_link, np.deg2rad([90, -60]), surfaces=ivsrc.surfaces_from_poles(6, 2))
-    return ivsrc.simulate(ivsrc.Plant(two_link, ivsrc.ParameterSet.from_errors(0.1, 1.0)), ctrl,
-                          [0, 0], 3.0)
+    return cli_run(TWO_LINK_ARGS)[0]
 
 
 @pytest.fixture(scope="module")
-def panda_run(panda):
-    q0 = panda.reference_angles
-    ctrl = ivsrc.IVSRC(panda, q0 + PANDA_MOVES, surfaces=ivsrc.surfaces_from_poles(6, 7))
-    return ivsrc.simulate(ivsrc.Plant(panda, ivsrc.ParameterSet.from_errors(0.1, 1.0)), ctrl,
-                          q0, 3.0)
+def panda_run():
+    return cli_run(PANDA_ARGS)[0]
 
 
 @pytest.fixture(scope="module")
 def recordings(tmp_path_factory, two_link, two_link_case3, panda, panda_run):
+    """The files `ivsrc simulate ... --record` writes, beside the results they show."""
     folder = tmp_path_factory.mktemp("rec")
-    return {
-        "two_link": (two_link, two_link_case3, record(two_link_case3, two_link,
-                                                      folder / "two_link.html")),
-        "panda": (panda, panda_run, record(panda_run, panda, folder / "panda.html", fps=60)),
-    }
+    out = {}
+    for name, args, robot, result, fps in (("two_link", TWO_LINK_ARGS, two_link, two_link_case3,
+                                            "30"),
+                                           ("panda", PANDA_ARGS, panda, panda_run, "60")):
+        path = folder / f"{name}.html"
+        assert main([*args, "--record", str(path), "--fps", fps]) == 0
+        nodes = tuple(Scene(robot, meshcat.Visualizer(window=RecordingWindow())).node_paths())
+        rec = Recording(path=path, size_bytes=path.stat().st_size,
+                        frames=int(round(3.0 * float(fps))) + 1, fps=float(fps), duration=3.0,
+                        nodes=nodes)
+        out[name] = (robot, result, rec)
+    return out
 
 
 @pytest.fixture(scope="module", params=["two_link", "panda"])
@@ -60,24 +84,45 @@ def page(request, browser, recordings):
     return robot, result, rec, log
 
 
-def test_recording_is_standalone(recordings):
+def test_recording_is_standalone(two_link, two_link_case3, tmp_path):
     """The file embeds the viewer script and the scene: no URL to fetch anything from."""
-    _, _, rec = recordings["two_link"]
+    rec = record(two_link_case3, two_link, tmp_path / "r.html")
     html = rec.path.read_text()
     assert "MeshCat.Viewer" in html and "ivsrcCommands" in html
     assert "http://" not in html.split("ivsrcCommands")[1]
     assert rec.size_bytes == rec.path.stat().st_size
 
 
-def test_recording_animates_both_robots(recordings):
+def test_recording_animates_both_robots(two_link, two_link_case3, tmp_path):
     """Robot and ghost nodes are all animated, at 1/fps frames, for the whole duration."""
-    robot, result, rec = recordings["two_link"]
-    n_geoms = robot.visual_model().ngeoms
+    rec = record(two_link_case3, two_link, tmp_path / "r.html")
+    n_geoms = two_link.visual_model().ngeoms
     assert len(rec.nodes) == 2 * n_geoms
     assert sum(p.startswith(ROBOT_PATH) for p in rec.nodes) == n_geoms
     assert sum(p.startswith(GHOST_PATH) for p in rec.nodes) == n_geoms
-    assert rec.duration == pytest.approx(result.t[-1])
+    assert rec.duration == pytest.approx(two_link_case3.t[-1])
     assert rec.frames == 91
+
+
+def test_plain_arrays_can_be_recorded(two_link, tmp_path):
+    """Any t, q, q_pred arrays become an animation (no simulation needed)."""
+    t = np.linspace(0.0, 1.0, 11)
+    q = np.column_stack([t, -t])
+    rec = record(trajectories(two_link, t, q, q * 0.5), two_link, tmp_path / "a.html")
+    assert rec.duration == pytest.approx(1.0) and rec.frames == 31
+
+
+def test_mismatched_arrays_are_refused(two_link):
+    """q must have one row per time and one column per joint."""
+    with pytest.raises(ivsrc.ShapeError, match="q must have shape"):
+        trajectories(two_link, np.linspace(0, 1, 5), np.zeros((4, 2)))
+
+
+def test_record_flag_checks_path_before_simulating(tmp_path, capsys):
+    """--record into a missing folder fails at once with exit status 2."""
+    code = main(["simulate", "--duration", "1000", "--record", str(tmp_path / "x" / "a.html")])
+    assert code == 2
+    assert "--record must be a writable file path" in capsys.readouterr().err
 
 
 def test_recording_opens_no_port(two_link, two_link_case3, tmp_path):
@@ -292,4 +337,20 @@ def test_live_viewer_serves_the_animation(browser, two_link, two_link_case3):
             time.sleep(0.1)
         assert n == 2 * two_link.visual_model().ngeoms
         assert browser.execute_script("return viewer.animator.duration") == pytest.approx(3.0)
+        browser.execute_script("viewer.animator.seek(2.5);")
+        live.replay()
+        t = 3.0
+        for _ in range(50):
+            t = browser.execute_script(
+                "return Math.max(...viewer.animator.actions.map(a => a.time))")
+            if t < 2.0:
+                break
+            time.sleep(0.05)
+        assert t < 2.0  # restarted from the beginning
     browser.get("about:blank")
+
+
+def test_replay_needs_a_shown_result(two_link):
+    """replay() before show() is a clear error."""
+    with LiveViewer(two_link) as live, pytest.raises(ivsrc.ParameterError, match="show"):
+        live.replay()

@@ -52,12 +52,12 @@ from meshcat.servers.zmqserver import VIEWER_ROOT
 from pinocchio.visualize import MeshcatVisualizer
 
 from . import _validate
-from .errors import IvsrcError, ParameterError
+from .errors import IvsrcError, ParameterError, ShapeError
 from .result import SimulationResult, check_writable, write_text_atomic
 from .robot import Robot
 
 __all__ = ["Scene", "record", "check_recording_path", "LiveViewer", "RecordingWindow",
-           "Recording", "ROBOT_PATH", "GHOST_PATH"]
+           "Recording", "trajectories", "ROBOT_PATH", "GHOST_PATH"]
 
 #: Scene paths of the two robots.
 ROBOT_PATH = "ivsrc/robot"
@@ -330,6 +330,35 @@ class Scene:
         return frames, (frames - 1) / fps
 
 
+def trajectories(robot: Robot, t: np.ndarray, q: np.ndarray,
+                 q_pred: np.ndarray | None = None) -> SimulationResult:
+    """Wrap plain arrays as a result the viewer can show (no simulation).
+
+    Args:
+        robot: The robot the joint coordinates belong to.
+        t: Times [s], shape ``(T,)``, increasing.
+        q: Joint coordinates of the robot [rad], shape ``(T, n)``.
+        q_pred: Joint coordinates of the ghost [rad] (default: ``q``).
+
+    Raises:
+        ShapeError: the arrays do not match the robot or each other.
+    """
+    t = np.asarray(t, dtype=float)
+    if t.ndim != 1 or t.size < 2 or not np.all(np.diff(t) > 0):
+        raise ParameterError("t", f"shape {t.shape}", "an increasing 1-D array of >= 2 times [s]")
+    n = robot.nv
+    q = np.array([_validate.vector("q", row, n, unit="rad") for row in np.atleast_2d(q)])
+    qp = q.copy() if q_pred is None else np.array(
+        [_validate.vector("q_pred", row, n, unit="rad") for row in np.atleast_2d(q_pred)])
+    for name, arr in (("q", q), ("q_pred", qp)):
+        if arr.shape[0] != t.size:
+            raise ShapeError(name, (t.size, n), arr.shape)
+    nan = np.full_like(q, np.nan)
+    return SimulationResult(t=t.copy(), q=q, v=nan, tau=nan, s=nan, q_pred=qp, v_pred=nan,
+                            target=q[-1].copy(), joint_names=robot.joint_names,
+                            settings={"source": "arrays"})
+
+
 def check_recording_path(path: str | os.PathLike[str]) -> Path:
     """Fail before any work if ``path`` cannot be written (``--record``).
 
@@ -417,6 +446,7 @@ class LiveViewer:
             self.viewer = meshcat.Visualizer(zmq_url=self.zmq_url)
         self.scene = Scene(robot, self.viewer, ghost=ghost)
         self.scene.frame_camera()
+        self._last: tuple[SimulationResult, float] | None = None
 
     @property
     def pid(self) -> int | None:
@@ -431,6 +461,14 @@ class LiveViewer:
         if target:
             self.scene.add_target(result.target)
         self.scene.frame_camera(result)
+        self.scene.animate(result, fps=fps)
+        self._last = (result, fps)
+
+    def replay(self) -> None:
+        """Play the last shown result again from its start."""
+        if self._last is None:
+            raise ParameterError("viewer", "nothing shown", "show(result) before replay()")
+        result, fps = self._last
         self.scene.animate(result, fps=fps)
 
     def close(self) -> None:
