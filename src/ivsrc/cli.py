@@ -1,4 +1,4 @@
-"""Command line: ``ivsrc simulate`` and ``ivsrc design``.
+"""Command line: ``ivsrc simulate``, ``ivsrc design`` and ``ivsrc reproduce``.
 
 Angles on the command line are in degrees (labelled ``-deg``); everything
 inside is SI (NOTES item 7). Bad input prints one line, ``ivsrc: error: ...``,
