@@ -143,3 +143,24 @@ def test_errors_are_value_errors():
     """Every robot error is also a ValueError for generic callers."""
     with pytest.raises(ValueError):
         ivsrc.load_robot("nope")
+
+
+def test_unresolvable_mesh_is_clear(tmp_path):
+    """A package:// mesh nobody can resolve is a URDFError telling to pass package dirs."""
+    urdf = tmp_path / "arm.urdf"
+    urdf.write_text(
+        "<robot name='arm'><link name='base'/>"
+        "<joint name='j1' type='revolute'><parent link='base'/><child link='l1'/>"
+        "<axis xyz='0 1 0'/><limit lower='-3' upper='3' effort='10' velocity='5'/></joint>"
+        "<link name='l1'><inertial><mass value='1'/><inertia ixx='0.01' ixy='0' ixz='0' "
+        "iyy='0.01' iyz='0' izz='0.01'/></inertial><visual><geometry>"
+        "<mesh filename='package://nowhere/l1.stl'/></geometry></visual></link></robot>")
+    robot = ivsrc.load_robot(urdf)
+    with pytest.raises(ivsrc.URDFError, match="could not be loaded.*package_dirs"):
+        robot.visual_model()
+
+
+def test_folder_is_not_a_urdf(tmp_path):
+    """A folder given as the robot is refused by name."""
+    with pytest.raises(ivsrc.URDFError, match="is not a file"):
+        ivsrc.load_robot(tmp_path)

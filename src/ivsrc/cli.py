@@ -160,6 +160,8 @@ def run_simulate(args: argparse.Namespace) -> tuple[SimulationResult, Robot]:
         check_writable(args.record, "--record")
         _validate.scalar("--fps", args.fps, unit="1/s", low=0.0)
     robot, q0, target = _robot_and_motion(args)
+    if args.record:
+        robot.visual_model()  # meshes that cannot load fail here, before the simulation
     truth = ParameterSet.from_errors(args.mass_error, args.payload, args.payload_frame)
     controller = IVSRC(robot, target, surfaces=surfaces_from_poles(args.pole, robot.nv),
                        kx1=args.kx1, kx2=args.kx2, delta=args.delta, h=args.h,

@@ -186,11 +186,25 @@ class Robot:
         return lo, hi
 
     def visual_model(self) -> pin.GeometryModel:
-        """Visual geometry of the reduced robot (meshes are loaded now)."""
-        geom = pin.buildGeomFromUrdf(
-            self._full_model, str(self.urdf_path), pin.GeometryType.VISUAL,
-            package_dirs=list(self.package_dirs),
-        )
+        """Visual geometry of the reduced robot (a copy; meshes load on first use).
+
+        Raises:
+            URDFError: a mesh cannot be found or read (pass ``package_dirs``).
+        """
+        return self._visual.copy()
+
+    @cached_property
+    def _visual(self) -> pin.GeometryModel:
+        try:
+            geom = pin.buildGeomFromUrdf(
+                self._full_model, str(self.urdf_path), pin.GeometryType.VISUAL,
+                package_dirs=list(self.package_dirs),
+            )
+        except (ValueError, RuntimeError) as exc:
+            raise URDFError(str(self.urdf_path),
+                            f"has visual meshes that could not be loaded ({str(exc).strip()}); "
+                            "pass the folders that resolve package:// URIs "
+                            "(package_dirs, --package-dir)") from None
         if not self._locked:
             return geom
         _, reduced = pin.buildReducedModel(self._full_model, geom, list(self._locked), self._q_full)
@@ -217,8 +231,10 @@ def _resolve(robot: str | os.PathLike[str]) -> tuple[str, Path, _Entry | None, l
         return text, share / "example-robot-data" / "robots" / entry.urdf, entry, [str(share)]
     path = Path(text)
     if path.suffix.lower() in {".urdf", ".xml"} or path.exists() or os.sep in text:
-        if not path.is_file():
+        if not path.exists():
             raise URDFError(text, "does not exist")
+        if not path.is_file():
+            raise URDFError(text, "is not a file")
         dirs = [str(path.parent), str(path.parent.parent)]
         return path.stem, path, None, dirs
     raise UnknownRobotError(text, robot_names())
