@@ -24,6 +24,7 @@ import numpy as np
 
 import ivsrc
 from ivsrc.baselines import ComputedTorque, PDGravity
+from ivsrc.result import write_text_atomic
 
 sys.path.insert(0, str(Path(__file__).parent))
 from chain import chain_urdf  # noqa: E402
@@ -213,8 +214,8 @@ def main() -> None:
     res["memory"] = memory_benchmark(quick)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "results.json").write_text(json.dumps(res, indent=2) + "\n")
-    (out / "results.md").write_text(markdown(res))
+    write_text_atomic(out / "results.json", json.dumps(res, indent=2) + "\n")
+    write_text_atomic(out / "results.md", markdown(res))
     print(markdown(res))
 
 
