@@ -99,7 +99,7 @@ def _mass_matrix(model: pin.Model, data: pin.Data, q: np.ndarray) -> np.ndarray:
 
 
 def _configurations(robot: Robot, samples: int, seed: int,
-                    extra: Sequence[Sequence[float]]) -> list[np.ndarray]:
+                    extra: Sequence[_validate.ArrayLike]) -> list[np.ndarray]:
     if isinstance(samples, bool) or not isinstance(samples, int) or samples < 0:
         raise ParameterError("samples", samples, "an integer >= 0")
     lo = np.where(np.isfinite(robot.lower_limits), robot.lower_limits, -math.pi)
@@ -127,7 +127,7 @@ def _inertia_pairs(robot: Robot, box: UncertaintySet, nominal: ParameterSet | No
 
 def observer_check(robot: Robot, uncertainty: UncertaintySet | None = None, *,
                    nominal: ParameterSet | None = None, samples: int = 200, seed: int = 0,
-                   configurations: Sequence[Sequence[float]] = ()) -> ObserverCheck:
+                   configurations: Sequence[_validate.ArrayLike] = ()) -> ObserverCheck:
     """Evaluate the observer condition over the robot's workspace and the uncertainty set.
 
     Args:
@@ -205,8 +205,8 @@ def _loop_matrix(p: np.ndarray, slope: np.ndarray, h: float) -> np.ndarray:
     return np.block([[eye - h * pk, h * (eye - p)], [-pk, eye - p]])
 
 
-def sampled_loop_check(kx1: Sequence[float], kx2: Sequence[float], delta: Sequence[float],
-                       h: float, rho_max: float = 1.0,
+def sampled_loop_check(kx1: _validate.ArrayLike, kx2: _validate.ArrayLike,
+                       delta: _validate.ArrayLike, h: float, rho_max: float = 1.0,
                        pairs: list[tuple[str, np.ndarray, np.ndarray, np.ndarray]] | None = None
                        ) -> SampledLoopCheck:
     """Check the sampled loop's stability near ``s = 0`` (see :mod:`ivsrc.theorems`).
@@ -216,7 +216,8 @@ def sampled_loop_check(kx1: Sequence[float], kx2: Sequence[float], delta: Sequen
     sampled loop at each, which is exact for any per-joint slopes.
     """
     h = _validate.scalar("h", h, unit="s", low=0.0)
-    slope = np.array([a + b / d for a, b, d in zip(kx1, kx2, delta, strict=True)])
+    slope = np.asarray(kx1, dtype=float) + np.asarray(kx2, dtype=float) / np.asarray(
+        delta, dtype=float)
     limit = sampled_loop_limit(rho_max)
     if pairs is None:
         ok = limit > 0 and h * slope.max() < limit
@@ -234,8 +235,9 @@ def sampled_loop_check(kx1: Sequence[float], kx2: Sequence[float], delta: Sequen
                             worst_q=np.asarray(worst[1]).tolist(), worst_corner=worst[2])
 
 
-def estimate_disturbance_bound(result: SimulationResult, kx1: Sequence[float],
-                               kx2: Sequence[float], delta: Sequence[float]) -> np.ndarray:
+def estimate_disturbance_bound(result: SimulationResult, kx1: _validate.ArrayLike,
+                               kx2: _validate.ArrayLike, delta: _validate.ArrayLike
+                               ) -> np.ndarray:
     """``N`` per joint: max over samples of ``|n1| = |ds/dt + kx1 s + kx2 sigma|`` (Eq. 35).
 
     ``ds/dt`` is the forward difference of the sampled surface, so that
@@ -486,18 +488,18 @@ def design(robot: Robot, q0: _validate.ArrayLike, target: _validate.ArrayLike, *
                     f"{np.round(np.rad2deg(worst), 4).tolist()} deg")
         if failing.size == 0:
             break
-        stuck = []
+        stuck: list[int] = []
         if slope < cap * (1 - 1e-9):
             slope = min(1.5 * slope, cap)
         else:
-            for i in failing:
+            for i in failing.tolist():
                 if k2[i] / dl[i] > 0.05 * cap:
                     dl[i] *= 2.0
                 else:
                     stuck.append(i)
         k1[:] = slope - k2 / dl
         if stuck or rounds >= max_rounds:
-            for i in (stuck or failing):
+            for i in (stuck or failing.tolist()):
                 problems.append(
                     f"{names[i]}: max |q - q_s*| = {math.degrees(worst[i]):.4g} deg > eps1 = "
                     f"{math.degrees(eps1):.4g} deg at the sampled-loop cap "
@@ -510,7 +512,8 @@ def design(robot: Robot, q0: _validate.ArrayLike, target: _validate.ArrayLike, *
             return report(False, (), devs, start, rounds)
 
     n_est = np.max([estimate_disturbance_bound(r, k1, k2, dl) for r in runs.values()], axis=0)
-    worst_corner = [max(devs, key=lambda lab, i=i: devs[lab][i]) for i in range(n)]
+    worst_corner = [max(devs, key=lambda lab, i=i: devs[lab][i])  # type: ignore[misc]
+                    for i in range(n)]
     joints = []
     for i in range(n):
         t2 = theorem2(k1[i], k2[i], dl[i], n_est[i])

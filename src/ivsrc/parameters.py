@@ -92,7 +92,8 @@ class ParameterSet:
         """
         e = _validate.scalar("mass_error", mass_error, low=-1.0)
         m = _validate.scalar("payload", payload, unit="kg", low=0.0, low_open=False)
-        loads = (Payload(m, payload_frame, tuple(payload_offset)),) if m > 0 else ()
+        offset = _validate.vector("payload_offset", payload_offset, 3, unit="m")
+        loads = (Payload(m, payload_frame, (offset[0], offset[1], offset[2])),) if m > 0 else ()
         return cls(mass_scale=1.0 + e, payloads=loads)
 
 

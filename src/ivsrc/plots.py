@@ -175,9 +175,9 @@ def _reaching(rep: Reproduction, path: Path) -> Path:
         ax.plot(r0.t, (r0.q_pred[:, j] - r0.target[j]) * DEG, color="k", lw=0.8, ls="--",
                 label="predicted")
         for ctrl, (color, ls) in CTRL_STYLES.items():
-            r = rep.results.get((ctrl, "case 1"))
-            if r is not None:
-                ax.plot(r.t, (r.q[:, j] - r.target[j]) * DEG, color=color, ls=ls, lw=1.2,
+            run = rep.results.get((ctrl, "case 1"))
+            if run is not None:
+                ax.plot(run.t, (run.q[:, j] - run.target[j]) * DEG, color=color, ls=ls, lw=1.2,
                         label=ctrl)
         ax.axhline(0.0, color="k", lw=0.5)
         span = abs(r0.target[j] - r0.q[0, j]) * DEG

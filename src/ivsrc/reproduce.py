@@ -56,7 +56,8 @@ TARGET = np.deg2rad([90.0, -60.0])
 H = 0.002
 DURATION = 3.0
 EPS1 = math.radians(0.2)
-PAPER_GAINS = {"kx1": 20.0, "kx2": 10.0, "delta": 0.05}
+PAPER_GAINS: dict[str, float] = {"kx1": 20.0, "kx2": 10.0, "delta": 0.05}
+KX1, KX2, DELTA = 20.0, 10.0, 0.05
 
 #: Scenario name -> (true parameters, double pole of the surface).
 CASES: dict[str, tuple[ParameterSet, float]] = {
@@ -150,7 +151,8 @@ def reproduce(*, with_design: bool = True,
         runs[(name, scenario)] = _with_reference(res, robot, pole)
 
     for scen, (truth, pole) in {**CASES, **SURFACES}.items():
-        ctrl = IVSRC(robot, TARGET, surfaces=surfaces_from_poles(pole, 2), h=H, **PAPER_GAINS)
+        ctrl = IVSRC(robot, TARGET, surfaces=surfaces_from_poles(pole, 2), h=H, kx1=KX1,
+                     kx2=KX2, delta=DELTA)
         run(CONTROLLERS[0], scen, ctrl, truth, pole)
 
     report = None
@@ -158,7 +160,7 @@ def reproduce(*, with_design: bool = True,
         say("design (eps1 = 0.2 deg, +-10 %, 0-1 kg)")
         report = design(robot, Q0, TARGET, surfaces=surf1, eps1=EPS1, h=H,
                         uncertainty=UncertaintySet(mass_error=0.1, payload=1.0))
-        if report.ok:
+        if report.kx1 is not None and report.kx2 is not None and report.delta is not None:
             for scen, (truth, pole) in CASES.items():
                 ctrl = IVSRC(robot, TARGET, surfaces=surf1, h=H, kx1=report.kx1,
                              kx2=report.kx2, delta=report.delta)
@@ -175,10 +177,10 @@ def reproduce(*, with_design: bool = True,
         "computed torque": {"kp": 36.0, "kd": 12.0, "rule": "double pole at -6 (outer loop)"},
     }
     for scen, (truth, pole) in CASES.items():
-        run(CONTROLLERS[2], scen, ConventionalSMC(robot, TARGET, lam=lam, h=H, **PAPER_GAINS),
-            truth, pole)
-        run(CONTROLLERS[3], scen, make_integral_smc(robot, TARGET, surf1, h=H, **PAPER_GAINS),
-            truth, pole)
+        run(CONTROLLERS[2], scen, ConventionalSMC(robot, TARGET, lam=lam, h=H, kx1=KX1, kx2=KX2,
+                                                  delta=DELTA), truth, pole)
+        run(CONTROLLERS[3], scen, make_integral_smc(robot, TARGET, surf1, h=H, kx1=KX1, kx2=KX2,
+                                                    delta=DELTA), truth, pole)
         run(CONTROLLERS[4], scen, PDGravity(robot, TARGET, kp=36.0 * m_diag, kd=12.0 * m_diag,
                                             h=H), truth, pole)
         run(CONTROLLERS[5], scen, ComputedTorque(robot, TARGET, kp=36.0, kd=12.0, h=H),

@@ -430,7 +430,7 @@ class LiveViewer:
             stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
             preexec_fn=_die_with_parent if sys.platform.startswith("linux") else None)
         atexit.register(self.close)
-        urls = {}
+        urls: dict[str, str] = {}
         deadline = time.monotonic() + timeout
         assert self._proc.stdout is not None
         while len(urls) < 2:
