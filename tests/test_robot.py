@@ -40,7 +40,8 @@ def test_panda_reference_is_srdf_default(panda):
     np.testing.assert_allclose(panda.reference_angles[[1, 3]], [-0.785398, -2.35619])
 
 
-@pytest.mark.parametrize("name,n", [("ur5", 6), ("ur3", 6), ("double_pendulum", 2)])
+@pytest.mark.parametrize("name,n", [("ur5", 6), ("ur3", 6), ("ur10", 6), ("z1", 6),
+                                    ("double_pendulum", 2)])
 def test_example_robot_data_names_load(name, n):
     """Registry names resolve to example-robot-data files."""
     assert ivsrc.load_robot(name).nv == n

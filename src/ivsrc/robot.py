@@ -58,7 +58,7 @@ _REGISTRY: dict[str, _Entry] = {
     "ur10": _Entry(urdf="ur_description/urdf/ur10_robot.urdf",
                    reference=(0.0, -1.2, 1.4, -1.6, -1.57, 0.0), tip="tool0"),
     "z1": _Entry(urdf="z1_description/urdf/z1.urdf", srdf="z1_description/srdf/z1.srdf",
-                 state="arm_up"),
+                 state="arm_up", joints=tuple(f"joint{i}" for i in range(1, 7))),
     "double_pendulum": _Entry(urdf="double_pendulum_description/urdf/double_pendulum.urdf"),
 }
 
