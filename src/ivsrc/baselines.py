@@ -86,8 +86,10 @@ class ConventionalSMC(_Regulator):
 
     @property
     def surface_values(self) -> np.ndarray:
-        """``s = X2 + lambda X1`` at the last step [rad/s]."""
-        return self._s.copy()
+        """``s = X2 + lambda X1`` at the last step [rad/s] (read-only view)."""
+        view = self._s.view()
+        view.flags.writeable = False
+        return view
 
     def reset(self, q0: np.ndarray, v0: np.ndarray) -> None:
         """Start at ``(q0, v0)``; the observer's first sample is the nominal force."""

@@ -49,7 +49,10 @@ class Controller(Protocol):
 
     @property
     def surface_values(self) -> np.ndarray | None:
-        """Sliding-surface value per joint at the last step [rad/s], or None."""
+        """Sliding-surface value per joint at the last step [rad/s], or None.
+
+        May be a read-only view that the next ``step`` overwrites.
+        """
 
     def prediction(self, t: np.ndarray) -> PredictedTrajectory | None:
         """Trajectory predicted before the motion, at times ``t``, or None."""
@@ -126,8 +129,14 @@ class IVSRC:
 
     @property
     def surface_values(self) -> np.ndarray:
-        """Surface values ``s`` [rad/s] at the last step (a copy)."""
-        return self._bank.s.copy()
+        """Surface values ``s`` [rad/s] at the last step.
+
+        A read-only view, overwritten by the next :meth:`step`: copy it to keep
+        it (the simulator copies it into its record, once).
+        """
+        view = self._bank.s.view()
+        view.flags.writeable = False
+        return view
 
     def _errors(self, q: np.ndarray, v: np.ndarray) -> None:
         ang = q if self._flat else self.robot.angles(q)

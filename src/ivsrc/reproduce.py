@@ -56,8 +56,8 @@ TARGET = np.deg2rad([90.0, -60.0])
 H = 0.002
 DURATION = 3.0
 EPS1 = math.radians(0.2)
-PAPER_GAINS: dict[str, float] = {"kx1": 20.0, "kx2": 10.0, "delta": 0.05}
 KX1, KX2, DELTA = 20.0, 10.0, 0.05
+PAPER_GAINS: dict[str, float] = {"kx1": KX1, "kx2": KX2, "delta": DELTA}
 
 #: Scenario name -> (true parameters, double pole of the surface).
 CASES: dict[str, tuple[ParameterSet, float]] = {

@@ -120,16 +120,6 @@ class Robot:
         """Number of controlled joints."""
         return self.model.nv
 
-    @cached_property
-    def _angle_slices(self) -> tuple[np.ndarray, np.ndarray]:
-        # Unbounded revolute joints store (cos, sin); nq == nv means identity.
-        cos_idx, sin_idx = [], []
-        for j in range(1, self.model.njoints):
-            if self.model.nqs[j] == 2:
-                cos_idx.append(self.model.idx_qs[j])
-                sin_idx.append(self.model.idx_qs[j] + 1)
-        return np.array(cos_idx, dtype=int), np.array(sin_idx, dtype=int)
-
     @property
     def continuous(self) -> np.ndarray:
         """Boolean mask of the joints without limits (continuous joints)."""

@@ -278,7 +278,8 @@ class Scene:
         lo, hi = pts_a.min(axis=0), pts_a.max(axis=0)
         return 0.5 * (lo + hi), max(0.2, 0.5 * float(np.linalg.norm(hi - lo)))
 
-    def frame_camera(self, result: SimulationResult | None = None) -> np.ndarray:
+    def frame_camera(self, result: SimulationResult | None = None
+                     ) -> tuple[np.ndarray, float]:
         """Place the default camera so that the robot's sweep is in view.
 
         meshcat 0.3.2's orbit controls pivot about the world origin (and
@@ -288,7 +289,7 @@ class Scene:
         (:func:`record` does it in its page).
 
         Returns:
-            The sweep's centre [m] (world frame, z up).
+            The sweep's centre [m] (world frame, z up) and radius [m].
         """
         center, radius = self._extent(result)
         reach = float(np.linalg.norm(center)) + radius
@@ -296,8 +297,7 @@ class Scene:
         self.viewer["/Cameras/default"].set_transform(np.eye(4))
         # A world offset (dx, dy, dz) is (dx, dz, -dy) in the camera's y-up frame.
         self.viewer["/Cameras/default/rotated/<object>"].set_property("position", _y_up(offset))
-        self._center, self._radius = center, radius
-        return center
+        return center, radius
 
     def animate(self, result: SimulationResult, *, fps: float = 30.0) -> tuple[int, float]:
         """Key robot (``q``) and ghost (``q_pred``) into one animation.
@@ -394,9 +394,9 @@ def record(result: SimulationResult, robot: Robot, path: str | os.PathLike[str],
         scene.add_traces(result)
     if target:
         scene.add_target(result.target)
-    center = scene.frame_camera(result)
+    center, radius = scene.frame_camera(result)
     frames, duration = scene.animate(result, fps=fps)
-    distance = 2.6 * scene._radius
+    distance = 2.6 * radius
     html = window.static_html(camera=(center, center + distance * _VIEW / np.linalg.norm(_VIEW)))
     write_text_atomic(out, html, name="--record")
     return Recording(path=out, size_bytes=out.stat().st_size, frames=frames, fps=fps,
