@@ -96,13 +96,16 @@ def step_benchmark(robot: ivsrc.Robot, steps: int, repeats: int) -> dict:
 
 
 def closed_loop(robot: ivsrc.Robot, q0, target, truth, h: float, duration: float,
-                substeps: int, repeats: int, limited: bool = False) -> dict:
+                substeps: int, repeats: int, limited: bool = False, sensor=None,
+                observer=None) -> dict:
     def run():
         ref = target() if callable(target) else target  # a fresh reference, sampled anew
-        ctrl = ivsrc.IVSRC(robot, ref, surfaces=ivsrc.surfaces_from_poles(6.0, robot.nv), h=h)
+        obs = None if observer is None else observer(robot.model, h)
+        ctrl = ivsrc.IVSRC(robot, ref, surfaces=ivsrc.surfaces_from_poles(6.0, robot.nv), h=h,
+                           observer=obs)
         actuator = ivsrc.TorqueLimit.from_robot(robot) if limited else None
         return ivsrc.simulate(ivsrc.PinocchioPlant(robot, truth), ctrl, q0, duration,
-                              substeps=substeps, actuator=actuator)
+                              substeps=substeps, actuator=actuator, sensor=sensor)
 
     res = run()
     t = timed(run, repeats, warmup=0)
@@ -225,6 +228,18 @@ def main() -> None:
             "panda +10 %, 3 s, 4 RK4 steps": closed_loop(
                 panda, panda.theta_ref, panda.theta_ref + PANDA_MOVES,
                 ivsrc.ParameterSet.from_errors(0.1), 0.001, dur, 4, max(2, reps // 3)),
+            # The URDF's damping (0.003 N m s/rad) is applied by default; this row is without.
+            "panda +10 %, 3 s, no friction": closed_loop(
+                panda, panda.theta_ref, panda.theta_ref + PANDA_MOVES,
+                ivsrc.ParameterSet.from_errors(0.1, viscous=0.0), 0.001, dur, 1, reps),
+            "two_link case 2, Coulomb 1 + viscous 0.5, 3 s": closed_loop(
+                two, [0, 0], np.array(PAPER_TARGET),
+                ivsrc.ParameterSet.from_errors(0.1, viscous=0.5, coulomb=1.0), PAPER_H, dur, 1,
+                max(2, reps // 3)),
+            "two_link case 2, h = 1 ms, 17-bit encoders, filtered observer, 3 s": closed_loop(
+                two, [0, 0], np.array(PAPER_TARGET), ivsrc.ParameterSet.from_errors(0.1), 0.001,
+                dur, 1, reps, sensor=ivsrc.JointSensor(two, counts=2**17, velocity="difference"),
+                observer=lambda m, h: ivsrc.FilteredTimeDelayObserver(m, h, 20.0)),
         }
         dofs = [2, 4, 8, 16, 30]
         scaling = {"dof": dofs, "ivsrc_step_us": [], "ct_step_us": [], "closed_loop_s": []}

@@ -4,7 +4,10 @@ The observer is one subclass of ``ivsrc.Observer`` (``reset``, ``torque``,
 ``applied``). It estimates the disturbance as the paper does,
 ``d = tau(t-h) - J_N qdd_est``, but smooths it, ``d_f += a (d - d_f)``,
 before adding ``J_N v``: less noise, more lag. With ``a = 1`` it is the
-paper's observer. Run: ``python examples/custom_observer.py``.
+paper's observer. Run: ``python examples/custom_observer.py``. The library's
+own ``ivsrc.FilteredTimeDelayObserver`` also filters the velocity the loops
+use, without lag (``docs/sensors.md``); this script shows how little a new
+observer needs.
 """
 
 from __future__ import annotations
@@ -16,7 +19,7 @@ import ivsrc
 from ivsrc.constants import PAPER_GAINS, PAPER_H, PAPER_POLE, PAPER_Q0, PAPER_TARGET
 
 
-class FilteredTimeDelayObserver(ivsrc.Observer):
+class LowPassTimeDelayObserver(ivsrc.Observer):
     """Time-delay estimation with a low-pass filter on the disturbance estimate.
 
     Args:
@@ -60,7 +63,7 @@ class FilteredTimeDelayObserver(ivsrc.Observer):
 def run(bandwidth: float, duration: float = 3.0) -> ivsrc.SimulationResult:
     """The paper's case 2 with the filtered observer at ``bandwidth`` [Hz]."""
     robot = ivsrc.load_robot("two_link")
-    observer = FilteredTimeDelayObserver(ivsrc.build_model(robot), PAPER_H, bandwidth)
+    observer = LowPassTimeDelayObserver(ivsrc.build_model(robot), PAPER_H, bandwidth)
     controller = ivsrc.IVSRC(robot, PAPER_TARGET, h=PAPER_H, **PAPER_GAINS, observer=observer,
                              surfaces=ivsrc.surfaces_from_poles(PAPER_POLE, robot.nv))
     plant = ivsrc.PinocchioPlant(robot, ivsrc.ParameterSet.from_errors(mass_error=0.1))

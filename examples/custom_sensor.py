@@ -4,7 +4,9 @@ The sensor is one subclass of ``ivsrc.Sensor`` with one method, ``measure``.
 A 17-bit encoder (2^17 counts per revolution) quantizes each angle; the
 velocity is the backward difference of the quantized angles, as many drives
 compute it. The time-delay observer differentiates that velocity once more,
-so the torque gets noisy: this script prints by how much.
+so the torque gets noisy: this script prints by how much. The library's
+own ``ivsrc.JointSensor`` does this and more (noise, delay, dropouts;
+``docs/sensors.md``); this script shows how little a new sensor needs.
 Run: ``python examples/custom_sensor.py``.
 """
 

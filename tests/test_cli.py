@@ -351,3 +351,78 @@ def test_contradictory_or_orphan_timing_flags_exit_2(args, message, capsys):
     assert exit_code(["simulate", *args]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and message in err[0], err
+
+
+REAL_BAD = [
+    (["simulate", "--viscous", "-1"], "--viscous must be >= 0"),
+    (["simulate", "--coulomb", "1", "2", "3"], r"--coulomb must have shape \(2,\)"),
+    (["simulate", "--armature", "nan"], "--armature must be finite"),
+    (["simulate", "--coulomb-velocity", "0"], "--coulomb-velocity must be > 0"),
+    (["simulate", "--payload-at", "5", "1"], r"--payload-at T must be in \(0, 3\)"),
+    (["simulate", "--payload-at", "1", "-1"], "--payload-at KG must be >= 0"),
+    (["simulate", "--payload-at", "1", "1", "--payload-at", "1", "0"], "one change per time"),
+    (["simulate", "--encoder-counts", "0"], "--encoder-counts must be >= 1"),
+    (["simulate", "--noise-q", "-1"], "--noise-q must be >= 0"),
+    (["simulate", "--velocity", "difference", "--noise-v", "0.1"],
+     "--noise-v must be 0 with velocity='difference'"),
+    (["simulate", "--dropout", "1"], r"--dropout must be in \[0, 1\)"),
+    (["simulate", "--delay-samples", "-1"], "--delay-samples must be an integer >= 0"),
+    (["simulate", "--seed", "-1"], "--seed must be an integer >= 0"),
+    (["simulate", "--observer-bandwidth", "5"],
+     "--observer-bandwidth must be given with --observer filtered"),
+    (["simulate", "--observer", "filtered", "--observer-bandwidth", "0"],
+     "--observer-bandwidth must be > 0"),
+    (["simulate", "--observer", "filtered", "--disturbance-bandwidth", "-2"],
+     "--disturbance-bandwidth must be > 0"),
+    (["simulate", "--velocity", "guess"], "invalid choice"),
+    (["design", "--robot", "two_link", "--armature", "0.1"], "--armature must be left out"),
+    (["check", "--viscous", "-0.5"], "--viscous must be >= 0"),
+]
+
+
+@pytest.mark.parametrize("args,message", REAL_BAD)
+def test_bad_friction_sensor_and_observer_flags_exit_2(args, message, capsys):
+    """Bad friction, schedule, sensor and observer flags: one line naming the flag, exit 2."""
+    assert exit_code(args) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1, lines
+    assert re.search(message, lines[0]), lines[0]
+
+
+def test_friction_and_sensor_settings_reach_the_json(tmp_path):
+    """--coulomb/--viscous/--encoder-counts are recorded and torque_noise is reported."""
+    data = run_json(tmp_path, "--duration", "0.3", "--coulomb", "1", "--viscous", "0.5",
+                    "--encoder-counts", "131072", "--velocity", "difference")
+    s = data["settings"]
+    assert s["coulomb"] == [1.0, 1.0] and s["viscous"] == [0.5, 0.5]
+    assert s["sensor"]["velocity"] == "difference" and s["plant_substeps"] > 1
+    assert len(data["torque_noise"]) == 2 and min(data["torque_noise"]) > 0
+
+
+def test_filtered_observer_flag_lowers_the_reported_torque_noise(tmp_path):
+    """--observer filtered on the encoder: joint 1's torque_noise drops below 0.5 N m."""
+    common = ["--mass-error", "0.1", "--h", "0.001", "--duration", "2", "--encoder-counts",
+              "131072", "--velocity", "difference"]
+    paper = run_json(tmp_path, *common)
+    filtered = run_json(tmp_path, *common, "--observer", "filtered")
+    assert paper["torque_noise"][0] > 3.0 > 0.5 > filtered["torque_noise"][0]
+    assert filtered["settings"]["observer"]["bandwidth"] == 20.0
+
+
+def test_payload_at_changes_the_arm_mid_motion(tmp_path):
+    """--payload-at 0.5 1: the unknown kilogram makes link 2 stray over 10x further."""
+    base = run_json(tmp_path, "--duration", "1")
+    picked = run_json(tmp_path, "--duration", "1", "--payload-at", "0.5", "1")
+    assert picked["max_deviation_deg"][1] > 10 * base["max_deviation_deg"][1]
+    assert picked["settings"]["payload_at"] == [[0.5, 1.0]]
+
+
+def test_design_puts_friction_in_the_box(tmp_path):
+    """design --coulomb 1: every corner is simulated without and with the friction."""
+    out = tmp_path / "d.json"
+    status = main(["design", "--robot", "two_link", "--mass-error", "0.1", "--coulomb", "1",
+                   "--duration", "1", "--json", str(out)])
+    data = json.loads(out.read_text())
+    assert status == 0 and len(data["corners"]) == 6
+    assert sum("friction=max" in c for c in data["corners"]) == 3
+    assert data["noise_gain"]["per_joint_velocity"][0] > 0

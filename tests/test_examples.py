@@ -21,7 +21,7 @@ def test_examples_define_their_parts_outside_the_package():
     """Each example subclasses one of the loop's parts in its own file, not in ivsrc."""
     parts = {"custom_sensor": ("EncoderSensor", ivsrc.Sensor),
              "custom_reference": ("SineReference", ivsrc.Reference),
-             "custom_observer": ("FilteredTimeDelayObserver", ivsrc.Observer)}
+             "custom_observer": ("LowPassTimeDelayObserver", ivsrc.Observer)}
     assert {p.stem for p in EXAMPLES.glob("*.py")} == set(parts)
     for name, (cls, base) in parts.items():
         defined = load(name)[cls]

@@ -101,3 +101,43 @@ def test_unknown_link_scale_is_rejected(two_link):
     """link_scales naming a missing link is an UnknownJointError."""
     with pytest.raises(ivsrc.UnknownJointError, match="'link9'"):
         ivsrc.build_model(two_link, ivsrc.ParameterSet(link_scales={"link9": 2.0}))
+
+
+@pytest.mark.parametrize("field, attr", [("viscous", "damping"), ("coulomb", "friction"),
+                                         ("armature", "armature")])
+def test_joint_fields_set_the_model_and_broadcast(two_link, field, attr):
+    """A number applies to every joint, a sequence per joint; None keeps the URDF's."""
+    one = ivsrc.build_model(two_link, ivsrc.ParameterSet(**{field: 0.7}))
+    each = ivsrc.build_model(two_link, ivsrc.ParameterSet(**{field: (0.1, 0.2)}))
+    kept = ivsrc.build_model(two_link, ivsrc.ParameterSet())
+    assert getattr(one, attr).tolist() == [0.7, 0.7]
+    assert getattr(each, attr).tolist() == [0.1, 0.2]
+    assert getattr(kept, attr).tolist() == getattr(two_link.model, attr).tolist()
+
+
+@pytest.mark.parametrize("kwargs, error, match", [
+    ({"viscous": -1.0}, ivsrc.ParameterError, "viscous must be >= 0"),
+    ({"coulomb": [1.0, float("nan")]}, ivsrc.ParameterError, "coulomb must be finite"),
+    ({"armature": "heavy"}, ivsrc.ParameterError, "armature must be None, a number"),
+])
+def test_bad_joint_fields_are_refused(kwargs, error, match):
+    """Negative, non-finite or non-numeric friction and armature are refused by name."""
+    with pytest.raises(error, match=match):
+        ivsrc.ParameterSet(**kwargs)
+
+
+def test_joint_field_of_the_wrong_length_is_refused_at_build(two_link):
+    """Three viscous values on a two-joint arm: a ShapeError naming viscous."""
+    with pytest.raises(ivsrc.ShapeError, match="viscous"):
+        ivsrc.build_model(two_link, ivsrc.ParameterSet(viscous=(1.0, 2.0, 3.0)))
+
+
+def test_friction_in_the_box_doubles_the_corners():
+    """Friction up to a value: each mass/payload corner comes without it and with it."""
+    plain = ivsrc.UncertaintySet(mass_error=0.1)
+    boxed = ivsrc.UncertaintySet(mass_error=0.1, coulomb=1.0, viscous=0.5)
+    labels = [label for label, _ in boxed.corners()]
+    assert len(labels) == 2 * len(plain.corners())
+    by_label = dict(boxed.corners())
+    assert by_label["mass_error=+0.1 payload=0kg friction=max"].coulomb == 1.0
+    assert by_label["mass_error=+0.1 payload=0kg friction=0"].viscous == 0.0

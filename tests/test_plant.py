@@ -7,6 +7,7 @@ import pinocchio as pin
 import pytest
 
 import ivsrc
+from ivsrc.constants import PAPER_H
 
 
 def test_rk4_converges_at_fourth_order(two_link):
@@ -85,3 +86,96 @@ def test_a_custom_plant_runs_in_the_loop(two_link, paper_controller):
     res = ivsrc.simulate(plant, paper_controller(two_link), [0.0, 0.0], 0.5, substeps=4)
     assert plant.calls == 4 * (res.t.size - 1)
     assert np.all(np.rad2deg(res.max_deviation) < 0.1)
+
+
+FRICTION = ivsrc.ParameterSet(viscous=[0.5, 0.3], coulomb=[1.0, 0.4])
+
+
+def test_friction_torque_is_viscous_plus_regularized_coulomb(two_link):
+    """friction_torque(v) = b v + c tanh(v / v_c), element by element, opposing v."""
+    plant = ivsrc.PinocchioPlant(two_link, FRICTION, coulomb_velocity=0.02)
+    v = np.array([0.05, -0.01])
+    expected = np.array([0.5 * 0.05 + 1.0 * np.tanh(0.05 / 0.02),
+                         0.3 * -0.01 + 0.4 * np.tanh(-0.01 / 0.02)])
+    np.testing.assert_allclose(plant.friction_torque(v), expected, rtol=1e-14)
+
+
+def test_friction_enters_the_dynamics_as_an_opposing_torque(two_link):
+    """One tiny step: the velocity change is ABA(q, v, tau - friction(v)) dt, not ABA(tau) dt."""
+    plant = ivsrc.PinocchioPlant(two_link, FRICTION)
+    q, v, tau, dt = np.array([0.2, 0.3]), np.array([0.4, -0.6]), np.array([1.0, 0.5]), 1e-7
+    _, v1 = plant.step(q, v, tau, dt)
+    a = pin.aba(plant.model, plant.data, q, v, tau - plant.friction_torque(v))
+    np.testing.assert_allclose((v1 - v) / dt, a, rtol=1e-5)
+
+
+def test_free_pendulum_with_viscous_friction_loses_energy_every_sample(two_link):
+    """Unactuated with viscous friction, kinetic + potential energy falls monotonically."""
+    plant = ivsrc.PinocchioPlant(two_link, ivsrc.ParameterSet(viscous=0.2))
+    model, data = plant.model, plant.data
+    q, v = np.array([0.0, 1.0]), np.zeros(2)
+    energies = []
+    for _ in range(1500):
+        energies.append(pin.computeKineticEnergy(model, data, q, v)
+                        + pin.computePotentialEnergy(model, data, q))
+        q, v = plant.step(q, v, np.zeros(2), PAPER_H)
+    assert np.all(np.diff(energies) < 0)
+    assert energies[-1] < energies[0] - 1.0
+
+
+def test_stiff_coulomb_friction_is_sub_stepped_to_the_accuracy_of_a_fine_reference(two_link):
+    """Coulomb 1 N m: the automatic sub-steps match 16x more of them to 1e-9 rad over 0.5 s."""
+    plant = ivsrc.PinocchioPlant(two_link, ivsrc.ParameterSet(viscous=0.5, coulomb=1.0))
+    assert plant.substeps(PAPER_H) > 10  # stiff near v = 0 on the light second link
+    q0, v0, tau = np.array([0.3, 0.2]), np.array([0.05, -0.02]), np.array([0.3, 0.1])
+
+    def final(pieces: int) -> np.ndarray:
+        q, v = q0, v0
+        for _ in range(250 * pieces):
+            q, v = plant.step(q, v, tau, PAPER_H / pieces)
+        return q
+
+    np.testing.assert_allclose(final(1), final(16), atol=1e-9)
+
+
+def test_a_frictionless_urdf_takes_the_frictionless_path(two_link):
+    """two_link has no <dynamics>: no friction, one RK4 step per step, the plain kernel bound."""
+    plant = ivsrc.PinocchioPlant(two_link)
+    assert not plant.has_friction and plant.substeps(PAPER_H) == 1
+    assert plant.step == plant._rk4
+
+
+def test_the_urdf_damping_is_applied_by_default(panda):
+    """Panda's URDF says damping 0.003 N m s/rad: the default plant applies it, viscous=0 not."""
+    assert ivsrc.PinocchioPlant(panda).viscous.tolist() == [0.003] * 7
+    assert ivsrc.PinocchioPlant(panda).has_friction
+    assert not ivsrc.PinocchioPlant(panda, ivsrc.ParameterSet(viscous=0.0)).has_friction
+
+
+def test_armature_adds_to_the_mass_matrix_diagonal(two_link):
+    """With armature I_a, ABA's acceleration is (M + diag(I_a))^-1 (tau - nle)."""
+    plant = ivsrc.PinocchioPlant(two_link, ivsrc.ParameterSet(armature=[0.2, 0.05]))
+    bare = ivsrc.PinocchioPlant(two_link)
+    q, v, tau = np.array([0.4, -0.3]), np.zeros(2), np.array([1.0, 0.2])
+    m = pin.crba(bare.model, bare.data, q).copy() + np.diag([0.2, 0.05])
+    nle = pin.rnea(bare.model, bare.data, q, v, np.zeros(2))
+    np.testing.assert_allclose(plant.acceleration(q, v, tau), np.linalg.solve(m, tau - nle),
+                               rtol=1e-10)
+
+
+def test_compiled_friction_step_equals_the_general_one(panda):
+    """On a flat robot the kernel path and the pin.integrate path agree to rounding."""
+    plant = ivsrc.PinocchioPlant(panda, ivsrc.ParameterSet(coulomb=0.5))
+    q, v, tau = panda.q_ref, np.full(7, 0.2), np.ones(7)
+    qa, va = plant.step(q, v, tau, 1e-4)
+    split = plant.substeps(1e-4)
+    qb, vb = q, v
+    for _ in range(split):
+        qb, vb = plant._rk4_general(qb, vb, tau, 1e-4 / split)
+    np.testing.assert_allclose(np.r_[qa, va], np.r_[qb, vb], atol=1e-13)
+
+
+def test_bad_coulomb_velocity_is_refused(two_link):
+    """coulomb_velocity must be > 0."""
+    with pytest.raises(ivsrc.ParameterError, match="coulomb_velocity must be > 0"):
+        ivsrc.PinocchioPlant(two_link, coulomb_velocity=0.0)

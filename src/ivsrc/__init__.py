@@ -5,11 +5,14 @@ way only (``docs/architecture.md``)::
 
     model     robot, parameters              what the arm is (and is believed to be)
     control   surface, reference, loop,      what the controller computes from a
-              observer, prediction,          measurement (never the plant)
-              controller, baselines
-    sim       plant, actuator, sensor,       the loop around it, and its record
+              observer, filtered_observer,   measurement (never the plant)
+              prediction, controller,
+              baselines
+    sim       plant, switched, actuator,     the loop around it, and its record
+              sensor, joint_sensor,
               simulate, result
-    analysis  theorems, checks, design       what can be guaranteed, and gains for it
+    analysis  theorems, checks, design,      what can be guaranteed, and gains for it
+              feasibility, noise
     viz       viewer, plots                  what a person looks at
     paper     reproduce, figures             the paper's Section 3
 
@@ -59,17 +62,23 @@ _EXPORTS: dict[str, str] = {
     "check_feasibility": "analysis.feasibility", "fit_surfaces": "analysis.feasibility",
     "FeasibilityReport": "analysis.feasibility", "FitReport": "analysis.feasibility",
     "TorqueLimit": "sim.actuator", "InfeasibleError": "errors",
+    "JointSensor": "sim.joint_sensor", "SwitchedPlant": "sim.switched",
+    "FilteredTimeDelayObserver": "control.filtered_observer",
+    "NoiseGain": "analysis.noise", "noise_gain": "analysis.noise",
 }
 
 __all__ = [
     "Actuator", "ConstantReference", "Controller", "DesignReport", "FeasibilityReport",
-    "FitReport", "IVSRC", "IdealActuator", "InfeasibleError", "IntegralSlidingSurface",
-    "IvsrcError", "JointDesign", "JointLoop", "NotHurwitzError", "Observer", "OutputPathError",
+    "FilteredTimeDelayObserver", "FitReport", "IVSRC", "IdealActuator", "InfeasibleError",
+    "IntegralSlidingSurface", "IvsrcError", "JointDesign", "JointLoop", "JointSensor",
+    "NoiseGain", "NotHurwitzError", "Observer", "OutputPathError",
     "ParameterError", "ParameterSet", "PartError", "Payload", "PerfectSensor", "PinocchioPlant",
     "Plant", "PredictedTrajectory", "Prediction", "Reference", "Robot", "RobotError", "Segment",
-    "Sensor", "ShapeError", "SimulationResult", "Theorem1", "Theorem2", "TimeDelayObserver",
+    "Sensor", "ShapeError", "SimulationResult", "SwitchedPlant", "Theorem1", "Theorem2",
+    "TimeDelayObserver",
     "TorqueLimit", "URDFError", "UncertaintySet", "UnknownJointError", "UnknownRobotError",
-    "build_model", "check_feasibility", "design", "fit_surfaces", "load_robot", "observer_check",
+    "build_model", "check_feasibility", "design", "fit_surfaces", "load_robot", "noise_gain",
+    "observer_check",
     "predict_trajectory", "robot_names", "sampled_loop_check", "simulate", "surfaces_from_poles",
     "theorem1", "theorem2", "tight_bounds",
 ]
@@ -83,8 +92,10 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
         check_feasibility,
         fit_surfaces,
     )
+    from .analysis.noise import NoiseGain, noise_gain
     from .analysis.theorems import Theorem1, Theorem2, theorem1, theorem2, tight_bounds
     from .control.controller import IVSRC, Controller, surfaces_from_poles
+    from .control.filtered_observer import FilteredTimeDelayObserver
     from .control.loop import JointLoop
     from .control.observer import Observer, TimeDelayObserver
     from .control.prediction import PredictedTrajectory, Prediction, Segment, predict_trajectory
@@ -106,10 +117,12 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from .model.parameters import ParameterSet, Payload, UncertaintySet, build_model
     from .model.robot import Robot, load_robot, robot_names
     from .sim.actuator import Actuator, IdealActuator, TorqueLimit
+    from .sim.joint_sensor import JointSensor
     from .sim.plant import PinocchioPlant, Plant
     from .sim.result import SimulationResult
     from .sim.sensor import PerfectSensor, Sensor
     from .sim.simulate import simulate
+    from .sim.switched import SwitchedPlant
 
 
 def __getattr__(name: str) -> Any:

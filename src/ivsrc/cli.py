@@ -16,6 +16,7 @@ import math
 import os
 import sys
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 from typing import Any, NoReturn
 
 import numpy as np
@@ -33,6 +34,7 @@ from .analysis.feasibility import (
     check_feasibility,
     fit_and_design,
 )
+from .analysis.noise import ObserverFactory
 from .analysis.theorems import theorem1, theorem2
 from .constants import (
     PAPER_DELTA,
@@ -48,6 +50,7 @@ from .constants import (
     PAPER_TARGET,
 )
 from .control.controller import IVSRC, surfaces_from_poles
+from .control.filtered_observer import FilteredTimeDelayObserver
 from .control.jerk_limited import JerkLimitedReference
 from .control.reference import (
     ConstantReference,
@@ -61,9 +64,11 @@ from .errors import InfeasibleError, IvsrcError, ParameterError, ShapeError
 from .model.parameters import ParameterSet, UncertaintySet
 from .model.robot import Robot, load_robot
 from .sim.actuator import Actuator, IdealActuator, TorqueLimit
-from .sim.plant import PinocchioPlant
+from .sim.joint_sensor import VELOCITY_SOURCES, JointSensor
+from .sim.plant import COULOMB_VELOCITY, PinocchioPlant, Plant
 from .sim.result import SimulationResult
 from .sim.simulate import simulate
+from .sim.switched import SwitchedPlant
 
 __all__ = ["main", "build_parser", "run_simulate", "run_design"]
 
@@ -74,8 +79,15 @@ FLAGS: dict[str, str] = {
     "mass_error": "--mass-error", "payload": "--payload", "payload frame": "--payload-frame",
     "joints": "--joints", "robot": "--robot", "fps": "--fps", "kappa": "--kappa",
     "N": "--N", "samples": "--samples", "out": "--out", "torque_limit": "--torque-limit",
-    "margin": "--margin",
+    "margin": "--margin", "viscous": "--viscous", "coulomb": "--coulomb",
+    "armature": "--armature", "coulomb_velocity": "--coulomb-velocity",
+    "counts": "--encoder-counts", "noise_q": "--noise-q", "noise_v": "--noise-v",
+    "velocity": "--velocity", "delay_samples": "--delay-samples", "dropout": "--dropout",
+    "seed": "--seed", "bandwidth": "--observer-bandwidth",
+    "disturbance_bandwidth": "--disturbance-bandwidth",
 }
+#: Velocity filter bandwidth of ``--observer filtered`` without ``--observer-bandwidth`` [Hz].
+DEFAULT_OBSERVER_BANDWIDTH = 20.0
 
 
 class _Parser(argparse.ArgumentParser):
@@ -145,6 +157,51 @@ def _add_box(p: argparse.ArgumentParser) -> None:
                    help="mass and inertia error: e for [-e, +e], or LOW HIGH [0]")
     p.add_argument("--payload", nargs="+", type=float, default=[0.0],
                    help="payload [kg]: m for [0, m], or LOW HIGH [0]")
+    _add_joint_physics(p, box=True)
+
+
+def _add_joint_physics(p: argparse.ArgumentParser, *, box: bool) -> None:
+    """Friction and rotor inertia of the true arm (in the box: from 0 up to the value)."""
+    span = "the box spans 0 to this" if box else "the true arm's"
+    p.add_argument("--viscous", nargs="+", type=float, metavar="B",
+                   help=f"viscous friction [N m s/rad], one value or one per joint ({span}; "
+                        "default: the URDF's <dynamics damping>)")
+    p.add_argument("--coulomb", nargs="+", type=float, metavar="C",
+                   help=f"Coulomb friction [N m], one value or one per joint ({span}; "
+                        "default: the URDF's <dynamics friction>)")
+    p.add_argument("--armature", nargs="+", type=float, metavar="I",
+                   help="rotor inertia [kg m^2] of the true arm, one value or one per joint "
+                        "(default: none; the controller does not know it)")
+    p.add_argument("--coulomb-velocity", type=float, default=COULOMB_VELOCITY, metavar="V",
+                   help="velocity [rad/s] over which Coulomb friction rises, c tanh(v / V) "
+                        f"[{COULOMB_VELOCITY:g}]")
+
+
+def _add_sensor_and_observer(p: argparse.ArgumentParser) -> None:
+    """What the controller measures, and how it filters it (``simulate`` and ``design``)."""
+    p.add_argument("--encoder-counts", nargs="+", type=float, metavar="N",
+                   help="encoder counts per revolution (per metre on prismatic joints), one "
+                        "value or one per joint (default: exact positions)")
+    p.add_argument("--velocity", choices=VELOCITY_SOURCES, default="measured",
+                   help="velocity measured (plus --noise-v) or by backward difference of the "
+                        "measured positions [measured]")
+    p.add_argument("--noise-q", nargs="+", type=float, default=[0.0], metavar="RAD",
+                   help="std of Gaussian position noise [rad], one value or one per joint [0]")
+    p.add_argument("--noise-v", nargs="+", type=float, default=[0.0], metavar="RAD_S",
+                   help="std of Gaussian velocity noise [rad/s], one value or one per joint [0]")
+    p.add_argument("--delay-samples", type=int, default=0, metavar="K",
+                   help="samples between measurement and use [0]")
+    p.add_argument("--dropout", type=float, default=0.0, metavar="RATE",
+                   help="probability that a sample is lost (the last is held) [0]")
+    p.add_argument("--seed", type=int, default=0, help="seed of the noise and dropouts [0]")
+    p.add_argument("--observer", choices=("tde", "filtered"), default="tde",
+                   help="the paper's time-delay observer, or one with a filtered velocity and "
+                        "disturbance estimate (docs/sensors.md) [tde]")
+    p.add_argument("--observer-bandwidth", type=float, metavar="HZ",
+                   help="velocity filter bandwidth of --observer filtered [Hz] "
+                        f"[{DEFAULT_OBSERVER_BANDWIDTH:g}]")
+    p.add_argument("--disturbance-bandwidth", type=float, metavar="HZ",
+                   help="disturbance filter bandwidth of --observer filtered [Hz] [none]")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -169,6 +226,11 @@ def _add_simulate(sub: argparse._SubParsersAction[_Parser]) -> None:
                      help="true masses and inertias = nominal x (1 + e) [0]")
     sim.add_argument("--payload", type=float, default=0.0,
                      help="unknown payload [kg] at the tip of the last link [0]")
+    sim.add_argument("--payload-at", nargs=2, type=float, action="append", metavar=("T", "KG"),
+                     help="from the first sample at or after T [s] the payload is KG [kg] "
+                          "(0 drops it); repeatable; the controller is not told")
+    _add_joint_physics(sim, box=False)
+    _add_sensor_and_observer(sim)
     sim.add_argument("--frozen-inertia", action="store_true",
                      help="freeze J_N at q0 instead of evaluating it at each sample")
     sim.add_argument("--record", metavar="HTML",
@@ -196,6 +258,7 @@ def _add_design(sub: argparse._SubParsersAction[_Parser]) -> None:
                      help="bound on the resultant disturbance |n1| [rad/s^2], without --robot "
                           f"[{PAPER_N:g}]")
     _add_box(des)
+    _add_sensor_and_observer(des)
     des.add_argument("--fit-limits", action="store_true",
                      help="first choose the fastest double poles (one time scale for all "
                           "joints) whose predicted motion keeps --margin of every limit")
@@ -322,6 +385,95 @@ def _torque_limit(args: argparse.Namespace, robot: Robot) -> np.ndarray:
                             broadcast=True, low=0.0, allow_inf=True)
 
 
+def _per_joint(flag: str, values: list[float] | None, n: int, unit: str
+               ) -> tuple[float, ...] | None:
+    """A per-joint flag's values (one broadcast or one per joint, each >= 0), or None."""
+    if values is None:
+        return None
+    return tuple(_validate.vector(flag, values, n, unit=unit, broadcast=True, low=0.0,
+                                  low_open=False).tolist())
+
+
+def _physics(args: argparse.Namespace, robot: Robot) -> dict[str, tuple[float, ...] | None]:
+    """``--viscous``, ``--coulomb``, ``--armature`` as ParameterSet fields."""
+    n = robot.nv
+    return {"viscous": _per_joint("--viscous", args.viscous, n, "N m s/rad"),
+            "coulomb": _per_joint("--coulomb", args.coulomb, n, "N m"),
+            "armature": _per_joint("--armature", args.armature, n, "kg m^2")}
+
+
+def _truth(args: argparse.Namespace, robot: Robot
+           ) -> tuple[Plant, list[tuple[str, ParameterSet]]]:
+    """The simulated arm (switched when --payload-at is given) and its parameter sets."""
+    phys = _physics(args, robot)
+    vc = _validate.scalar("--coulomb-velocity", args.coulomb_velocity, unit="rad/s", low=0.0)
+    base = ParameterSet.from_errors(args.mass_error, args.payload, args.payload_frame,
+                                    viscous=phys["viscous"], coulomb=phys["coulomb"],
+                                    armature=phys["armature"])
+    if not args.payload_at:
+        return PinocchioPlant(robot, base, coulomb_velocity=vc), [("simulated", base)]
+    schedule = [(0.0, base)]
+    for t, kg in sorted(args.payload_at):
+        t = _validate.scalar("--payload-at T", t, unit="s", low=0.0)
+        if t >= args.duration or t <= schedule[-1][0]:
+            raise ParameterError("--payload-at T", t, f"in (0, {args.duration:g}) s (--duration), "
+                                 "one change per time")
+        kg = _validate.scalar("--payload-at KG", kg, unit="kg", low=0.0, low_open=False)
+        schedule.append((t, replace(base, payloads=ParameterSet.from_errors(
+            payload=kg, payload_frame=args.payload_frame).payloads)))
+    labels = ["simulated"] + [f"simulated from t = {t:g} s" for t, _ in schedule[1:]]
+    return (SwitchedPlant.from_parameters(robot, schedule, coulomb_velocity=vc),
+            list(zip(labels, [p for _, p in schedule], strict=True)))
+
+
+def _sensor(args: argparse.Namespace, robot: Robot) -> JointSensor | None:
+    """The drive's measurement the flags describe, or None for the exact state."""
+    if args.seed < 0:
+        raise ParameterError("--seed", args.seed, "an integer >= 0")
+    if (args.encoder_counts is None and args.velocity == "measured" and not any(args.noise_q)
+            and not any(args.noise_v) and args.delay_samples == 0 and args.dropout == 0):
+        return None
+    n = robot.nv
+    return JointSensor(robot, counts=args.encoder_counts,
+                       noise_q=_validate.vector("--noise-q", args.noise_q, n, broadcast=True),
+                       noise_v=_validate.vector("--noise-v", args.noise_v, n, broadcast=True),
+                       velocity=args.velocity, delay_samples=args.delay_samples,
+                       dropout=args.dropout, seed=args.seed)
+
+
+def _observer(args: argparse.Namespace, robot: Robot, q0: np.ndarray | None
+              ) -> ObserverFactory | None:
+    """``--observer``: None for the paper's, else a factory of the filtered observer."""
+    if args.observer == "tde":
+        for flag, value in (("--observer-bandwidth", args.observer_bandwidth),
+                            ("--disturbance-bandwidth", args.disturbance_bandwidth)):
+            if value is not None:
+                raise ParameterError(flag, value, "given with --observer filtered")
+        return None
+    bandwidth = (DEFAULT_OBSERVER_BANDWIDTH if args.observer_bandwidth is None
+                 else args.observer_bandwidth)
+    dist = math.inf if args.disturbance_bandwidth is None else args.disturbance_bandwidth
+    frozen = None if q0 is None else robot.configuration(q0)
+
+    def factory(model: Any, h: float) -> FilteredTimeDelayObserver:
+        return FilteredTimeDelayObserver(model, h, bandwidth, disturbance_bandwidth=dist,
+                                         frozen_q=frozen)
+
+    factory(robot.model, args.h)  # bad bandwidths fail here, before any simulation
+    return factory
+
+
+def _measurement_settings(args: argparse.Namespace) -> dict[str, Any]:
+    return {"sensor": {"encoder_counts": args.encoder_counts, "velocity": args.velocity,
+                       "noise_q": list(args.noise_q), "noise_v": list(args.noise_v),
+                       "delay_samples": args.delay_samples, "dropout": args.dropout,
+                       "seed": args.seed},
+            "observer": {"kind": args.observer, "bandwidth": args.observer_bandwidth
+                         if args.observer_bandwidth is not None or args.observer == "tde"
+                         else DEFAULT_OBSERVER_BANDWIDTH,
+                         "disturbance_bandwidth": args.disturbance_bandwidth}}
+
+
 def _actuator(limit: np.ndarray) -> Actuator:
     return TorqueLimit(limit) if np.isfinite(limit).any() else IdealActuator()
 
@@ -344,15 +496,18 @@ def run_simulate(args: argparse.Namespace) -> tuple[SimulationResult, Robot]:
     robot, q0, target = _robot_and_motion(args)
     if args.record:
         robot.visual_model()  # meshes that cannot load fail here, before the simulation
-    truth = ParameterSet.from_errors(args.mass_error, args.payload, args.payload_frame)
+    plant, truths = _truth(args, robot)
+    sensor = _sensor(args, robot)
+    factory = _observer(args, robot, q0 if args.frozen_inertia else None)
     surfaces = surfaces_from_poles(args.pole, robot.nv)
     limit = _torque_limit(args, robot)
     controller = IVSRC(robot, target, surfaces=surfaces, h=args.h, **_gains(args),
-                       frozen_inertia_at=q0 if args.frozen_inertia else None)
+                       frozen_inertia_at=q0 if args.frozen_inertia else None,
+                       observer=None if factory is None else factory(robot.model, args.h))
     if not args.allow_infeasible:
         check = check_feasibility(robot, q0, target, surfaces=surfaces, h=args.h,
                                   duration=args.duration, torque_limit=limit,
-                                  uncertainty=[("nominal", ParameterSet()), ("simulated", truth)],
+                                  uncertainty=[("nominal", ParameterSet()), *truths],
                                   **_gains(args))
         if not check.ok:
             raise InfeasibleError(f"infeasible motion: {check.describe()}; --allow-infeasible "
@@ -362,10 +517,22 @@ def run_simulate(args: argparse.Namespace) -> tuple[SimulationResult, Robot]:
     settings.update(frozen_inertia=bool(args.frozen_inertia),
                     torque_limit=[None if np.isinf(x) else float(x) for x in limit],
                     **_reference_limits(robot, target, args.h * np.arange(
-                        int(round(args.duration / args.h)) + 1)))
-    result = simulate(PinocchioPlant(robot, truth), controller, q0, args.duration,
-                      substeps=args.substeps, actuator=_actuator(limit), settings=settings)
+                        int(round(args.duration / args.h)) + 1)),
+                    **_physics_settings(args, plant), **_measurement_settings(args))
+    result = simulate(plant, controller, q0, args.duration, substeps=args.substeps,
+                      actuator=_actuator(limit), settings=settings, sensor=sensor)
     return result, robot
+
+
+def _physics_settings(args: argparse.Namespace, plant: Plant) -> dict[str, Any]:
+    """The friction and rotor inertia the simulated arm has (the first phase's), and the changes."""
+    first = plant.plants[0] if isinstance(plant, SwitchedPlant) else plant
+    assert isinstance(first, PinocchioPlant)
+    return {"viscous": first.viscous.tolist(), "coulomb": first.coulomb.tolist(),
+            "armature": np.asarray(first.model.armature).tolist(),
+            "coulomb_velocity": first.coulomb_velocity,
+            "plant_substeps": first.substeps(args.h / args.substeps),
+            "payload_at": [list(x) for x in sorted(args.payload_at or [])]}
 
 
 def _interval(flag: str, values: list[float]) -> float | tuple[float, float]:
@@ -376,9 +543,15 @@ def _interval(flag: str, values: list[float]) -> float | tuple[float, float]:
     raise ShapeError(flag, (2,), (len(values),))
 
 
-def _box(args: argparse.Namespace) -> UncertaintySet:
+def _box(args: argparse.Namespace, robot: Robot) -> UncertaintySet:
+    phys = _physics(args, robot)
+    if phys["armature"] is not None:
+        raise ParameterError("--armature", args.armature, "left out of design and check (the "
+                             "box spans masses, payload and friction; the rotor inertia is "
+                             "the nominal model's)")
     return UncertaintySet(_interval("--mass-error", args.mass_error),
-                          _interval("--payload", args.payload), args.payload_frame)
+                          _interval("--payload", args.payload), args.payload_frame,
+                          viscous=phys["viscous"], coulomb=phys["coulomb"])
 
 
 def run_check(args: argparse.Namespace) -> FeasibilityReport:
@@ -390,7 +563,7 @@ def run_check(args: argparse.Namespace) -> FeasibilityReport:
     robot, q0, target = _robot_and_motion(args)
     return check_feasibility(robot, q0, target, h=args.h, duration=args.duration,
                              surfaces=surfaces_from_poles(args.pole, robot.nv),
-                             uncertainty=_box(args), torque_limit=_torque_limit(args, robot),
+                             uncertainty=_box(args, robot), torque_limit=_torque_limit(args, robot),
                              eps1=eps1, **_gains(args))
 
 
@@ -437,7 +610,8 @@ def _fit(args: argparse.Namespace, robot: Robot, q0: np.ndarray, target: Referen
     fit, report = fit_and_design(robot, q0, target, eps1=eps1, poles=args.pole,
                                  margin=args.margin, uncertainty=box, torque_limit=limit,
                                  h=args.h, duration=args.duration, gains=_gains(args),
-                                 bound=args.bound, substeps=args.substeps, samples=args.samples)
+                                 bound=args.bound, substeps=args.substeps, samples=args.samples,
+                                 sensor=_sensor(args, robot), observer=_observer(args, robot, None))
     return _fit_dict(fit), report
 
 
@@ -460,7 +634,9 @@ def run_design(args: argparse.Namespace) -> tuple[dict[str, Any], DesignReport |
     if args.robot is None:
         return _design_theorems(args, eps1), None
     robot, q0, target = _robot_and_motion(args)
-    box = _box(args)
+    box = _box(args, robot)
+    sensor = _sensor(args, robot)
+    factory = _observer(args, robot, None)
     poles: list[float] = list(args.pole)
     fit = None
     if args.fit_limits:
@@ -472,11 +648,12 @@ def run_design(args: argparse.Namespace) -> tuple[dict[str, Any], DesignReport |
         report = design(robot, q0, target, surfaces=surfaces_from_poles(poles, robot.nv),
                         eps1=eps1, h=args.h, uncertainty=box, bound=args.bound,
                         duration=args.duration, substeps=args.substeps, samples=args.samples,
-                        **_gains(args))
+                        sensor=sensor, observer=factory, **_gains(args))
     out = report.to_dict()
     out["settings"] = _settings(args, robot, q0, target)
     out["settings"].update({"h": args.h, "duration": args.duration, "bound": args.bound,
-                            "pole": poles})
+                            "pole": poles, "viscous": args.viscous, "coulomb": args.coulomb,
+                            **_measurement_settings(args)})
     if fit is not None:
         out["fit"] = fit
     return out, report
@@ -486,14 +663,16 @@ def _report_simulate(result: SimulationResult) -> str:
     m = result.metrics()
     width = max(5, max(len(j) for j in result.joint_names))
     lines = [f"{'joint':<{width}}  max|q-q_s*| [deg]  |s(0)| [rad/s]  overshoot [deg]"
-             "  peak |tau| [N m]  |tau|/limit  saturated [%]  final error [deg]  segments"]
+             "  peak |tau| [N m]  |tau|/limit  saturated [%]  final error [deg]  segments"
+             "  torque noise [N m]"]
     for i, name in enumerate(result.joint_names):
         over = "-" if m["overshoot_deg"] is None else f"{m['overshoot_deg'][i]:.5f}"
         lines.append(f"{name:<{width}}  {m['max_deviation_deg'][i]:17.5f}  {m['s0'][i]:14.3g}"
                      f"  {over:>15}  {m['peak_torque'][i]:16.4f}"
                      f"  {m['peak_torque_over_limit'][i]:11.3f}"
                      f"  {100 * m['saturated_fraction'][i]:13.2f}"
-                     f"  {m['final_error_deg'][i]:17.3g}  {m['prediction_segments'][i]:8d}")
+                     f"  {m['final_error_deg'][i]:17.3g}  {m['prediction_segments'][i]:8d}"
+                     f"  {m['torque_noise'][i]:18.3g}")
     if result.settings.get("reference", "ConstantReference") != "ConstantReference":
         track = ", ".join(f"{x:.4g}" for x in m["max_tracking_error_deg"])
         within = "yes" if result.settings.get("reference_within_limits") else "NO"

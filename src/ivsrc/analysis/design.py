@@ -39,11 +39,13 @@ from ..constants import PAPER_DELTA, PAPER_DURATION, PAPER_H, PAPER_KX1, PAPER_K
 from ..control.controller import IVSRC, as_reference
 from ..control.reference import Reference
 from ..control.surface import IntegralSlidingSurface, per_joint_surfaces
-from ..errors import ParameterError
-from ..model.parameters import ParameterSet, UncertaintySet
+from ..errors import ParameterError, PartError
+from ..model.parameters import ParameterSet, UncertaintySet, build_model
 from ..model.robot import Robot
+from ..sim.joint_sensor import JointSensor
 from ..sim.plant import PinocchioPlant
 from ..sim.result import SimulationResult
+from ..sim.sensor import Sensor
 from ..sim.simulate import simulate
 from .checks import (
     InertiaPair,
@@ -55,6 +57,7 @@ from .checks import (
     sample_configurations,
     sampled_loop_check,
 )
+from .noise import NoiseGain, ObserverFactory, noise_gain
 from .theorems import Theorem1, Theorem2, sampled_loop_limit, theorem1, theorem2
 
 __all__ = ["JointDesign", "DesignReport", "design", "SAFETY", "MAX_ROUNDS"]
@@ -120,6 +123,12 @@ class DesignReport:
         problems: Why there is no design (empty when ``ok``).
         last_tried: The last gains simulated, ``{"kx1": [...], ...}``.
         choices: What the procedure chose where it had to (e.g. a lowered kx2).
+        noise: Noise gains of the final (or last tried) configuration
+            (:func:`ivsrc.analysis.noise.noise_gain`, at the reference's end).
+        predicted_torque_noise: Per joint, the torque noise [N m] the noise
+            gains predict for the design's sensor (None without a JointSensor).
+        torque_noise: Per joint, the largest simulated torque noise over the
+            corners [N m] (``SimulationResult.torque_noise``).
     """
 
     ok: bool
@@ -137,6 +146,9 @@ class DesignReport:
     problems: tuple[str, ...] = ()
     last_tried: dict[str, list[float]] = field(default_factory=dict)
     choices: tuple[str, ...] = ()
+    noise: NoiseGain | None = None
+    predicted_torque_noise: list[float] | None = None
+    torque_noise: list[float] | None = None
 
     @property
     def kx1(self) -> list[float] | None:
@@ -179,6 +191,9 @@ class DesignReport:
                                         for k, v in self.start_deviations.items()},
             "rounds": self.rounds, "problems": list(self.problems),
             "last_tried": self.last_tried, "choices": list(self.choices),
+            "noise_gain": None if self.noise is None else self.noise.to_dict(),
+            "predicted_torque_noise": self.predicted_torque_noise,
+            "torque_noise": self.torque_noise,
         }
 
 
@@ -189,6 +204,7 @@ def design(robot: Robot, theta0: _validate.ArrayLike, target: _validate.ArrayLik
            kx1: _validate.ArrayLike = PAPER_KX1, kx2: _validate.ArrayLike = PAPER_KX2,
            delta: _validate.ArrayLike = PAPER_DELTA, duration: float = PAPER_DURATION,
            substeps: int = 1, max_rounds: int = MAX_ROUNDS, samples: int = 200, seed: int = 0,
+           sensor: Sensor | None = None, observer: ObserverFactory | None = None,
            progress: Callable[[int, int, str], None] | None = None) -> DesignReport:
     """Robustness design: per-joint gains that keep ``|q - q_s*| <= eps1`` over the box.
 
@@ -211,6 +227,8 @@ def design(robot: Robot, theta0: _validate.ArrayLike, target: _validate.ArrayLik
         max_rounds: Most simulation rounds before giving up.
         samples: Random configurations for the observer check.
         seed: Their seed.
+        sensor: What every corner's controller measures (default: the exact state).
+        observer: ``factory(nominal_model, h)`` of every corner's observer (default: the paper's).
         progress: Called as ``progress(round, max_rounds, message)`` after each round.
 
     Returns:
@@ -218,18 +236,18 @@ def design(robot: Robot, theta0: _validate.ArrayLike, target: _validate.ArrayLik
     """
     proc = _Procedure.setup(robot, theta0, target, surfaces, eps1, h, uncertainty, nominal,
                             bound, (kx1, kx2, delta), samples, seed, duration)
+    proc.sensor, proc.observer = _parts(sensor, observer)
     if not proc.obs.weighted_ok or proc.cap <= 0:
         proc.observer_problem()
         return proc.report(False, (), {}, {}, 0)
     proc.initial_gains()
     start: dict[str, list[float]] = {}
     rounds = 0
-    while True:
+    while True:  # the rounds of the module docstring's steps 4-6
         rounds += 1
         runs = proc.simulate_corners(duration, substeps)
         devs = {label: r.max_deviation.tolist() for label, r in runs.items()}
-        start = devs if rounds == 1 else start
-        worst = np.max(np.array(list(devs.values())), axis=0)
+        start, worst = (devs if rounds == 1 else start), np.max(list(devs.values()), axis=0)
         failing = np.flatnonzero(worst > proc.eps1)
         if progress is not None:
             progress(rounds, max_rounds, proc.describe(worst))
@@ -265,6 +283,10 @@ class _Procedure:
     slope: float = 0.0
     problems: list[str] = field(default_factory=list)
     choices: list[str] = field(default_factory=list)
+    sensor: Sensor | None = None
+    observer: ObserverFactory | None = None
+    torque_noise: np.ndarray | None = None
+    duration: float = PAPER_DURATION
 
     @classmethod
     def setup(cls, robot: Robot, theta0: _validate.ArrayLike,
@@ -299,7 +321,7 @@ class _Procedure:
         return cls(robot=robot, theta0=start, qd=qd, surfaces=surfaces, eps1=eps1, h=h,
                    corners=box.corners(), nominal=nominal, bound=bound,
                    th1=[theorem1(s) for s in surfaces], obs=obs, pairs=pairs, limit=limit,
-                   cap=cap, k1=k1, k2=k2, dl=dl)
+                   cap=cap, k1=k1, k2=k2, dl=dl, duration=duration)
 
     def observer_problem(self) -> None:
         """Say why no gain can help when the observer condition fails."""
@@ -338,10 +360,13 @@ class _Procedure:
         """Every corner of the box, simulated with the current gains."""
         runs = {}
         for label, params in self.corners:
+            obs = (None if self.observer is None
+                   else self.observer(build_model(self.robot, self.nominal), self.h))
             ctrl = IVSRC(self.robot, self.qd, surfaces=self.surfaces, kx1=self.k1, kx2=self.k2,
-                         delta=self.dl, h=self.h, nominal=self.nominal)
+                         delta=self.dl, h=self.h, nominal=self.nominal, observer=obs)
             runs[label] = simulate(PinocchioPlant(self.robot, params), ctrl, self.theta0,
-                                   duration, substeps=substeps)
+                                   duration, substeps=substeps, sensor=self.sensor)
+        self.torque_noise = np.max([r.torque_noise for r in runs.values()], axis=0)
         return runs
 
     def describe(self, worst: np.ndarray) -> str:
@@ -408,6 +433,14 @@ class _Procedure:
         """The :class:`DesignReport`, with the sampled-loop check at the last gains."""
         loop = sampled_loop_check(self.k1, self.k2, self.dl, self.h,
                                   max(self.obs.rho_max, 1e-9), self.pairs)
+        gain = predicted = None
+        if self.cap > 0 and self.obs.weighted_ok:
+            gain = noise_gain(self.robot, np.asarray(self.qd.at(self.duration)[0], dtype=float),
+                              surfaces=self.surfaces, kx1=self.k1, kx2=self.k2, delta=self.dl,
+                              h=self.h, nominal=self.nominal, observer=self.observer,
+                              velocity=getattr(self.sensor, "velocity", "measured"))
+            if isinstance(self.sensor, JointSensor):
+                predicted = gain.for_sensor(self.sensor).tolist()
         return DesignReport(
             ok=ok and loop.ok, joint_names=self.robot.joint_names,
             joints=joints if loop.ok else (), eps1=self.eps1, h=self.h, bound=self.bound,
@@ -416,4 +449,16 @@ class _Procedure:
             start_deviations=start, rounds=rounds, problems=tuple(self.problems),
             choices=tuple(self.choices),
             last_tried={"kx1": self.k1.tolist(), "kx2": self.k2.tolist(),
-                        "delta": self.dl.tolist()})
+                        "delta": self.dl.tolist()},
+            noise=gain, predicted_torque_noise=predicted,
+            torque_noise=None if self.torque_noise is None else self.torque_noise.tolist())
+
+
+def _parts(sensor: Sensor | None, observer: ObserverFactory | None
+           ) -> tuple[Sensor | None, ObserverFactory | None]:
+    """The design's sensor and observer factory, checked."""
+    if sensor is not None:
+        _validate.instance("sensor", sensor, Sensor, "an ivsrc.Sensor (measure(t, q, v))")
+    if observer is not None and not callable(observer):
+        raise PartError("observer", observer, "a callable factory(nominal_model, h) -> Observer")
+    return sensor, observer

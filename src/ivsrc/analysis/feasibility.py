@@ -56,7 +56,7 @@ from ..control.surface import IntegralSlidingSurface, per_joint_surfaces
 from ..errors import ParameterError
 from ..model.parameters import ParameterSet, UncertaintySet, build_model
 from ..model.robot import Robot
-from ..sim.plant import PinocchioPlant
+from ..sim.plant import PinocchioPlant, friction_torque
 from ..sim.simulate import simulate
 from .design import DesignReport, design
 from .theorems import theorem1
@@ -229,7 +229,7 @@ def _velocities(robot: Robot, pred: PredictedTrajectory) -> list[LimitMargin]:
 
 def required_torque(robot: Robot, pred: PredictedTrajectory, true: ParameterSet | None = None,
                     share: np.ndarray | None = None) -> np.ndarray:
-    """Torque [N m] the true arm needs to follow ``pred``: ``rnea(q_s*, dq_s*, ddq_s*)``.
+    """Torque [N m] the true arm needs to follow ``pred``: ``rnea(q_s*, dq_s*, ddq_s*)`` + friction.
 
     Args:
         robot: The robot.
@@ -244,6 +244,8 @@ def required_torque(robot: Robot, pred: PredictedTrajectory, true: ParameterSet 
     data = model.createData()
     tau = np.array([pin.rnea(model, data, robot.configuration(x), v, a)
                     for x, v, a in zip(pred.theta, pred.v, pred.a, strict=True)])
+    # Joint friction (the URDF's, or the parameter set's), as the plant applies it.
+    tau += friction_torque(np.array(model.damping), np.array(model.friction), pred.v)
     # The share adds to the magnitude (a zero torque counts as positive).
     return tau if share is None else tau + np.where(tau < 0, -1.0, 1.0) * share
 

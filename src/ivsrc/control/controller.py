@@ -188,6 +188,8 @@ class IVSRC(Controller):
         self.loops: tuple[JointLoop, ...] = tuple(self._bank.loop(i) for i in range(n))
         self.nominal_model = build_model(robot, nominal)
         self.observer = self._observer(observer, frozen_inertia_at)
+        # An observer that estimates the velocity is asked every sample; the paper's is not.
+        self._estimates = type(self.observer).estimate is not Observer.estimate
         self._prediction = Prediction(surfaces, self.reference)
         self._seeded = False
         self._lookahead = _Lookahead(self.reference, self.h)
@@ -201,6 +203,10 @@ class IVSRC(Controller):
         self._windup = False  # some joint limited at the last sample: hold its s = 0
         self._reseeded: tuple[float, np.ndarray, np.ndarray] | None = None
         self._unwrapped: np.ndarray | None = None
+        # One read-only view of the bank's (persistent) surface row, made once:
+        # the simulator reads it every sample.
+        self._s_view = self._bank.s.view()
+        self._s_view.flags.writeable = False
 
     def _observer(self, observer: Observer | None,
                   frozen_inertia_at: _validate.ArrayLike | None) -> Observer:
@@ -231,9 +237,7 @@ class IVSRC(Controller):
         A read-only view, overwritten by the next :meth:`step`: copy it to keep
         it (the simulator copies it into its record, once).
         """
-        view = self._bank.s.view()
-        view.flags.writeable = False
-        return view
+        return self._s_view
 
     def _errors(self, theta_d: np.ndarray, dtheta_d: np.ndarray, q: np.ndarray,
                 v: np.ndarray) -> None:
@@ -273,6 +277,8 @@ class IVSRC(Controller):
         The hot path: no validation here (:meth:`reset` validated the start,
         and a simulator passes its own arrays).
         """
+        if self._estimates:
+            v = self.observer.estimate(q, v)
         look = self._lookahead
         ref = look.fixed
         if ref is None:

@@ -24,7 +24,9 @@ from the model") they are the nominal model's generalized force at the
 initial state, ``rnea_N(q0, dq0, 0)``, and ``dq(0)``.
 
 A new observer is one subclass of :class:`Observer`
-(``examples/custom_observer.py`` low-pass filters the estimate).
+(``examples/custom_observer.py`` low-pass filters the estimate;
+:class:`~ivsrc.control.filtered_observer.FilteredTimeDelayObserver` also
+estimates the velocity the loops use, against measurement noise).
 """
 
 from __future__ import annotations
@@ -60,6 +62,15 @@ class Observer(ABC):
     @abstractmethod
     def applied(self, tau: np.ndarray) -> None:
         """Record the torque [N m] that was actually applied over the last sample."""
+
+    def estimate(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """The velocity [rad/s] the loops and :meth:`torque` use, from the measured ``v``.
+
+        The default is the measurement itself (the paper). An observer that
+        filters the velocity overrides this; the controller calls it once per
+        sample, before the loops, only when it is overridden.
+        """
+        return v
 
 
 class TimeDelayObserver(Observer):

@@ -7,6 +7,13 @@ The paper's "10 % modeling error" is ``ParameterSet(mass_scale=1.1)`` on the
 plant, its "1 kg unknown payload" a :class:`Payload` of 1 kg at the tip of
 link 2 (``docs/conventions.md``, "What the paper leaves open").
 
+A parameter set also holds the joints' friction (viscous and Coulomb, the
+URDF's ``<dynamics damping friction>``) and rotor inertia (Pinocchio's
+``armature``): ``None`` keeps the model's value, a number or one value per
+joint replaces it. Pinocchio stores them in ``model.damping``,
+``model.friction`` and ``model.armature``; its ABA and CRBA include the
+armature, and :class:`~ivsrc.sim.plant.PinocchioPlant` applies the friction.
+
 A *link* here is the rigid body one controlled joint moves, with everything
 rigidly fixed to it: after locking joints (reduced model) Pinocchio merges
 those bodies into one inertia per joint, so a link is named either by its
@@ -60,11 +67,19 @@ class ParameterSet:
         link_scales: Extra factor per link (joint or link name), applied on
             top of ``mass_scale``.
         payloads: Point masses added after scaling (not scaled).
+        viscous: Viscous friction [N m s/rad] (``model.damping``), >= 0: one
+            value for every joint or one per joint; ``None`` keeps the URDF's.
+        coulomb: Coulomb friction [N m] (``model.friction``), >= 0, likewise.
+        armature: Rotor inertia [kg m^2] added to each joint's diagonal of
+            the mass matrix (``model.armature``), >= 0, likewise.
     """
 
     mass_scale: float = 1.0
     link_scales: Mapping[str, float] = field(default_factory=dict)
     payloads: tuple[Payload, ...] = ()
+    viscous: float | tuple[float, ...] | None = None
+    coulomb: float | tuple[float, ...] | None = None
+    armature: float | tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "mass_scale", _validate.scalar(
@@ -77,24 +92,51 @@ class ParameterSet:
             if not isinstance(p, Payload):
                 raise ParameterError("payloads", p, "a sequence of Payload")
         object.__setattr__(self, "payloads", payloads)
+        for name, unit in _JOINT_FIELDS.items():
+            object.__setattr__(self, name, _joint_values(name, getattr(self, name), unit))
 
     @classmethod
     def from_errors(cls, mass_error: float = 0.0, payload: float = 0.0,
                     payload_frame: str | None = None,
-                    payload_offset: Sequence[float] = (0.0, 0.0, 0.0)) -> ParameterSet:
-        """The true parameters of a relative mass error and one payload.
+                    payload_offset: Sequence[float] = (0.0, 0.0, 0.0), *,
+                    viscous: float | Sequence[float] | None = None,
+                    coulomb: float | Sequence[float] | None = None,
+                    armature: float | Sequence[float] | None = None) -> ParameterSet:
+        """The true parameters of a relative mass error, one payload, and joint friction.
 
         Args:
             mass_error: ``e`` in true = nominal x (1 + e); > -1.
             payload: Payload mass [kg], >= 0 (0 adds none).
             payload_frame: Frame of the payload (default: the tip frame).
             payload_offset: Offset in that frame [m].
+            viscous: Viscous friction [N m s/rad] (``None``: the URDF's).
+            coulomb: Coulomb friction [N m] (``None``: the URDF's).
+            armature: Rotor inertia [kg m^2] (``None``: the model's).
         """
         e = _validate.scalar("mass_error", mass_error, low=-1.0)
         m = _validate.scalar("payload", payload, unit="kg", low=0.0, low_open=False)
         offset = _validate.vector("payload_offset", payload_offset, 3, unit="m")
         loads = (Payload(m, payload_frame, (offset[0], offset[1], offset[2])),) if m > 0 else ()
-        return cls(mass_scale=1.0 + e, payloads=loads)
+        return cls(mass_scale=1.0 + e, payloads=loads, viscous=_tuple(viscous),
+                   coulomb=_tuple(coulomb), armature=_tuple(armature))
+
+
+#: The per-joint fields of a ParameterSet -> their unit.
+_JOINT_FIELDS = {"viscous": "N m s/rad", "coulomb": "N m", "armature": "kg m^2"}
+#: Those fields -> the Pinocchio model attribute they set.
+_MODEL_FIELDS = {"viscous": "damping", "coulomb": "friction", "armature": "armature"}
+
+
+def _joint_values(name: str, value: object, unit: str) -> float | tuple[float, ...] | None:
+    """``None``, one number >= 0, or a tuple of them (validated; length checked later)."""
+    if value is None:
+        return None
+    if isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool):
+        return _validate.scalar(name, value, unit=unit, low=0.0, low_open=False)
+    if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, np.ndarray)):
+        raise ParameterError(name, value, f"None, a number >= 0 or one per joint [{unit}]")
+    arr = _validate.vector(name, value, len(value), unit=unit, low=0.0, low_open=False)
+    return tuple(arr.tolist())
 
 
 def build_model(robot: Robot, parameters: ParameterSet | None = None) -> pin.Model:
@@ -106,9 +148,14 @@ def build_model(robot: Robot, parameters: ParameterSet | None = None) -> pin.Mod
 
     Raises:
         UnknownJointError: a link or payload frame is not in the model.
+        ShapeError: a per-joint value (friction, armature) has the wrong length.
     """
     model = pin.Model(robot.model)
     p = parameters or ParameterSet()
+    for name, attr in _MODEL_FIELDS.items():
+        value = getattr(p, name)
+        if value is not None:
+            setattr(model, attr, _validate.vector(name, value, model.nv, broadcast=True))
     per_joint = np.full(model.njoints, p.mass_scale)
     for key, k in p.link_scales.items():
         per_joint[_joint_of_link(model, key)] *= k
@@ -127,6 +174,12 @@ def build_model(robot: Robot, parameters: ParameterSet | None = None) -> pin.Mod
         model.inertias[f.parentJoint] = model.inertias[f.parentJoint] + pin.Inertia(
             load.mass, point, np.zeros((3, 3)))
     return model
+
+
+def _tuple(value: float | Sequence[float] | None) -> float | tuple[float, ...] | None:
+    if value is None or isinstance(value, (int, float, np.integer, np.floating)):
+        return value
+    return tuple(value)
 
 
 def _joint_of_link(model: pin.Model, key: str) -> int:
@@ -170,14 +223,23 @@ class UncertaintySet:
             pair that interval; each >= 0.
         payload_frame: Frame of the payload (default: the robot's tip frame).
         payload_offset: Offset in that frame [m].
+        viscous: Viscous friction [N m s/rad] up to this (one value or one per
+            joint): the box has corners without it and with it; ``None`` keeps
+            the URDF's in every corner.
+        coulomb: Coulomb friction [N m], likewise.
     """
 
     mass_error: float | tuple[float, float] = 0.0
     payload: float | tuple[float, float] = 0.0
     payload_frame: str | None = None
     payload_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    viscous: float | tuple[float, ...] | None = None
+    coulomb: float | tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
+        for name in ("viscous", "coulomb"):
+            object.__setattr__(self, name, _joint_values(name, getattr(self, name),
+                                                         _JOINT_FIELDS[name]))
         object.__setattr__(self, "mass_error", _interval(
             "mass_error", self.mass_error, symmetric=True, unit="1", low=-1.0, low_open=True))
         object.__setattr__(self, "payload", _interval(
@@ -186,18 +248,26 @@ class UncertaintySet:
     def corners(self) -> list[tuple[str, ParameterSet]]:
         """The box's corners and its nominal point, as ``(label, ParameterSet)``.
 
-        The label reads like the CLI flags, e.g. ``"mass_error=+0.1 payload=1kg"``.
+        The label reads like the CLI flags, e.g. ``"mass_error=+0.1 payload=1kg"``;
+        with friction in the box, `` friction=0`` or `` friction=max`` follows.
         """
         out: list[tuple[str, ParameterSet]] = []
         seen: set[tuple[float, float]] = set()
         m_lo, m_hi = self.mass_error  # type: ignore[misc]
         p_lo, p_hi = self.payload  # type: ignore[misc]
+        boxed = self.viscous is not None or self.coulomb is not None
+        levels = [("", None, None)] if not boxed else [
+            (" friction=0", None if self.viscous is None else 0.0,
+             None if self.coulomb is None else 0.0),
+            (" friction=max", self.viscous, self.coulomb)]
         for e in sorted({0.0 if m_lo <= 0.0 <= m_hi else m_lo, m_lo, m_hi}):
             for m in sorted({p_lo, p_hi}):
                 if (e, m) in seen:
                     continue
                 seen.add((e, m))
-                label = f"mass_error={e:+g} payload={m:g}kg"
-                out.append((label, ParameterSet.from_errors(
-                    e, m, self.payload_frame, self.payload_offset)))
+                for suffix, vis, cou in levels:
+                    label = f"mass_error={e:+g} payload={m:g}kg{suffix}"
+                    out.append((label, ParameterSet.from_errors(
+                        e, m, self.payload_frame, self.payload_offset, viscous=vis,
+                        coulomb=cou)))
         return out

@@ -38,6 +38,8 @@ from ..errors import ParameterError, UnknownJointError, UnknownRobotError, URDFE
 __all__ = ["Robot", "load_robot", "robot_names", "example_robot_data_dir"]
 
 
+#: Pinocchio's prismatic joint models along an axis (others say "Prismatic").
+_PRISMATIC = ("JointModelPX", "JointModelPY", "JointModelPZ")
 #: Gravity of every robot but the paper's arm [m/s^2].
 STANDARD_GRAVITY = 9.81
 
@@ -137,6 +139,12 @@ class Robot:
     def continuous(self) -> np.ndarray:
         """Boolean mask of the joints without limits (continuous joints)."""
         return np.array([self.model.nqs[j] == 2 for j in range(1, self.model.njoints)])
+
+    @property
+    def prismatic(self) -> np.ndarray:
+        """Boolean mask of the prismatic joints (coordinates in metres)."""
+        names = [self.model.joints[j].shortname() for j in range(1, self.model.njoints)]
+        return np.array([n in _PRISMATIC or "Prismatic" in n for n in names], dtype=bool)
 
     @cached_property
     def _neutral(self) -> np.ndarray:

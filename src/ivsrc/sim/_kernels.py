@@ -43,3 +43,27 @@ def exceeds(tau: np.ndarray, limit: np.ndarray) -> bool:  # pragma: no cover - c
         if abs(tau[i]) > limit[i]:
             return True
     return False
+
+
+
+@numba.njit(cache=True)
+def friction_into(tau: np.ndarray, v: np.ndarray, law: np.ndarray,
+                  out: np.ndarray) -> None:  # pragma: no cover - compiled
+    """``out = tau - b v - c tanh(v / v_c)`` with ``law = [b, c, 1/v_c]`` (rows, per joint)."""
+    for i in range(tau.shape[0]):
+        out[i] = tau[i] - law[0, i] * v[i] - law[1, i] * np.tanh(v[i] * law[2, i])
+
+
+@numba.njit(cache=True)
+def rk4_stage_friction_into(q: np.ndarray, v: np.ndarray, dq: np.ndarray, a: np.ndarray,
+                            c: float, tau: np.ndarray, law: np.ndarray,
+                            out: np.ndarray) -> None:  # pragma: no cover - compiled
+    """An RK4 stage and the torque its bodies feel, into the rows of ``out = [q, v, tau]``.
+
+    One call with few arguments: a compiled call's cost grows with its arguments.
+    """
+    for i in range(q.shape[0]):
+        w = v[i] + c * a[i]
+        out[0, i] = q[i] + c * dq[i]
+        out[1, i] = w
+        out[2, i] = tau[i] - law[0, i] * w - law[1, i] * np.tanh(w * law[2, i])

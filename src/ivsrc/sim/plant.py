@@ -6,8 +6,23 @@ configuration moves through ``pin.integrate``, so continuous joints (whose
 configuration is ``(cos, sin)``) work. With the torque constant over the
 step, ABA is smooth in the state and RK4's error is ``O(dt^5)`` per step.
 
-A second engine (MuJoCo) or a plant with friction is one subclass of
-:class:`Plant`.
+Joint friction (the parameter set's, by default the URDF's ``<dynamics
+damping friction>``) acts on every stage::
+
+    tau_joint = tau - b v - c tanh(v / v_c)
+
+with viscous ``b`` [N m s/rad], Coulomb ``c`` [N m] and the regularization
+velocity ``v_c`` [rad/s] (:data:`COULOMB_VELOCITY`): ``tanh`` replaces the
+sign of ``v``, which has no value at rest, by a smooth curve that reaches
+76 % of ``c`` at ``|v| = v_c``. Near rest that is a viscous slope ``c/v_c``,
+stiff on a light link, so the plant splits each step into as many RK4
+sub-steps as keep ``dt x rate <= STIFF_STEP`` (``rate``: the largest friction
+slope over the smallest eigenvalue of the mass matrix, sampled over the
+joint ranges); ``docs/friction.md`` gives the accuracy this buys. Rotor
+inertia (``model.armature``) is part of Pinocchio's ABA itself.
+
+A second engine (MuJoCo) is one subclass of :class:`Plant`; a plant whose
+parameters change during the motion is :class:`~ivsrc.sim.switched.SwitchedPlant`.
 """
 
 from __future__ import annotations
@@ -22,7 +37,30 @@ from ..model.parameters import ParameterSet, build_model
 from ..model.robot import Robot
 from . import _kernels
 
-__all__ = ["Plant", "PinocchioPlant"]
+__all__ = ["Plant", "PinocchioPlant", "COULOMB_VELOCITY", "STIFF_STEP", "friction_torque"]
+
+#: Default regularization velocity ``v_c`` of Coulomb friction [rad/s].
+COULOMB_VELOCITY = 0.01
+#: Largest ``dt x rate`` of one RK4 sub-step on the friction's stiff mode (RK4 is
+#: stable to 2.78 on a real eigenvalue; ``rate`` over-estimates the stiff mode, and
+#: on two_link at 2.0 the motion differs from one 40x finer by 3e-7 deg, docs/friction.md).
+STIFF_STEP = 2.0
+#: Random configurations (and a seed) at which the mass matrix's smallest eigenvalue is sampled.
+_INERTIA_SAMPLES, _INERTIA_SEED = 64, 0
+
+
+def friction_torque(viscous: np.ndarray, coulomb: np.ndarray, v: np.ndarray,
+                    coulomb_velocity: float = COULOMB_VELOCITY) -> np.ndarray:
+    """Joint friction ``b v + c tanh(v / v_c)`` [N m] at velocity ``v`` [rad/s] (it opposes ``v``).
+
+    Args:
+        viscous: ``b`` [N m s/rad] per joint.
+        coulomb: ``c`` [N m] per joint.
+        v: Velocities [rad/s], shape ``(nv,)`` or ``(T, nv)``.
+        coulomb_velocity: ``v_c`` [rad/s], > 0.
+    """
+    v = np.asarray(v, dtype=float)
+    return viscous * v + coulomb * np.tanh(v / coulomb_velocity)
 
 
 class Plant(ABC):
@@ -39,27 +77,88 @@ class Plant(ABC):
              ) -> tuple[np.ndarray, np.ndarray]:
         """The state ``(q, v)`` after ``dt`` [s] under the constant torque ``tau`` [N m]."""
 
+    def sample(self, t: float) -> None:  # noqa: B027 - optional hook, no-op default
+        """Called at every sample time ``t`` [s], before that sample's steps.
+
+        A plant whose parameters change during the motion switches here (at
+        the sample boundary); the simulator calls it only when a subclass
+        overrides it.
+        """
+
+    def reset(self) -> None:  # noqa: B027 - optional hook, no-op default
+        """Prepare for a new motion (called by the simulator before the first sample)."""
+
 
 class PinocchioPlant(Plant):
     """The simulated arm: forward dynamics (ABA) of the true model, integrated by RK4.
 
     Args:
         robot: The robot.
-        parameters: True parameters (default: the URDF's).
+        parameters: True parameters (default: the URDF's, friction included).
+        coulomb_velocity: Regularization velocity ``v_c`` of Coulomb friction [rad/s], > 0.
     """
 
-    def __init__(self, robot: Robot, parameters: ParameterSet | None = None) -> None:
+    def __init__(self, robot: Robot, parameters: ParameterSet | None = None, *,
+                 coulomb_velocity: float = COULOMB_VELOCITY) -> None:
         parameters = ParameterSet() if parameters is None else parameters
         _validate.instance("robot", robot, Robot, "an ivsrc.Robot (load_robot)")
         _validate.instance("parameters", parameters, ParameterSet, "an ivsrc.ParameterSet")
         self.robot = robot
         self.parameters = parameters
+        self.coulomb_velocity = _validate.scalar("coulomb_velocity", coulomb_velocity,
+                                                 unit="rad/s", low=0.0)
         self.model = build_model(robot, self.parameters)
         self.data = self.model.createData()
         self._flat = self.model.nq == self.model.nv
+        nv = self.model.nv
         # The three RK4 stage states, reused every step (the returned state is new).
-        self._stages = ([(np.empty(self.model.nv), np.empty(self.model.nv)) for _ in range(3)]
+        self._stages = ([(np.empty(nv), np.empty(nv)) for _ in range(3)]
                         if self._flat else None)
+        self.viscous = np.array(self.model.damping, dtype=float)
+        self.coulomb = np.array(self.model.friction, dtype=float)
+        self._inv_vc = 1.0 / self.coulomb_velocity
+        self._has_friction = bool(self.viscous.any() or self.coulomb.any())
+        # Friction law rows [b, c, 1/v_c], the first stage's torque, and the three
+        # stage states [q, v, tau] (rows), reused by the friction kernels.
+        self._law = np.array([self.viscous, self.coulomb, np.full(nv, self._inv_vc)])
+        self._tau1 = np.empty(nv)
+        self._fstages = [np.empty((3, nv)) for _ in range(3)]
+        self._frows = [tuple(buf) for buf in self._fstages]
+        self.stiffness_rate = self._stiffness_rate() if self._has_friction else 0.0
+        self._splits: dict[float, int] = {}
+        if not self._has_friction:
+            # The frictionless step is the hot path: bound here, it costs no extra call.
+            self.step = self._rk4  # type: ignore[method-assign]
+
+    @property
+    def has_friction(self) -> bool:
+        """Whether any joint has viscous or Coulomb friction."""
+        return self._has_friction
+
+    def friction_torque(self, v: np.ndarray) -> np.ndarray:
+        """Friction torque ``b v + c tanh(v / v_c)`` [N m] at velocity ``v`` [rad/s] (opposes v)."""
+        return friction_torque(self.viscous, self.coulomb, v, self.coulomb_velocity)
+
+    def _stiffness_rate(self) -> float:
+        """Largest friction slope over the smallest mass-matrix eigenvalue seen [1/s]."""
+        robot, model, data = self.robot, self.model, self.data
+        lo = np.maximum(robot.lower_limits, -np.pi)
+        hi = np.minimum(robot.upper_limits, np.pi)
+        rng = np.random.default_rng(_INERTIA_SEED)
+        thetas = [robot.theta_ref, np.zeros(robot.nv),
+                  *rng.uniform(lo, hi, size=(_INERTIA_SAMPLES, robot.nv))]
+        smallest = min(float(np.linalg.eigvalsh(pin.crba(model, data, robot.configuration(th)))[0])
+                       for th in thetas)
+        slope = float(np.max(self.viscous + self.coulomb * self._inv_vc))
+        return slope / max(smallest, 1e-12)
+
+    def substeps(self, dt: float) -> int:
+        """RK4 sub-steps this plant takes in a step of ``dt`` [s] (1 without friction)."""
+        split = self._splits.get(dt)
+        if split is None:
+            split = max(1, int(np.ceil(dt * self.stiffness_rate / STIFF_STEP)))
+            self._splits[dt] = split
+        return split
 
     def acceleration(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """Forward dynamics ``ddq = ABA(q, v, tau)`` [rad/s^2]."""
@@ -67,7 +166,38 @@ class PinocchioPlant(Plant):
 
     def step(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float
              ) -> tuple[np.ndarray, np.ndarray]:
-        """One RK4 step of length ``dt`` [s] under constant torque ``tau``."""
+        """The state after ``dt`` [s] under constant ``tau``: RK4, sub-stepped under friction.
+
+        (Without friction, ``__init__`` binds :meth:`_rk4` here instead.)
+        """
+        split = self._splits.get(dt) or self.substeps(dt)
+        small = dt / split
+        if not self._flat:
+            for _ in range(split):
+                q, v = self._rk4_general(q, v, tau, small)
+            return q, v
+        # Friction at every stage, in compiled kernels writing into reused rows.
+        m, d, aba = self.model, self.data, pin.aba
+        half, sixth = 0.5 * small, small / 6.0
+        law, t1, stage, finish = self._law, self._tau1, _kernels.rk4_stage_friction_into, \
+            _kernels.rk4_finish
+        s2, s3, s4 = self._fstages
+        (q2, v2, t2), (q3, v3, t3), (q4, v4, t4) = self._frows
+        for _ in range(split):
+            _kernels.friction_into(tau, v, law, t1)
+            a1 = aba(m, d, q, v, t1)
+            stage(q, v, v, a1, half, tau, law, s2)
+            a2 = aba(m, d, q2, v2, t2)
+            stage(q, v, v2, a2, half, tau, law, s3)
+            a3 = aba(m, d, q3, v3, t3)
+            stage(q, v, v3, a3, small, tau, law, s4)
+            a4 = aba(m, d, q4, v4, t4)
+            q, v = finish(q, v, v2, v3, v4, a1, a2, a3, a4, sixth)
+        return q, v
+
+    def _rk4(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float
+             ) -> tuple[np.ndarray, np.ndarray]:
+        """One RK4 step of length ``dt`` [s] under constant torque ``tau``, no friction."""
         m, d, aba = self.model, self.data, pin.aba
         half = 0.5 * dt
         if self._stages is not None:
@@ -84,14 +214,21 @@ class PinocchioPlant(Plant):
             stage(q, v, v3, a3, dt, q4, v4)
             a4 = aba(m, d, q4, v4, tau)
             return _kernels.rk4_finish(q, v, v2, v3, v4, a1, a2, a3, a4, dt / 6.0)
-        integ = pin.integrate
-        a1 = aba(m, d, q, v, tau)
+        return self._rk4_general(q, v, tau, dt)
+
+    def _rk4_general(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float
+                     ) -> tuple[np.ndarray, np.ndarray]:
+        """One RK4 step through ``pin.integrate`` (any joint), friction at every stage."""
+        m, d, aba, integ = self.model, self.data, pin.aba, pin.integrate
+        half = 0.5 * dt
+        f = self.friction_torque if self._has_friction else None
+        a1 = aba(m, d, q, v, tau if f is None else tau - f(v))
         v2 = v + half * a1
-        a2 = aba(m, d, integ(m, q, half * v), v2, tau)
+        a2 = aba(m, d, integ(m, q, half * v), v2, tau if f is None else tau - f(v2))
         v3 = v + half * a2
-        a3 = aba(m, d, integ(m, q, half * v2), v3, tau)
+        a3 = aba(m, d, integ(m, q, half * v2), v3, tau if f is None else tau - f(v3))
         v4 = v + dt * a3
-        a4 = aba(m, d, integ(m, q, dt * v3), v4, tau)
+        a4 = aba(m, d, integ(m, q, dt * v3), v4, tau if f is None else tau - f(v4))
         sixth = dt / 6.0
         return (integ(m, q, sixth * (v + 2.0 * (v2 + v3) + v4)),
                 v + sixth * (a1 + 2.0 * (a2 + a3) + a4))

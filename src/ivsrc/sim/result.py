@@ -166,6 +166,19 @@ class SimulationResult:
         return np.max(dev, axis=0) if dev.size else np.zeros(self.theta.shape[1])
 
     @property
+    def torque_noise(self) -> np.ndarray:
+        """Standard deviation of the sample-to-sample torque increment per joint [N m].
+
+        Over the second half of the run, where a settling motion's own torque
+        changes little: what is left is chatter, the noise the measurement
+        puts into the torque (``docs/sensors.md``).
+        """
+        tail = self.tau[self.tau.shape[0] // 2:]
+        if tail.shape[0] < 3:
+            return np.zeros(self.tau.shape[1])
+        return np.std(np.diff(tail, axis=0), axis=0)
+
+    @property
     def rms_torque(self) -> np.ndarray:
         """Root mean square of ``tau`` per joint [N m]."""
         return np.sqrt(np.mean(self.tau**2, axis=0))
@@ -182,6 +195,7 @@ class SimulationResult:
             "overshoot_deg": (self.overshoot * deg).tolist() if not self.tracking else None,
             "peak_torque": self.peak_torque.tolist(),
             "rms_torque": self.rms_torque.tolist(),
+            "torque_noise": self.torque_noise.tolist(),
             "final_error_deg": (self.final_error * deg).tolist(),
             "peak_torque_over_limit": self.peak_torque_over_limit.tolist(),
             "saturated_fraction": self.saturated_fraction.tolist(),

@@ -6,6 +6,7 @@ Every sample ``t[k] = k h``::
     tau_c      = controller.step(t, q_m, v_m)     the command (reference inside)
     tau        = actuator.apply(t, tau_c)         what the joints receive (limits)
     controller.applied(tau)                       the observer's tau(t-h)
+    plant.sample(t)                               a switched plant changes phase here
     (q, v)     = plant.step(q, v, tau, h/substeps), substeps times (zero-order hold)
 
 The simulator records the true state, the applied torque, the surface and
@@ -120,6 +121,9 @@ def _run(plant: Plant, controller: Controller, sensor: Sensor, actuator: Actuato
     has_s = controller.surface_values is not None
     sensor.reset()
     actuator.reset()
+    plant.reset()
+    # Plant.sample is a no-op unless a plant switches phases: call it only then.
+    sample = plant.sample if type(plant).sample is not Plant.sample else None
     # The default parts are identities: skipping their calls changes no number
     # (an observer takes its command as applied until told otherwise) and keeps
     # the paper's loop as fast as it was before the parts existed.
@@ -147,6 +151,8 @@ def _run(plant: Plant, controller: Controller, sensor: Sensor, actuator: Actuato
             rec.s[k] = controller.surface_values
         if k == samples:
             break
+        if sample is not None:
+            sample(tk)
         for _ in range(substeps):
             q, v = step(q, v, tau, dt)
         if progress is not None and k % PROGRESS_EVERY == 0:

@@ -1,0 +1,240 @@
+"""Real joints and real sensors, measured: the numbers behind docs/friction.md and docs/sensors.md.
+
+    python benchmarks/real_world.py     # about 40 s; writes real_world.{json,md} here
+                                        # and docs/figures/noise_tradeoff.png
+
+1. Friction on two_link case 2 (h = 2 ms): the paper's gains, and gains
+   from ``design`` with Coulomb 1 N m and viscous 0.5 N m s/rad in the box.
+2. The plant's sub-steps under stiff Coulomb friction against a reference
+   with 40x more of them.
+3. The noise trade-off on two_link case 2 with 17-bit encoders and
+   backward-difference velocity at h = 1 ms: torque noise and deviation over
+   the filtered observer's velocity and disturbance bandwidths, with the
+   noise gain's prediction beside the simulation (and a figure).
+4. Panda (+10 %, h = 1 ms) picking up 1 kg at 1.0 s of a 3 s motion.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+import ivsrc
+import ivsrc.sim.plant as plant_module
+from ivsrc._io import write_text_atomic
+from ivsrc.constants import (
+    PAPER_EPS1,
+    PAPER_GAINS,
+    PAPER_H,
+    PAPER_POLE,
+    PAPER_Q0,
+    PAPER_TARGET,
+)
+
+DEG = 180.0 / math.pi
+FRICTION = {"viscous": 0.5, "coulomb": 1.0}
+COUNTS = 2**17
+PANDA_MOVES = np.array([0.5, 0.4, -0.6, 0.3, 0.7, -0.5, 0.8])
+FIGURE = Path(__file__).resolve().parent.parent / "docs" / "figures" / "noise_tradeoff.png"
+BANDWIDTHS = [math.inf, 200.0, 100.0, 50.0, 30.0, 20.0, 10.0, 5.0]
+
+
+def _case2(h: float, **gains) -> ivsrc.IVSRC:
+    robot = ivsrc.load_robot("two_link")
+    options = {**PAPER_GAINS, **gains}
+    return ivsrc.IVSRC(robot, PAPER_TARGET, h=h, surfaces=ivsrc.surfaces_from_poles(PAPER_POLE, 2),
+                       **options)
+
+
+def friction() -> dict:
+    robot = ivsrc.load_robot("two_link")
+    truth = ivsrc.ParameterSet.from_errors(0.1, **FRICTION)
+    paper = ivsrc.simulate(ivsrc.PinocchioPlant(robot, truth), _case2(PAPER_H), PAPER_Q0, 3.0)
+    report = ivsrc.design(robot, PAPER_Q0, PAPER_TARGET, eps1=PAPER_EPS1, h=PAPER_H,
+                          surfaces=ivsrc.surfaces_from_poles(PAPER_POLE, 2),
+                          uncertainty=ivsrc.UncertaintySet(mass_error=0.1, **FRICTION))
+    designed = ivsrc.simulate(ivsrc.PinocchioPlant(robot, truth), _case2(
+        PAPER_H, kx1=report.kx1, kx2=report.kx2, delta=report.delta), PAPER_Q0, 3.0)
+    return {"paper_max_deviation_deg": (paper.max_deviation * DEG).tolist(),
+            "designed": {"kx1": report.kx1, "kx2": report.kx2, "delta": report.delta},
+            "designed_max_deviation_deg": (designed.max_deviation * DEG).tolist(),
+            "plant_substeps": ivsrc.PinocchioPlant(robot, truth).substeps(PAPER_H)}
+
+
+def substeps() -> dict:
+    robot = ivsrc.load_robot("two_link")
+    truth = ivsrc.ParameterSet.from_errors(0.1, **FRICTION)
+    out, ref, default = {}, None, plant_module.STIFF_STEP
+    try:
+        for step in (0.05, 0.5, 1.0, 2.0, 2.7):
+            plant_module.STIFF_STEP = step
+            plant = ivsrc.PinocchioPlant(robot, truth)
+            res = ivsrc.simulate(plant, _case2(PAPER_H), PAPER_Q0, 3.0)
+            ref = res.theta if ref is None else ref
+            out[str(step)] = {"substeps": plant.substeps(PAPER_H),
+                              "max_abs_theta_minus_finest_deg":
+                                  float(np.max(np.abs(res.theta - ref)) * DEG)}
+    finally:
+        plant_module.STIFF_STEP = default
+    return out
+
+
+def _observer(bandwidth: float, disturbance: float):
+    if math.isinf(bandwidth) and math.isinf(disturbance):
+        return None
+    return lambda model, h: ivsrc.FilteredTimeDelayObserver(model, h, bandwidth,
+                                                           disturbance_bandwidth=disturbance)
+
+
+def tradeoff() -> list[dict]:
+    robot = ivsrc.load_robot("two_link")
+    sensor = ivsrc.JointSensor(robot, counts=COUNTS, velocity="difference")
+    truth = ivsrc.ParameterSet.from_errors(0.1)
+    rows = []
+    for disturbance in (math.inf, 50.0):
+        for bw in BANDWIDTHS:
+            factory = _observer(bw, disturbance)
+            obs = None if factory is None else factory(robot.model, 0.001)
+            res = ivsrc.simulate(ivsrc.PinocchioPlant(robot, truth),
+                                 _case2(0.001, observer=obs), PAPER_Q0, 3.0, sensor=sensor)
+            gain = ivsrc.noise_gain(robot, PAPER_TARGET, h=0.001, observer=factory,
+                                    surfaces=ivsrc.surfaces_from_poles(PAPER_POLE, 2),
+                                    velocity="difference", **PAPER_GAINS)
+            rows.append({"bandwidth_hz": bw, "disturbance_bandwidth_hz": disturbance,
+                         "torque_noise": res.torque_noise.tolist(),
+                         "predicted_torque_noise": gain.for_sensor(sensor).tolist(),
+                         "max_deviation_deg": (res.max_deviation * DEG).tolist()})
+    return rows
+
+
+class LowPassVelocity(ivsrc.JointSensor):
+    """The encoder's differenced velocity through a plain first-order low-pass (for contrast)."""
+
+    def __init__(self, robot: ivsrc.Robot, bandwidth: float, h: float, **kwargs) -> None:
+        super().__init__(robot, **kwargs)
+        self.gain = 1.0 - math.exp(-2.0 * math.pi * bandwidth * h)
+        self._v: np.ndarray | None = None
+
+    def reset(self) -> None:
+        super().reset()
+        self._v = None
+
+    def measure(self, t, q, v):
+        q_m, v_m = super().measure(t, q, v)
+        self._v = v_m.copy() if self._v is None else self._v + self.gain * (v_m - self._v)
+        return q_m, self._v.copy()
+
+
+def plain_low_pass() -> list[dict]:
+    robot = ivsrc.load_robot("two_link")
+    truth = ivsrc.ParameterSet.from_errors(0.1)
+    rows = []
+    for bw in (100.0, 50.0, 20.0):
+        sensor = LowPassVelocity(robot, bw, 0.001, counts=COUNTS, velocity="difference")
+        res = ivsrc.simulate(ivsrc.PinocchioPlant(robot, truth), _case2(0.001), PAPER_Q0, 3.0,
+                             sensor=sensor)
+        rows.append({"bandwidth_hz": bw, "torque_noise": res.torque_noise.tolist(),
+                     "max_deviation_deg": (res.max_deviation * DEG).tolist()})
+    return rows
+
+
+def panda_payload() -> dict:
+    panda = ivsrc.load_robot("panda")
+    truth = ivsrc.ParameterSet.from_errors(0.1)
+    target = panda.theta_ref + PANDA_MOVES
+    out = {}
+    for label, schedule in (("no payload", [(0.0, truth)]),
+                            ("1 kg from 1.0 s", [(0.0, truth), (1.0, ivsrc.ParameterSet.from_errors(
+                                0.1, payload=1.0))])):
+        ctrl = ivsrc.IVSRC(panda, target, h=0.001, surfaces=ivsrc.surfaces_from_poles(6.0, 7))
+        res = ivsrc.simulate(ivsrc.SwitchedPlant.from_parameters(panda, schedule), ctrl,
+                             panda.theta_ref, 3.0)
+        out[label] = {"max_deviation_deg": (res.max_deviation * DEG).tolist(),
+                      "final_error_deg": (res.final_error * DEG).tolist(),
+                      "finite": bool(np.isfinite(res.tau).all())}
+    return out
+
+
+def _figure(rows: list[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    for dist, marker in ((math.inf, "o-"), (50.0, "s--")):
+        sel = [r for r in rows if r["disturbance_bandwidth_hz"] == dist]
+        ax.plot([max(r["max_deviation_deg"]) for r in sel], [r["torque_noise"][0] for r in sel],
+                marker, label="velocity filter only" if math.isinf(dist)
+                else "and a 50 Hz disturbance filter")
+        for r in sel:
+            name = (f"{r['bandwidth_hz']:g} Hz" if not math.isinf(r["bandwidth_hz"])
+                    else "paper" if math.isinf(dist) else "no velocity filter")
+            ax.annotate(name,
+                        (max(r["max_deviation_deg"]), r["torque_noise"][0]), fontsize=7,
+                        xytext=(4, 2), textcoords="offset points")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.axhline(0.5, color="0.6", lw=0.8)
+    ax.axvline(0.1, color="0.6", lw=0.8)
+    ax.set_xlabel("max |q - q_s*| over both joints [deg]")
+    ax.set_ylabel("torque noise, joint 1 [N m]")
+    ax.set_title("two_link case 2, 17-bit encoders, differenced velocity, h = 1 ms", fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def markdown(res: dict) -> str:
+    f = res["friction"]
+    lines = ["# Real joints and sensors, measured (benchmarks/real_world.py)", "",
+             "## Friction, two_link case 2, Coulomb 1 N m + viscous 0.5 N m s/rad, h = 2 ms", "",
+             f"- paper's gains: max |q - q_s*| = {f['paper_max_deviation_deg'][0]:.4f}, "
+             f"{f['paper_max_deviation_deg'][1]:.4f} deg",
+             f"- designed (eps1 = 0.2 deg, friction in the box): kx1 = {f['designed']['kx1']}, "
+             f"kx2 = {f['designed']['kx2']}, delta = {f['designed']['delta']}: "
+             f"{f['designed_max_deviation_deg'][0]:.4f}, {f['designed_max_deviation_deg'][1]:.4f}"
+             f" deg", f"- plant sub-steps per 2 ms sample: {f['plant_substeps']}", "",
+             "## Sub-steps under stiff friction (same run)", "",
+             "| STIFF_STEP | sub-steps per sample | max abs(q - q_finest) [deg] |", "|---|---|---|"]
+    for step, r in res["substeps"].items():
+        lines.append(f"| {step} | {r['substeps']} | {r['max_abs_theta_minus_finest_deg']:.2g} |")
+    lines += ["", "## Noise trade-off (17-bit encoders, differenced velocity, h = 1 ms)", "",
+              "| velocity filter [Hz] | disturbance filter [Hz] | torque noise [N m] | predicted "
+              "[N m] | max abs(q - q_s*) [deg] |", "|---|---|---|---|---|"]
+    for r in res["tradeoff"]:
+        lines.append(f"| {r['bandwidth_hz']:g} | {r['disturbance_bandwidth_hz']:g} | "
+                     + ", ".join(f"{x:.3f}" for x in r["torque_noise"]) + " | "
+                     + ", ".join(f"{x:.3f}" for x in r["predicted_torque_noise"]) + " | "
+                     + ", ".join(f"{x:.4f}" for x in r["max_deviation_deg"]) + " |")
+    lines += ["", "Plain low-pass of the differenced velocity in the sensor, paper's observer:", "",
+              "| low-pass [Hz] | torque noise [N m] | max abs(q - q_s*) [deg] |", "|---|---|---|"]
+    for r in res["plain_low_pass"]:
+        lines.append(f"| {r['bandwidth_hz']:g} | "
+                     + ", ".join(f"{x:.3f}" for x in r["torque_noise"]) + " | "
+                     + ", ".join(f"{x:.4f}" for x in r["max_deviation_deg"]) + " |")
+    lines += ["", "## Panda +10 %, h = 1 ms, 1 kg picked up at 1.0 s", "",
+              "| case | max abs(q - q_s*) [deg] | final error [deg] |", "|---|---|---|"]
+    for label, r in res["panda_payload"].items():
+        lines.append(f"| {label} | {min(r['max_deviation_deg']):.4f} to "
+                     f"{max(r['max_deviation_deg']):.4f} | max {max(r['final_error_deg']):.2g} |")
+    return "\n".join(lines) + "\n"
+
+
+def main() -> None:
+    out = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).parent
+    res = {"friction": friction(), "substeps": substeps(), "tradeoff": tradeoff(),
+           "plain_low_pass": plain_low_pass(), "panda_payload": panda_payload()}
+    write_text_atomic(out / "real_world.json", json.dumps(res, indent=2) + "\n")
+    write_text_atomic(out / "real_world.md", markdown(res))
+    _figure(res["tradeoff"], FIGURE)
+    print(markdown(res))
+
+
+if __name__ == "__main__":
+    main()

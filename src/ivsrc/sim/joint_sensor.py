@@ -1,0 +1,132 @@
+"""A joint drive's measurement: encoders, noise, velocity by difference, delay, dropouts.
+
+:class:`JointSensor` turns the true state into what a real drive reports,
+in this order every sample ``k`` (``docs/sensors.md``)::
+
+    theta_m = quantize(theta + noise_q N(0, 1))         encoder (counts per revolution)
+    dq_m    = dq + noise_v N(0, 1)                      velocity="measured"
+            | (theta_m[k] - theta_m[k-1]) / (t_k - t_{k-1})   velocity="difference"
+    lost with probability `dropout`: the last delivered sample is held
+    delayed by `delay_samples`: the controller sees sample k - delay_samples
+
+Quantization rounds each coordinate to a multiple of ``2 pi / counts`` [rad]
+(revolute and continuous joints) or ``1 / counts`` [m] (prismatic joints:
+counts per metre). The first backward difference has no previous count and
+is zero (exact from rest). Every random draw comes from one generator
+seeded by ``seed`` at :meth:`JointSensor.reset`, so a run is reproducible.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from typing import Literal
+
+import numpy as np
+
+from .. import _validate
+from ..errors import ParameterError
+from ..model.robot import Robot
+from .sensor import Sensor
+
+__all__ = ["JointSensor", "VELOCITY_SOURCES"]
+
+#: How the drive obtains the velocity.
+VELOCITY_SOURCES = ("measured", "difference")
+
+
+class JointSensor(Sensor):
+    """Encoders, Gaussian noise, backward-difference velocity, a delay and dropped samples.
+
+    Args:
+        robot: The robot (its joint types and coordinates).
+        counts: Encoder counts per revolution (per metre for prismatic joints),
+            >= 1: one value or one per joint; ``None`` does not quantize.
+        noise_q: Standard deviation of the position noise [rad or m], >= 0.
+        noise_v: Standard deviation of the measured velocity's noise [rad/s], >= 0
+            (0 with ``velocity="difference"``: that velocity comes from the positions).
+        velocity: ``"measured"`` (the true velocity plus noise) or
+            ``"difference"`` (backward difference of the measured positions).
+        delay_samples: Samples between measurement and use, >= 0.
+        dropout: Probability that a sample is lost (the last one is held), in [0, 1).
+        seed: Seed of the noise and dropout draws.
+    """
+
+    def __init__(self, robot: Robot, *, counts: _validate.ArrayLike | None = None,
+                 noise_q: _validate.ArrayLike = 0.0, noise_v: _validate.ArrayLike = 0.0,
+                 velocity: Literal["measured", "difference"] = "measured",
+                 delay_samples: int = 0, dropout: float = 0.0, seed: int = 0) -> None:
+        _validate.instance("robot", robot, Robot, "an ivsrc.Robot (load_robot)")
+        n = robot.nv
+        self.robot = robot
+        if velocity not in VELOCITY_SOURCES:
+            raise ParameterError("velocity", velocity, "'measured' or 'difference'")
+        self.velocity = velocity
+        self.resolution: np.ndarray | None = None
+        if counts is not None:
+            c = _validate.vector("counts", counts, n, broadcast=True, low=1.0, low_open=False)
+            self.resolution = np.where(robot.prismatic, 1.0, 2.0 * np.pi) / c
+        self.noise_q = _validate.vector("noise_q", noise_q, n, unit="rad", broadcast=True,
+                                        low=0.0, low_open=False)
+        self.noise_v = _validate.vector("noise_v", noise_v, n, unit="rad/s", broadcast=True,
+                                        low=0.0, low_open=False)
+        if velocity == "difference" and self.noise_v.any():
+            raise ParameterError("noise_v", self.noise_v.tolist(), "0 with velocity='difference' "
+                                 "(that velocity is computed from the noisy positions)")
+        self.delay_samples = _count("delay_samples", delay_samples)
+        self.dropout = _validate.scalar("dropout", dropout, low=0.0, low_open=False, high=1.0)
+        if self.dropout >= 1.0:
+            raise ParameterError("dropout", self.dropout, "in [0, 1) (1 loses every sample)")
+        self.seed = _count("seed", seed)
+        self.reset()
+
+    def reset(self) -> None:
+        """Reseed the draws; forget the previous count, the held sample and the delay line."""
+        self._rng = np.random.default_rng(self.seed)
+        self._prev: tuple[float, np.ndarray] | None = None
+        self._held: tuple[np.ndarray, np.ndarray] | None = None
+        self._line: deque[tuple[np.ndarray, np.ndarray]] = deque()
+
+    def quantize(self, theta: np.ndarray) -> np.ndarray:
+        """Coordinates rounded to the encoders' resolution (unchanged without encoders)."""
+        if self.resolution is None:
+            return np.array(theta, dtype=float)
+        return np.round(theta / self.resolution) * self.resolution
+
+    def measure(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """What the controller sees at ``t`` [s]: the chain of the module docstring."""
+        theta = self.robot.coordinates(q)
+        if self.noise_q.any():
+            theta = theta + self.noise_q * self._rng.standard_normal(theta.shape[0])
+        theta_m = self.quantize(theta)
+        v_m = self._velocity(t, theta_m, v)
+        sample = (self.robot.configuration(theta_m), v_m)
+        if self._held is not None and self.dropout and self._rng.random() < self.dropout:
+            sample = self._held
+        self._held = sample
+        line = self._line
+        line.append(sample)
+        if len(line) > self.delay_samples + 1:
+            line.popleft()
+        return line[0]
+
+    def _velocity(self, t: float, theta_m: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """The velocity the drive reports: measured with noise, or by backward difference."""
+        if self.velocity == "measured":
+            v_m = np.array(v, dtype=float)
+            if self.noise_v.any():
+                v_m += self.noise_v * self._rng.standard_normal(v_m.shape[0])
+            return v_m
+        prev, self._prev = self._prev, (t, theta_m)
+        if prev is None or t <= prev[0]:
+            return np.zeros(theta_m.shape[0])
+        step = theta_m - prev[1]
+        cont = self.robot.continuous
+        if cont.any():  # the short way round a continuous joint's +-pi
+            step[cont] -= 2.0 * np.pi * np.round(step[cont] / (2.0 * np.pi))
+        return step / (t - prev[0])
+
+
+def _count(name: str, value: object) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+        raise ParameterError(name, value, "an integer >= 0")
+    return int(value)
