@@ -142,6 +142,27 @@ def plain_low_pass() -> list[dict]:
     return rows
 
 
+def white_noise() -> list[dict]:
+    """Gaussian velocity noise 0.01 rad/s (seeds 0-4): the noise gain's prediction and the runs."""
+    robot = ivsrc.load_robot("two_link")
+    truth = ivsrc.ParameterSet.from_errors(0.1)
+    rows = []
+    for bw in (math.inf, 20.0):
+        factory = _observer(bw, math.inf)
+        gain = ivsrc.noise_gain(robot, PAPER_TARGET, h=0.001, observer=factory,
+                                surfaces=ivsrc.surfaces_from_poles(PAPER_POLE, 2), **PAPER_GAINS)
+        sims = []
+        for seed in range(5):
+            sensor = ivsrc.JointSensor(robot, noise_v=0.01, seed=seed)
+            obs = None if factory is None else factory(robot.model, 0.001)
+            res = ivsrc.simulate(ivsrc.PinocchioPlant(robot, truth),
+                                 _case2(0.001, observer=obs), PAPER_Q0, 3.0, sensor=sensor)
+            sims.append(res.torque_noise[0])
+        rows.append({"bandwidth_hz": bw, "predicted_joint1": float(gain.torque_noise(
+            noise_v=0.01)[0]), "simulated_joint1_seeds_0_4": sims})
+    return rows
+
+
 def panda_payload() -> dict:
     panda = ivsrc.load_robot("panda")
     truth = ivsrc.ParameterSet.from_errors(0.1)
@@ -218,6 +239,12 @@ def markdown(res: dict) -> str:
         lines.append(f"| {r['bandwidth_hz']:g} | "
                      + ", ".join(f"{x:.3f}" for x in r["torque_noise"]) + " | "
                      + ", ".join(f"{x:.4f}" for x in r["max_deviation_deg"]) + " |")
+    lines += ["", "White velocity noise 0.01 rad/s, joint 1 (seeds 0-4):", "",
+              "| velocity filter [Hz] | predicted [N m] | simulated [N m] |", "|---|---|---|"]
+    for r in res["white_noise"]:
+        sims = r["simulated_joint1_seeds_0_4"]
+        lines.append(f"| {r['bandwidth_hz']:g} | {r['predicted_joint1']:.3f} | "
+                     f"{min(sims):.3f} to {max(sims):.3f} |")
     lines += ["", "## Panda +10 %, h = 1 ms, 1 kg picked up at 1.0 s", "",
               "| case | max abs(q - q_s*) [deg] | final error [deg] |", "|---|---|---|"]
     for label, r in res["panda_payload"].items():
@@ -229,7 +256,8 @@ def markdown(res: dict) -> str:
 def main() -> None:
     out = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).parent
     res = {"friction": friction(), "substeps": substeps(), "tradeoff": tradeoff(),
-           "plain_low_pass": plain_low_pass(), "panda_payload": panda_payload()}
+           "plain_low_pass": plain_low_pass(), "white_noise": white_noise(),
+           "panda_payload": panda_payload()}
     write_text_atomic(out / "real_world.json", json.dumps(res, indent=2) + "\n")
     write_text_atomic(out / "real_world.md", markdown(res))
     _figure(res["tradeoff"], FIGURE)

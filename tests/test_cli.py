@@ -15,9 +15,10 @@ from ivsrc.constants import PAPER_H, PAPER_TARGET
 from ivsrc.model.robot import example_robot_data_dir
 
 
-def run_json(tmp_path, *args: str) -> dict:
+def run_json(tmp_path, *args: str, status: int = 0) -> dict:
+    """``ivsrc simulate ARGS --json``: its JSON, after checking the exit status (3: not settled)."""
     out = tmp_path / "out.json"
-    assert main(["simulate", *args, "--json", str(out)]) == 0
+    assert main(["simulate", *args, "--json", str(out)]) == status
     return json.loads(out.read_text())
 
 
@@ -42,8 +43,8 @@ def test_mass_error_flag_case2(tmp_path):
 
 def test_payload_changes_the_plant(tmp_path):
     """--payload 1 puts 1 kg at the tip: the peak torque of joint 1 rises."""
-    base = run_json(tmp_path, "--duration", "0.5")
-    loaded = run_json(tmp_path, "--duration", "0.5", "--payload", "1")
+    base = run_json(tmp_path, "--duration", "0.5", status=3)
+    loaded = run_json(tmp_path, "--duration", "0.5", "--payload", "1", status=3)
     assert loaded["peak_torque"][0] > base["peak_torque"][0] + 2.0
     assert loaded["settings"]["payload_frame"] == "tip"
 
@@ -51,7 +52,7 @@ def test_payload_changes_the_plant(tmp_path):
 def test_per_joint_lists_are_accepted(tmp_path):
     """--pole/--kx1/--kx2/--delta take one value per joint, in joint order."""
     data = run_json(tmp_path, "--pole", "6", "12", "--kx1", "20", "30", "--kx2", "10", "5",
-                    "--delta", "0.05", "0.1", "--duration", "0.5")
+                    "--delta", "0.05", "0.1", "--duration", "0.5", status=3)
     assert data["settings"]["pole"] == [6.0, 12.0]
     assert data["settings"]["kx1"] == [20.0, 30.0]
 
@@ -66,7 +67,7 @@ def test_joint_subset_on_panda(tmp_path):
 
 def test_prints_table(capsys):
     """Without --json it prints one row per joint."""
-    assert main(["simulate", "--duration", "0.2"]) == 0
+    assert main(["simulate", "--duration", "0.2"]) == 3
     out = capsys.readouterr().out
     assert "joint1" in out and "joint2" in out
 
@@ -120,16 +121,24 @@ def test_process_prints_no_traceback(args):
     assert "Traceback" not in proc.stderr
 
 
-def test_unwritable_json_fails_before_simulating(tmp_path):
-    """--json into a missing folder fails at once (before the simulation runs)."""
-    assert main(["simulate", "--duration", "1000", "--json", str(tmp_path / "a" / "b.json")]) == 2
+@pytest.mark.parametrize("flag", ["--json", "--record"])
+def test_unwritable_output_fails_before_simulating(tmp_path, monkeypatch, flag):
+    """An output into a missing folder fails before the simulation is even built."""
+    import ivsrc.cli
+
+    def no_simulation(*args, **kwargs):
+        raise AssertionError("simulated before checking the output path")
+
+    monkeypatch.setattr(ivsrc.cli, "simulate", no_simulation)
+    monkeypatch.setattr(ivsrc.cli, "IVSRC", no_simulation)
+    assert main(["simulate", flag, str(tmp_path / "a" / "b.out")]) == 2
 
 
 def test_json_matches_python_api(tmp_path, two_link, paper_controller):
     """The CLI's deviation equals the library's on the same scenario."""
     import ivsrc
 
-    data = run_json(tmp_path, "--duration", "1")
+    data = run_json(tmp_path, "--duration", "1", status=3)
     res = ivsrc.simulate(ivsrc.PinocchioPlant(two_link), paper_controller(two_link), [0.0, 0.0],
                          1.0)
     np.testing.assert_allclose(data["max_deviation_deg"], np.rad2deg(res.max_deviation))
@@ -210,7 +219,7 @@ def test_library_parameter_is_named_as_its_flag(tmp_path, capsys):
                       "--no-progress"])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1
-    assert err[0].startswith("ivsrc: error: --out must be a writable file path"), err[0]
+    assert err[0].startswith("ivsrc: error: --out must be a writable folder"), err[0]
 
 
 LIMIT_BAD = [
@@ -392,7 +401,7 @@ def test_bad_friction_sensor_and_observer_flags_exit_2(args, message, capsys):
 def test_friction_and_sensor_settings_reach_the_json(tmp_path):
     """--coulomb/--viscous/--encoder-counts are recorded and torque_noise is reported."""
     data = run_json(tmp_path, "--duration", "0.3", "--coulomb", "1", "--viscous", "0.5",
-                    "--encoder-counts", "131072", "--velocity", "difference")
+                    "--encoder-counts", "131072", "--velocity", "difference", status=3)
     s = data["settings"]
     assert s["coulomb"] == [1.0, 1.0] and s["viscous"] == [0.5, 0.5]
     assert s["sensor"]["velocity"] == "difference" and s["plant_substeps"] > 1
@@ -411,8 +420,8 @@ def test_filtered_observer_flag_lowers_the_reported_torque_noise(tmp_path):
 
 def test_payload_at_changes_the_arm_mid_motion(tmp_path):
     """--payload-at 0.5 1: the unknown kilogram makes link 2 stray over 10x further."""
-    base = run_json(tmp_path, "--duration", "1")
-    picked = run_json(tmp_path, "--duration", "1", "--payload-at", "0.5", "1")
+    base = run_json(tmp_path, "--duration", "1", status=3)
+    picked = run_json(tmp_path, "--duration", "1", "--payload-at", "0.5", "1", status=3)
     assert picked["max_deviation_deg"][1] > 10 * base["max_deviation_deg"][1]
     assert picked["settings"]["payload_at"] == [[0.5, 1.0]]
 
@@ -426,3 +435,25 @@ def test_design_puts_friction_in_the_box(tmp_path):
     assert status == 0 and len(data["corners"]) == 6
     assert sum("friction=max" in c for c in data["corners"]) == 3
     assert data["noise_gain"]["per_joint_velocity"][0] > 0
+
+
+def test_a_run_that_does_not_settle_exits_3_with_one_line(tmp_path, capsys):
+    """0.2 s of a 3 s move: the table and JSON, then one line naming the joint, exit 3."""
+    data = run_json(tmp_path, "--duration", "0.2", status=3)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("ivsrc: not settled: joint joint1 ends")
+    assert data["settled"] is False and data["settle_tolerance_deg"][0] == pytest.approx(0.9)
+
+
+def test_settle_tolerance_flag_decides_what_settled_means(tmp_path):
+    """The 1 s run stops 1.56 deg short on joint 1: --settle-tol 2 accepts it, exit 0."""
+    data = run_json(tmp_path, "--duration", "1", "--settle-tol", "2", status=0)
+    assert data["settled"] is True and data["settle_tolerance_deg"] == [2.0, 2.0]
+
+
+def test_divergence_exits_3_naming_the_joint(capsys):
+    """A sample time far too long for the gains: exit 3, one line saying which joint and when."""
+    assert main(["simulate", "--h", "0.05", "--kx1", "2000", "--allow-infeasible"]) == 3
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and re.search(r"diverged: joint joint\d became non-finite at t = ",
+                                       err[0]), err

@@ -30,15 +30,18 @@ def test_first_torque_is_nominal_computed_torque(two_link, paper_controller):
 
 
 def test_torque_depends_only_on_measurements(two_link, paper_controller):
-    """Two controllers fed the same measurements return the same torques (no plant access)."""
-    a, b = paper_controller(two_link), paper_controller(two_link)
-    rng = np.random.default_rng(1)
-    q, v = np.zeros(2), np.zeros(2)
-    a.reset(q, v)
-    b.reset(q, v)
-    for k in range(10):
-        q, v = q + 0.01 * rng.normal(size=2), rng.normal(size=2)
-        np.testing.assert_array_equal(a.step(k * PAPER_H, q, v), b.step(k * PAPER_H, q, v))
+    """Replaying a run's measurements into a fresh controller reproduces its torques exactly.
+
+    No plant is anywhere near the fresh one: nothing but the measurements reaches the torque.
+    """
+    truth = ivsrc.ParameterSet.from_errors(0.1, payload=1.0)
+    res = ivsrc.simulate(ivsrc.PinocchioPlant(two_link, truth), paper_controller(two_link),
+                         [0.0, 0.0], 0.5)
+    fresh = paper_controller(two_link)
+    fresh.reset(res.theta[0], res.v[0])
+    replayed = [fresh.step(float(t), q, v).copy() for t, q, v in zip(res.t, res.theta, res.v,
+                                                                      strict=True)]
+    np.testing.assert_array_equal(np.array(replayed), res.tau)
 
 
 def test_nominal_parameters_change_the_torque(two_link, paper_controller):
@@ -148,3 +151,85 @@ def test_case3_under_limits_holds_the_segment_in_force(two_link, paper_controlle
     assert res.saturated.any() and np.all(res.prediction_segments >= 2)
     assert np.all(np.rad2deg(res.final_error) < 0.01)
     assert np.all(np.rad2deg(res.max_deviation_after_saturation) <= 0.2)
+
+
+class _NaNAt(ivsrc.Sensor):
+    """The exact state, but joint 2's angle (or velocity) is NaN at sample ``k``."""
+
+    def __init__(self, k: int, what: str = "q", value: float = float("nan")) -> None:
+        self.k, self.what, self.value, self.i = k, what, value, 0
+
+    def reset(self) -> None:
+        self.i = 0
+
+    def measure(self, t, q, v):
+        self.i += 1
+        if self.i - 1 == self.k:
+            q, v = q.copy(), v.copy()
+            (q if self.what == "q" else v)[1] = self.value
+        return q, v
+
+
+@pytest.mark.parametrize("what, value", [("q", float("nan")), ("v", float("inf")),
+                                         ("q", float("-inf"))])
+def test_non_finite_sample_raises_naming_the_sample(two_link, paper_controller, what, value):
+    """By default a NaN/inf measurement stops the run with a MeasurementError saying where."""
+    with pytest.raises(ivsrc.MeasurementError, match=rf"t = 1 s must be finite, got {what}\[1\]"):
+        ivsrc.simulate(ivsrc.PinocchioPlant(two_link), paper_controller(two_link), [0, 0], 3.0,
+                       sensor=_NaNAt(500, what, value))
+
+
+def test_hold_policy_keeps_the_run_within_0_05_deg_of_the_clean_one(two_link, paper_controller):
+    """on_bad_sample='hold': finite torques, one counted sample, within 0.05 deg of clean."""
+    clean = ivsrc.simulate(ivsrc.PinocchioPlant(two_link), paper_controller(two_link), [0, 0], 3.0)
+    ctrl = paper_controller(two_link, on_bad_sample="hold")
+    held = ivsrc.simulate(ivsrc.PinocchioPlant(two_link), ctrl, [0, 0], 3.0, sensor=_NaNAt(500))
+    assert ctrl.bad_samples == 1 and np.isfinite(held.tau).all()
+    assert np.rad2deg(np.abs(held.theta - clean.theta).max()) < 0.05
+
+
+def test_a_refused_sample_leaves_the_state_untouched(two_link, paper_controller):
+    """After a MeasurementError, good samples give the torques of a controller that never saw it.
+
+    Nothing of the controller's state was written with the bad sample.
+    """
+    a, b = paper_controller(two_link), paper_controller(two_link)
+    q, v = np.array([0.1, 0.2]), np.zeros(2)
+    for c in (a, b):
+        c.reset(q, v)
+        c.step(0.0, q, v)
+    with pytest.raises(ivsrc.MeasurementError):
+        a.step(PAPER_H, np.array([0.1, np.nan]), v)
+    for k in range(1, 5):
+        np.testing.assert_array_equal(a.step(k * PAPER_H, q + 0.001 * k, v),
+                                      b.step(k * PAPER_H, q + 0.001 * k, v))
+
+
+def test_hold_without_a_good_sample_yet_raises(two_link, paper_controller):
+    """A bad first sample has nothing to hold: MeasurementError, saying so."""
+    c = paper_controller(two_link, on_bad_sample="hold")
+    c.reset(np.zeros(2), np.zeros(2))
+    with pytest.raises(ivsrc.MeasurementError, match="no good sample to hold yet"):
+        c.step(0.0, np.array([np.nan, 0.0]), np.zeros(2))
+
+
+def test_step_before_reset_raises(two_link, paper_controller):
+    """step() on a controller never reset is a StateError (also a RuntimeError)."""
+    with pytest.raises(ivsrc.StateError, match="must come after reset"):
+        paper_controller(two_link).step(0.0, np.zeros(2), np.zeros(2))
+    assert issubclass(ivsrc.StateError, RuntimeError)
+
+
+def test_filtered_observer_path_is_guarded_too(two_link, paper_controller):
+    """A NaN velocity does not reach the filtered observer's estimate: the run raises."""
+    obs = ivsrc.FilteredTimeDelayObserver(two_link.model, PAPER_H, 20.0)
+    with pytest.raises(ivsrc.MeasurementError):
+        ivsrc.simulate(ivsrc.PinocchioPlant(two_link), paper_controller(two_link, observer=obs),
+                       [0, 0], 1.0, sensor=_NaNAt(100, "v"))
+    assert np.isfinite(obs._v_est).all()
+
+
+def test_bad_sample_policy_is_checked(two_link, paper_controller):
+    """on_bad_sample must be 'raise' or 'hold'."""
+    with pytest.raises(ivsrc.ParameterError, match="on_bad_sample must be 'raise' or 'hold'"):
+        paper_controller(two_link, on_bad_sample="ignore")

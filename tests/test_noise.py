@@ -73,3 +73,19 @@ def test_bad_velocity_source_is_refused(two_link):
     """velocity must be 'measured' or 'difference'."""
     with pytest.raises(ivsrc.ParameterError, match="velocity must be 'measured'"):
         _gain(two_link, math.inf, "estimated")
+
+
+def test_continuous_joints_get_the_same_gain_as_revolute_ones():
+    """The double pendulum as revolute or continuous joints: one position-noise gain, to 0.1 %.
+
+    The impulse goes through the joint coordinates, not the (cos, sin) configuration.
+    """
+    erd = (ivsrc.model.robot.example_robot_data_dir() / "example-robot-data" / "robots"
+           / "double_pendulum_description" / "urdf")
+    gains = []
+    for name in ("double_pendulum.urdf", "double_pendulum_continuous.urdf"):
+        robot = ivsrc.load_robot(str(erd / name))
+        gains.append(noise_gain(robot, [0.3, -0.2], surfaces=ivsrc.surfaces_from_poles(6.0, 2),
+                                h=H).position)
+    assert gains[0][0, 0] > 0
+    np.testing.assert_allclose(gains[1], gains[0], rtol=1e-3)

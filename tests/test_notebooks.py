@@ -28,10 +28,11 @@ def test_notebook_runs_headless(path, tmp_path, monkeypatch):
     monkeypatch.delenv("DISPLAY", raising=False)
     nb = nbformat.read(path, as_version=4)
     start = time.monotonic()
-    NotebookClient(nb, timeout=120, kernel_name="python3",
+    # allow_errors: every cell runs and its errors are collected here, named.
+    NotebookClient(nb, timeout=120, kernel_name="python3", allow_errors=True,
                    resources={"metadata": {"path": str(tmp_path)}}).execute()
     assert time.monotonic() - start < 120
-    errors = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs
-              if o.output_type == "error"]
-    assert not errors
+    errors = [f"{o.ename}: {o.evalue}" for c in nb.cells if c.cell_type == "code"
+              for o in c.outputs if o.output_type == "error"]
+    assert not errors, errors
     assert list((tmp_path / "notebook_output").glob("*.html"))

@@ -84,7 +84,7 @@ def test_unwritable_out_is_clear(reproduction, tmp_path):
     """An output folder under a file is an OutputPathError naming the parameter ``out``."""
     blocker = tmp_path / "file"
     blocker.write_text("x")
-    with pytest.raises(ivsrc.OutputPathError, match="out must be a writable file path"):
+    with pytest.raises(ivsrc.OutputPathError, match="out must be a writable folder"):
         write_reproduction(reproduction, blocker / "sub")
 
 

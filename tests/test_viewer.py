@@ -90,7 +90,7 @@ def test_recording_is_standalone(two_link, two_link_case3, tmp_path):
     html = rec.path.read_text()
     assert "MeshCat.Viewer" in html and "ivsrcCommands" in html
     assert "http://" not in html.split("ivsrcCommands")[1]
-    assert rec.size_bytes == rec.path.stat().st_size
+    assert html.rstrip().endswith("</html>")  # written whole
 
 
 def test_recording_animates_both_robots(two_link, two_link_case3, tmp_path):
@@ -106,10 +106,19 @@ def test_recording_animates_both_robots(two_link, two_link_case3, tmp_path):
 
 def test_plain_arrays_can_be_recorded(two_link, tmp_path):
     """Any t, q, q_pred arrays become an animation (no simulation needed)."""
-    t = np.linspace(0.0, 1.0, 11)
+    t = np.linspace(0.0, 1.0, 31)
     q = np.column_stack([t, -t])
     rec = record(trajectories(two_link, t, q, q * 0.5), two_link, tmp_path / "a.html")
     assert rec.duration == pytest.approx(1.0) and rec.frames == 31
+
+
+def test_frame_rate_above_the_sample_rate_is_refused(two_link, tmp_path):
+    """A 10 Hz record cannot be animated at 30 fps: a ParameterError naming fps, no file."""
+    t = np.linspace(0.0, 1.0, 11)
+    q = np.column_stack([t, -t])
+    with pytest.raises(ivsrc.ParameterError, match="fps must be <= the sample rate 10 1/s"):
+        record(trajectories(two_link, t, q, q), two_link, tmp_path / "a.html", fps=30.0)
+    assert not (tmp_path / "a.html").exists()
 
 
 def test_mismatched_arrays_are_refused(two_link):
@@ -118,9 +127,15 @@ def test_mismatched_arrays_are_refused(two_link):
         trajectories(two_link, np.linspace(0, 1, 5), np.zeros((4, 2)))
 
 
-def test_record_flag_checks_path_before_simulating(tmp_path, capsys):
-    """--record into a missing folder fails at once with exit status 2."""
-    code = main(["simulate", "--duration", "1000", "--record", str(tmp_path / "x" / "a.html")])
+def test_record_flag_checks_path_before_simulating(tmp_path, capsys, monkeypatch):
+    """--record into a missing folder fails with exit status 2 before any simulation."""
+    import ivsrc.cli
+
+    def no_simulation(*args, **kwargs):
+        raise AssertionError("simulated before checking --record")
+
+    monkeypatch.setattr(ivsrc.cli, "simulate", no_simulation)
+    code = main(["simulate", "--record", str(tmp_path / "x" / "a.html")])
     assert code == 2
     assert "--record must be a writable file path" in capsys.readouterr().err
 

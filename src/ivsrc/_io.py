@@ -8,33 +8,113 @@ never sees half a file and a failed write leaves the previous one intact.
 from __future__ import annotations
 
 import os
+import stat
 import tempfile
+from collections.abc import Mapping
 from pathlib import Path
 
 from .errors import OutputPathError
 
-__all__ = ["check_writable", "publish", "write_text_atomic"]
+__all__ = ["check_writable", "check_folder", "check_distinct", "publish", "write_text_atomic"]
 
 
 def check_writable(path: str | os.PathLike[str], name: str) -> Path:
-    """Fail early if ``path`` cannot be created (its folder must exist and be writable).
+    """Fail early, before any computation, if ``path`` cannot be written as ours.
+
+    An output goes only to a new path or to a regular file: a symlink, a
+    device, a FIFO, a socket or a folder at the path is refused (replacing it
+    would destroy what is there). Writability is tested by creating (and
+    removing) a temporary file in the target folder, which also holds for
+    root and for read-only file systems, where ``os.access`` says yes.
 
     Args:
         path: The file to be written.
         name: The parameter that named it (for the error message).
 
     Raises:
-        OutputPathError: the folder is missing, not writable, or ``path`` is a folder.
+        OutputPathError: the path is empty, names something other than a
+            regular file, or its folder is missing or not writable.
     """
+    if not str(path):
+        raise OutputPathError(name, str(path), "is empty")
     p = Path(path)
     folder = p.parent if str(p.parent) else Path(".")
-    if p.is_dir():
-        raise OutputPathError(name, str(path), "is a folder")
+    try:
+        st = os.lstat(p)
+    except (FileNotFoundError, NotADirectoryError):
+        st = None
+    except OSError as exc:
+        raise OutputPathError(name, str(path), f"cannot be inspected: {exc.strerror}") from None
+    if st is not None and not stat.S_ISREG(st.st_mode):
+        raise OutputPathError(name, str(path), f"is {_kind(st.st_mode)}, not a regular file")
     if not folder.is_dir():
         raise OutputPathError(name, str(path), f"is in a folder that does not exist ({folder})")
-    if not os.access(folder, os.W_OK | os.X_OK):
-        raise OutputPathError(name, str(path), f"is in a folder that is not writable ({folder})")
+    try:
+        fd, probe = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".probe", dir=folder)
+    except OSError as exc:
+        raise OutputPathError(name, str(path), f"is in a folder that is not writable ({folder}: "
+                              f"{exc.strerror})") from None
+    os.close(fd)
+    os.unlink(probe)
     return p
+
+
+def check_folder(path: str | os.PathLike[str], name: str) -> Path:
+    """Fail early if ``path`` cannot be an output folder (an existing one, or a new one).
+
+    Raises:
+        OutputPathError: the path is empty or names something other than a
+            folder, or the folder (or, for a new one, its parent) is not writable.
+    """
+    if not str(path):
+        raise OutputPathError(name, str(path), "is empty", "folder")
+    p = Path(path)
+    try:
+        st = os.lstat(p)
+    except (FileNotFoundError, NotADirectoryError):
+        st = None
+    if st is not None and not stat.S_ISDIR(st.st_mode):
+        raise OutputPathError(name, str(path), f"is {_kind(st.st_mode)}, not a folder", "folder")
+    where = p if st is not None else (p.parent if str(p.parent) else Path("."))
+    if not where.is_dir():
+        raise OutputPathError(name, str(path), f"is in a folder that does not exist ({where})",
+                              "folder")
+    check_writable(where / ".ivsrc-probe", name)
+    return p
+
+
+def check_distinct(outputs: Mapping[str, str | os.PathLike[str] | None],
+                   inputs: Mapping[str, str | os.PathLike[str] | None]) -> None:
+    """Refuse an output path equal to an input or to another output.
+
+    Args:
+        outputs: Name (e.g. ``"--json"``) -> output path, or None when not given.
+        inputs: Name -> input path, or None.
+
+    Raises:
+        OutputPathError: two outputs are one file, or an output is an input.
+    """
+    seen: dict[str, str] = {}
+    for name, path in inputs.items():
+        if path is not None:
+            seen.setdefault(os.path.realpath(path), f"the input {name}")
+    for name, path in outputs.items():
+        if path is None:
+            continue
+        real = os.path.realpath(path)
+        if real in seen:
+            raise OutputPathError(name, str(path), f"is {seen[real]} (it would be overwritten)")
+        seen[real] = f"the output {name}"
+
+
+def _kind(mode: int) -> str:
+    for test, what in ((stat.S_ISLNK, "a symbolic link"), (stat.S_ISDIR, "a folder"),
+                       (stat.S_ISREG, "a file"),
+                       (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+                       (stat.S_ISFIFO, "a FIFO"), (stat.S_ISSOCK, "a socket")):
+        if test(mode):
+            return what
+    return "not a regular file"
 
 
 def publish(tmp: str, path: str | os.PathLike[str]) -> None:
@@ -46,6 +126,13 @@ def publish(tmp: str, path: str | os.PathLike[str]) -> None:
     mask = os.umask(0)
     os.umask(mask)
     os.chmod(tmp, 0o666 & ~mask)
+    try:
+        st = os.lstat(path)
+    except (FileNotFoundError, NotADirectoryError):
+        st = None
+    if st is not None and not stat.S_ISREG(st.st_mode):
+        os.unlink(tmp)  # something else appeared at the path meanwhile: leave it alone
+        raise OutputPathError("path", str(path), f"is {_kind(st.st_mode)}, not a regular file")
     os.replace(tmp, path)
 
 
@@ -61,7 +148,10 @@ def write_text_atomic(path: str | os.PathLike[str], text: str, *, name: str = "p
         OutputPathError: the file cannot be written.
     """
     p = check_writable(path, name)
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent or ".")
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent or ".")
+    except OSError as exc:
+        raise OutputPathError(name, str(path), f"could not be written: {exc.strerror}") from None
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             fh.write(text)

@@ -38,6 +38,9 @@ def vector(name: str, value: ArrayLike, n: int, *, unit: str = "",
     ``allow_inf`` also accepts ``+inf`` (a limit that is not there).
     """
     suffix = f" [{unit}]" if unit else ""
+    if isinstance(value, (str, bytes)) or (isinstance(value, (list, tuple)) and any(
+            isinstance(x, (str, bytes)) for x in value)):
+        raise ParameterError(name, value, f"an array of {n} real numbers{suffix}, not text")
     try:
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError):

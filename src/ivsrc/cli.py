@@ -23,7 +23,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from . import _validate
-from ._io import check_writable, write_text_atomic
+from ._io import check_distinct, check_folder, check_writable, write_text_atomic
 from ._progress import Progress
 from .analysis.checks import sampled_loop_check
 from .analysis.design import DesignReport, design
@@ -33,6 +33,7 @@ from .analysis.feasibility import (
     FitReport,
     check_feasibility,
     fit_and_design,
+    percent,
 )
 from .analysis.noise import ObserverFactory
 from .analysis.theorems import theorem1, theorem2
@@ -60,14 +61,14 @@ from .control.reference import (
     SumReference,
 )
 from .control.surface import IntegralSlidingSurface
-from .errors import InfeasibleError, IvsrcError, ParameterError, ShapeError
+from .errors import DivergedError, InfeasibleError, IvsrcError, ParameterError, ShapeError
 from .model.parameters import ParameterSet, UncertaintySet
 from .model.robot import Robot, load_robot
 from .sim.actuator import Actuator, IdealActuator, TorqueLimit
 from .sim.joint_sensor import VELOCITY_SOURCES, JointSensor
 from .sim.plant import COULOMB_VELOCITY, PinocchioPlant, Plant
 from .sim.result import SimulationResult
-from .sim.simulate import simulate
+from .sim.simulate import check_run_size, simulate
 from .sim.switched import SwitchedPlant
 
 __all__ = ["main", "build_parser", "run_simulate", "run_design"]
@@ -86,6 +87,10 @@ FLAGS: dict[str, str] = {
     "seed": "--seed", "bandwidth": "--observer-bandwidth",
     "disturbance_bandwidth": "--disturbance-bandwidth",
 }
+#: Exit status of a run that did not settle or diverged.
+EXIT_NOT_SETTLED = 3
+#: Exit status after Ctrl-C (128 + SIGINT, as a shell reports it).
+EXIT_INTERRUPTED = 130
 #: Velocity filter bandwidth of ``--observer filtered`` without ``--observer-bandwidth`` [Hz].
 DEFAULT_OBSERVER_BANDWIDTH = 20.0
 
@@ -172,9 +177,10 @@ def _add_joint_physics(p: argparse.ArgumentParser, *, box: bool) -> None:
     p.add_argument("--armature", nargs="+", type=float, metavar="I",
                    help="rotor inertia [kg m^2] of the true arm, one value or one per joint "
                         "(default: none; the controller does not know it)")
-    p.add_argument("--coulomb-velocity", type=float, default=COULOMB_VELOCITY, metavar="V",
-                   help="velocity [rad/s] over which Coulomb friction rises, c tanh(v / V) "
-                        f"[{COULOMB_VELOCITY:g}]")
+    if not box:
+        p.add_argument("--coulomb-velocity", type=float, default=COULOMB_VELOCITY, metavar="V",
+                       help="velocity [rad/s] over which Coulomb friction rises, c tanh(v / V) "
+                            f"[{COULOMB_VELOCITY:g}]")
 
 
 def _add_sensor_and_observer(p: argparse.ArgumentParser) -> None:
@@ -239,6 +245,10 @@ def _add_simulate(sub: argparse._SubParsersAction[_Parser]) -> None:
                      help="frame rate of the --record animation [1/s] [30]")
     sim.add_argument("--allow-infeasible", action="store_true",
                      help="simulate even if the predicted motion violates a limit of the arm")
+    sim.add_argument("--settle-tol", nargs="+", type=float, metavar="DEG",
+                     help="final error [deg] above which the run did not settle (exit 3); one "
+                          "value or one per joint (default: the larger of 0.1 deg and 1 %% of "
+                          "the joint's move)")
 
 
 def _add_design(sub: argparse._SubParsersAction[_Parser]) -> None:
@@ -430,13 +440,17 @@ def _sensor(args: argparse.Namespace, robot: Robot) -> JointSensor | None:
     """The drive's measurement the flags describe, or None for the exact state."""
     if args.seed < 0:
         raise ParameterError("--seed", args.seed, "an integer >= 0")
-    if (args.encoder_counts is None and args.velocity == "measured" and not any(args.noise_q)
-            and not any(args.noise_v) and args.delay_samples == 0 and args.dropout == 0):
-        return None
     n = robot.nv
-    return JointSensor(robot, counts=args.encoder_counts,
-                       noise_q=_validate.vector("--noise-q", args.noise_q, n, broadcast=True),
-                       noise_v=_validate.vector("--noise-v", args.noise_v, n, broadcast=True),
+    noise_q = _validate.vector("--noise-q", args.noise_q, n, unit="rad", broadcast=True)
+    noise_v = _validate.vector("--noise-v", args.noise_v, n, unit="rad/s", broadcast=True)
+    if (args.encoder_counts is None and args.velocity == "measured" and not noise_q.any()
+            and not noise_v.any() and args.delay_samples == 0 and args.dropout == 0):
+        return None
+    samples = int(round(args.duration / args.h))
+    if args.delay_samples >= samples:
+        raise ParameterError("--delay-samples", args.delay_samples,
+                             f"< the run's {samples} samples (--duration / --h)")
+    return JointSensor(robot, counts=args.encoder_counts, noise_q=noise_q, noise_v=noise_v,
                        velocity=args.velocity, delay_samples=args.delay_samples,
                        dropout=args.dropout, seed=args.seed)
 
@@ -451,8 +465,11 @@ def _observer(args: argparse.Namespace, robot: Robot, q0: np.ndarray | None
                 raise ParameterError(flag, value, "given with --observer filtered")
         return None
     bandwidth = (DEFAULT_OBSERVER_BANDWIDTH if args.observer_bandwidth is None
-                 else args.observer_bandwidth)
-    dist = math.inf if args.disturbance_bandwidth is None else args.disturbance_bandwidth
+                 else _validate.scalar("--observer-bandwidth", args.observer_bandwidth,
+                                       unit="Hz", low=0.0))
+    dist = (math.inf if args.disturbance_bandwidth is None
+            else _validate.scalar("--disturbance-bandwidth", args.disturbance_bandwidth,
+                                  unit="Hz", low=0.0))
     frozen = None if q0 is None else robot.configuration(q0)
 
     def factory(model: Any, h: float) -> FilteredTimeDelayObserver:
@@ -488,15 +505,21 @@ def run_simulate(args: argparse.Namespace) -> tuple[SimulationResult, Robot]:
     Raises:
         InfeasibleError: the predicted motion violates a limit (without --allow-infeasible).
     """
-    if args.json:
-        check_writable(args.json, "--json")
+    _check_outputs(args, {"--json": args.json, "--record": args.record})
     if args.record:
-        check_writable(args.record, "--record")
-        _validate.scalar("--fps", args.fps, unit="1/s", low=0.0)
+        fps = _validate.scalar("--fps", args.fps, unit="1/s", low=0.0)
+        if fps * _validate.scalar("--h", args.h, unit="s", low=0.0) > 1.0 + 1e-9:
+            raise ParameterError("--fps", fps, f"<= the sample rate 1/h = {1 / args.h:g} 1/s")
+    if args.substeps < 1:
+        raise ParameterError("--substeps", args.substeps, "an integer >= 1")
     robot, q0, target = _robot_and_motion(args)
+    check_run_size(args.duration, args.h, args.substeps, robot.nv)  # before any allocation
+    _check_payload_frame(args, robot)
     if args.record:
         robot.visual_model()  # meshes that cannot load fail here, before the simulation
     plant, truths = _truth(args, robot)
+    check_run_size(args.duration, args.h,
+                   args.substeps * plant.substeps(args.h / args.substeps), robot.nv)
     sensor = _sensor(args, robot)
     factory = _observer(args, robot, q0 if args.frozen_inertia else None)
     surfaces = surfaces_from_poles(args.pole, robot.nv)
@@ -508,7 +531,7 @@ def run_simulate(args: argparse.Namespace) -> tuple[SimulationResult, Robot]:
         check = check_feasibility(robot, q0, target, surfaces=surfaces, h=args.h,
                                   duration=args.duration, torque_limit=limit,
                                   uncertainty=[("nominal", ParameterSet()), *truths],
-                                  **_gains(args))
+                                  coulomb_velocity=args.coulomb_velocity, **_gains(args))
         if not check.ok:
             raise InfeasibleError(f"infeasible motion: {check.describe()}; --allow-infeasible "
                                   "runs it anyway, ivsrc design --fit-limits finds a feasible "
@@ -519,6 +542,10 @@ def run_simulate(args: argparse.Namespace) -> tuple[SimulationResult, Robot]:
                     **_reference_limits(robot, target, args.h * np.arange(
                         int(round(args.duration / args.h)) + 1)),
                     **_physics_settings(args, plant), **_measurement_settings(args))
+    if args.settle_tol is not None:
+        settings["settle_tolerance"] = np.deg2rad(_validate.vector(
+            "--settle-tol", args.settle_tol, robot.nv, unit="deg", broadcast=True,
+            low=0.0)).tolist()
     result = simulate(plant, controller, q0, args.duration, substeps=args.substeps,
                       actuator=_actuator(limit), settings=settings, sensor=sensor)
     return result, robot
@@ -533,6 +560,41 @@ def _physics_settings(args: argparse.Namespace, plant: Plant) -> dict[str, Any]:
             "coulomb_velocity": first.coulomb_velocity,
             "plant_substeps": first.substeps(args.h / args.substeps),
             "payload_at": [list(x) for x in sorted(args.payload_at or [])]}
+
+
+def _check_payload_frame(args: argparse.Namespace, robot: Robot) -> None:
+    """--payload-frame names a frame of the model, even while the payload is 0."""
+    frame = args.payload_frame
+    if frame is not None and not robot.model.existFrame(frame):
+        raise ParameterError("--payload-frame", frame,
+                             f"a frame of the model (for example {robot.tip_frame!r})")
+
+
+def _needs_robot(args: argparse.Namespace) -> None:
+    """``design`` without --robot evaluates the theorems only: refuse what it would ignore."""
+    given = [("--viscous", args.viscous), ("--coulomb", args.coulomb),
+             ("--armature", args.armature), ("--encoder-counts", args.encoder_counts),
+             ("--velocity", None if args.velocity == "measured" else args.velocity),
+             ("--noise-q", args.noise_q if any(args.noise_q) else None),
+             ("--noise-v", args.noise_v if any(args.noise_v) else None),
+             ("--delay-samples", args.delay_samples or None),
+             ("--dropout", args.dropout or None),
+             ("--observer", None if args.observer == "tde" else args.observer),
+             ("--fit-limits", args.fit_limits or None)]
+    for flag, value in given:
+        if value is not None:
+            raise ParameterError(flag, value, "used with --robot (without it design evaluates "
+                                 "Theorems 1 and 2 for the given numbers only)")
+
+
+def _check_outputs(args: argparse.Namespace, outputs: dict[str, str | None]) -> None:
+    """Every output writable as a regular file, none equal to the robot file or another output."""
+    for name, path in outputs.items():
+        if path is not None:
+            check_writable(path, name)
+    robot = getattr(args, "robot", None)
+    inputs = {"--robot": robot if robot is not None and os.path.isfile(robot) else None}
+    check_distinct(outputs, inputs)
 
 
 def _interval(flag: str, values: list[float]) -> float | tuple[float, float]:
@@ -556,8 +618,7 @@ def _box(args: argparse.Namespace, robot: Robot) -> UncertaintySet:
 
 def run_check(args: argparse.Namespace) -> FeasibilityReport:
     """``ivsrc check``: the predicted motion against the arm's limits."""
-    if args.json:
-        check_writable(args.json, "--json")
+    _check_outputs(args, {"--json": args.json})
     eps1 = math.radians(_validate.scalar("--epsilon1-deg", args.epsilon1_deg, unit="deg",
                                          low=0.0))
     robot, q0, target = _robot_and_motion(args)
@@ -572,8 +633,7 @@ def _design_theorems(args: argparse.Namespace, eps1: float) -> dict[str, Any]:
     for flag in ("pole", "kx1", "kx2", "delta"):
         if len(getattr(args, flag)) != 1:
             raise ShapeError(f"--{flag}", (1,), (len(getattr(args, flag)),))
-    if args.fit_limits:
-        raise ParameterError("--fit-limits", True, "used with --robot (it needs the arm's limits)")
+    _needs_robot(args)
     surface = IntegralSlidingSurface.from_double_pole(args.pole[0])
     t1 = theorem1(surface, args.kappa)
     t2 = theorem2(args.kx1[0], args.kx2[0], args.delta[0], args.n_bound)
@@ -627,8 +687,7 @@ def _fit_dict(fit: FitReport) -> dict[str, Any]:
 
 def run_design(args: argparse.Namespace) -> tuple[dict[str, Any], DesignReport | None]:
     """``ivsrc design``: the theorems' numbers, or the full procedure with ``--robot``."""
-    if args.json:
-        check_writable(args.json, "--json")
+    _check_outputs(args, {"--json": args.json})
     eps1 = math.radians(_validate.scalar("--epsilon1-deg", args.epsilon1_deg, unit="deg",
                                          low=0.0))
     if args.robot is None:
@@ -689,7 +748,8 @@ def _report_check(check: FeasibilityReport) -> str:
     width = max(5, max(len(j.name) for j in check.joints))
     lines = [f"{'joint':<{width}}  position  velocity    torque  worst"]
     for j in check.joints:
-        ratios = "".join(f"  {m.ratio:8.1%}" for m in j.margins)
+        ratios = "".join(f"  {m.ratio:8.1%}" if m.ratio < 100 else f"  {percent(m.ratio):>8}"
+                         for m in j.margins)
         when = ("at the target" if math.isinf(j.worst.time)
                 else f"t = {j.worst.time:.3f} s")
         lines.append(f"{j.name:<{width}}{ratios}  {j.worst.kind}, {when}"
@@ -780,6 +840,7 @@ def run_reproduce(args: argparse.Namespace) -> list[str]:
     from .paper.report import write_reproduction
     from .paper.reproduce import reproduce
 
+    check_folder(args.out, "--out")  # before the runs, not after them
     progress, close = _bar(args.no_progress)
     try:
         result = reproduce(with_design=not args.no_design, progress=progress)
@@ -807,6 +868,7 @@ def _write_json(path: str | None, data: dict[str, Any]) -> None:
 def _main_simulate(args: argparse.Namespace) -> int:
     result, robot = run_simulate(args)
     print(_report_simulate(result))
+    unsettled = _unsettled(result)
     if args.json:
         result.write_json(args.json)
         print(f"wrote {args.json}")
@@ -816,7 +878,22 @@ def _main_simulate(args: argparse.Namespace) -> int:
         rec = record(result, robot, args.record, fps=args.fps)
         print(f"wrote {rec.path} ({rec.size_bytes / 1e6:.1f} MB, {rec.frames} frames "
               f"at {rec.fps:g} fps)")
+    if unsettled:
+        print(f"ivsrc: not settled: {unsettled}", file=sys.stderr)
+        return EXIT_NOT_SETTLED
     return 0
+
+
+def _unsettled(result: SimulationResult) -> str:
+    """'' when every joint settled, else the worst joint's final error against its tolerance."""
+    m = result.metrics()
+    if m["settled"]:
+        return ""
+    excess = np.array(m["final_error_deg"]) / np.array(m["settle_tolerance_deg"])
+    i = int(np.argmax(excess))
+    return (f"joint {result.joint_names[i]} ends {m['final_error_deg'][i]:.4g} deg from the "
+            f"target, over the tolerance {m['settle_tolerance_deg'][i]:.4g} deg (--settle-tol; "
+            "a longer --duration, other gains or a feasible motion may help)")
 
 
 def _main_design(args: argparse.Namespace) -> int:
@@ -851,15 +928,24 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``ivsrc`` command; returns the exit status.
 
     Exit status: 0 done; 1 no design (``design``) or an infeasible motion
-    (``check``); 2 bad input, or a motion ``simulate`` refuses as infeasible.
+    (``check``); 2 bad input, or a motion ``simulate`` refuses as infeasible;
+    3 a ``simulate`` run that did not settle (final error over ``--settle-tol``)
+    or diverged; 130 interrupted (Ctrl-C).
     """
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
         return _COMMANDS[args.command](args)
+    except DivergedError as exc:
+        print(_error_line(exc), file=sys.stderr)
+        return EXIT_NOT_SETTLED
     except IvsrcError as exc:
         print(_error_line(exc), file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        # Ctrl-C: one line, the shell's status for SIGINT; files are written whole or not at all.
+        print("ivsrc: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
     except BrokenPipeError:
         # The reader closed the pipe (`| head`): stop quietly, as a Unix tool does.
         devnull = os.open(os.devnull, os.O_WRONLY)

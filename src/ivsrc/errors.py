@@ -23,6 +23,9 @@ __all__ = [
     "OutputPathError",
     "PartError",
     "InfeasibleError",
+    "MeasurementError",
+    "StateError",
+    "DivergedError",
 ]
 
 
@@ -114,6 +117,42 @@ class InfeasibleError(IvsrcError, ValueError):
         super().__init__(message)
 
 
+class MeasurementError(IvsrcError, ValueError):
+    """A measurement the controller cannot use: a position or velocity that is not finite.
+
+    Attributes:
+        t: Sample time [s].
+        quantity: ``"q"`` (configuration) or ``"v"`` (velocity).
+        index: The first offending element.
+        value: Its value.
+    """
+
+    def __init__(self, t: float, quantity: str, index: int, value: float, hint: str) -> None:
+        self.t, self.quantity, self.index, self.value = t, quantity, index, value
+        super().__init__(f"measurement at t = {t:.6g} s must be finite, got {quantity}[{index}] "
+                         f"= {value!r}; {hint}")
+
+
+class DivergedError(ParameterError):
+    """The simulated closed loop diverged (a state became non-finite).
+
+    A :class:`ParameterError` of ``"simulation"``: the sample time, the gains
+    or the arm's parameters make the loop unstable. The CLI exits 3 on it.
+    """
+
+    def __init__(self, joint: str, t: float, hint: str = "try a smaller h or gains") -> None:
+        IvsrcError.__init__(self, f"the closed loop diverged: joint {joint} became non-finite "
+                            f"at t = {t:.6g} s ({hint})")
+        self.name = "simulation"
+        self.value = "non-finite state"
+        self.valid = "finite"
+        self.joint, self.t = joint, t
+
+
+class StateError(IvsrcError, RuntimeError):
+    """A call out of order, e.g. ``step`` before ``reset``."""
+
+
 class RobotError(IvsrcError, ValueError):
     """A robot description cannot be loaded or used."""
 
@@ -170,10 +209,10 @@ class OutputPathError(IvsrcError, ValueError):
         path: The path that was given.
     """
 
-    def __init__(self, name: str, path: str, reason: str) -> None:
+    def __init__(self, name: str, path: str, reason: str, what: str = "file path") -> None:
         self.name = name
         self.path = path
-        super().__init__(f"{name} must be a writable file path, {path!r} {reason}")
+        super().__init__(f"{name} must be a writable {what}, {path!r} {reason}")
 
 
 def _show(value: Any) -> str:

@@ -57,7 +57,7 @@ from .checks import (
     sample_configurations,
     sampled_loop_check,
 )
-from .noise import NoiseGain, ObserverFactory, noise_gain
+from .noise import NoiseGain, ObserverFactory, make_observer, noise_gain
 from .theorems import Theorem1, Theorem2, sampled_loop_limit, theorem1, theorem2
 
 __all__ = ["JointDesign", "DesignReport", "design", "SAFETY", "MAX_ROUNDS"]
@@ -361,7 +361,8 @@ class _Procedure:
         runs = {}
         for label, params in self.corners:
             obs = (None if self.observer is None
-                   else self.observer(build_model(self.robot, self.nominal), self.h))
+                   else make_observer(self.observer, build_model(self.robot, self.nominal),
+                                      self.h))
             ctrl = IVSRC(self.robot, self.qd, surfaces=self.surfaces, kx1=self.k1, kx2=self.k2,
                          delta=self.dl, h=self.h, nominal=self.nominal, observer=obs)
             runs[label] = simulate(PinocchioPlant(self.robot, params), ctrl, self.theta0,

@@ -56,8 +56,8 @@ from ..control.surface import IntegralSlidingSurface, per_joint_surfaces
 from ..errors import ParameterError
 from ..model.parameters import ParameterSet, UncertaintySet, build_model
 from ..model.robot import Robot
-from ..sim.plant import PinocchioPlant, friction_torque
-from ..sim.simulate import simulate
+from ..sim.plant import COULOMB_VELOCITY, PinocchioPlant, friction_torque
+from ..sim.simulate import check_run_size, simulate
 from .design import DesignReport, design
 from .theorems import theorem1
 
@@ -109,8 +109,11 @@ class LimitMargin:
         unit = UNITS[self.kind]
         where = f" ({self.corner})" if self.corner else ""
         when = "at the target" if math.isinf(self.time) else f"at t = {self.time:.3f} s"
+        if math.isinf(self.limit):
+            return (f"joint {joint}: no {self.kind} limit (predicted {self.kind} "
+                    f"{self.value:.4g} {unit} {when})")
         return (f"joint {joint}: predicted {self.kind} {self.value:.4g} {unit} against the "
-                f"limit {self.limit:.4g} {unit} ({self.ratio:.0%} of it) {when}{where}")
+                f"limit {self.limit:.4g} {unit} ({percent(self.ratio)} of it) {when}{where}")
 
 
 @dataclass(frozen=True)
@@ -176,6 +179,11 @@ class FeasibilityReport:
 
 
 @lru_cache(maxsize=256)
+def percent(ratio: float) -> str:
+    """``ratio`` as a percentage, in powers of ten once it is beyond 10 000 %."""
+    return f"{ratio:.0%}" if abs(ratio) < 100 else f"{100 * ratio:.3g} %"
+
+
 def _paper_factor(kp: float, ki: float) -> float:
     """Theorem 1's ``K / kappa`` [s] at the optimal ``kappa`` (cached: the fit asks often)."""
     return theorem1(IntegralSlidingSurface(kp, ki)).eps1_over_gamma
@@ -228,7 +236,8 @@ def _velocities(robot: Robot, pred: PredictedTrajectory) -> list[LimitMargin]:
 
 
 def required_torque(robot: Robot, pred: PredictedTrajectory, true: ParameterSet | None = None,
-                    share: np.ndarray | None = None) -> np.ndarray:
+                    share: np.ndarray | None = None,
+                    coulomb_velocity: float = COULOMB_VELOCITY) -> np.ndarray:
     """Torque [N m] the true arm needs to follow ``pred``: ``rnea(q_s*, dq_s*, ddq_s*)`` + friction.
 
     Args:
@@ -236,6 +245,7 @@ def required_torque(robot: Robot, pred: PredictedTrajectory, true: ParameterSet 
         pred: The predicted trajectory (positions, velocities, accelerations).
         true: The true arm's parameters (default: the URDF's).
         share: Per-sample margin added away from zero (``(T, n)``; the switching share).
+        coulomb_velocity: Regularization velocity of Coulomb friction [rad/s].
 
     Returns:
         Shape ``(T, n)``, one row per time of ``pred``.
@@ -245,14 +255,15 @@ def required_torque(robot: Robot, pred: PredictedTrajectory, true: ParameterSet 
     tau = np.array([pin.rnea(model, data, robot.configuration(x), v, a)
                     for x, v, a in zip(pred.theta, pred.v, pred.a, strict=True)])
     # Joint friction (the URDF's, or the parameter set's), as the plant applies it.
-    tau += friction_torque(np.array(model.damping), np.array(model.friction), pred.v)
+    tau += friction_torque(np.array(model.damping), np.array(model.friction), pred.v,
+                           coulomb_velocity)
     # The share adds to the magnitude (a zero torque counts as positive).
     return tau if share is None else tau + np.where(tau < 0, -1.0, 1.0) * share
 
 
 def _torques(robot: Robot, pred: PredictedTrajectory, corners: Corners,
              nominal: ParameterSet | None, switching: np.ndarray,
-             limit: np.ndarray) -> list[LimitMargin]:
+             limit: np.ndarray, coulomb_velocity: float) -> list[LimitMargin]:
     """Inverse dynamics along the prediction on every corner, plus the switching share."""
     nom = build_model(robot, nominal)
     nom_data = nom.createData()
@@ -260,7 +271,7 @@ def _torques(robot: Robot, pred: PredictedTrajectory, corners: Corners,
                       for x in pred.theta])
     best: list[LimitMargin] | None = None
     for label, params in corners:
-        need = required_torque(robot, pred, params, share)
+        need = required_torque(robot, pred, params, share, coulomb_velocity)
         got = _worst("torque", need, np.abs(need) / limit, limit, pred.t, label)
         best = got if best is None else [max(a, b, key=lambda m: m.ratio)
                                          for a, b in zip(best, got, strict=True)]
@@ -278,7 +289,8 @@ def check_feasibility(robot: Robot, theta0: _validate.ArrayLike,
                       delta: _validate.ArrayLike = PAPER_DELTA,
                       torque_limit: _validate.ArrayLike | None = None,
                       v0: _validate.ArrayLike | None = None,
-                      eps1: float = PAPER_EPS1) -> FeasibilityReport:
+                      eps1: float = PAPER_EPS1,
+                      coulomb_velocity: float = COULOMB_VELOCITY) -> FeasibilityReport:
     """The predicted motion against the position, velocity and torque limits, before it runs.
 
     Args:
@@ -299,6 +311,7 @@ def check_feasibility(robot: Robot, theta0: _validate.ArrayLike,
         v0: Initial velocities [rad/s] (default zero).
         eps1: Prescribed accuracy [rad]: sets the surface bound ``gamma`` of the
             switching share (module docstring).
+        coulomb_velocity: Regularization velocity of Coulomb friction [rad/s] (as the plant's).
     """
     n = robot.nv
     surfaces = per_joint_surfaces(surfaces, n)
@@ -314,11 +327,12 @@ def check_feasibility(robot: Robot, theta0: _validate.ArrayLike,
     corners = _corners(uncertainty)
     eps1 = _validate.scalar("eps1", eps1, unit="rad", low=0.0)
     gamma = np.array([eps1 / _paper_factor(s.kp, s.ki) for s in surfaces])
-    t = np.arange(int(round(duration / h)) + 1) * h
+    vc = _validate.scalar("coulomb_velocity", coulomb_velocity, unit="rad/s", low=0.0)
+    t = np.arange(check_run_size(duration, h, 1, n) + 1) * h
     pred = Prediction.from_start(surfaces, as_reference(target, n), start, vel0).trajectory(t)
     rows = zip(_positions(robot, pred), _velocities(robot, pred),
                _torques(robot, pred, corners, nominal, k1 * gamma + k2 * gamma / (gamma + dl),
-                        limit), strict=True)
+                        limit, vc), strict=True)
     joints = tuple(JointFeasibility(name, tuple(r))
                    for name, r in zip(robot.joint_names, rows, strict=True))
     return FeasibilityReport(joints=joints, corners=tuple(c for c, _ in corners),

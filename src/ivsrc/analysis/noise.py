@@ -34,6 +34,7 @@ from ..constants import PAPER_DELTA, PAPER_H, PAPER_KX1, PAPER_KX2
 from ..control.controller import IVSRC
 from ..control.observer import Observer
 from ..control.surface import IntegralSlidingSurface
+from ..errors import ParameterError, PartError
 from ..model.parameters import ParameterSet, build_model
 from ..model.robot import Robot
 from ..sim.joint_sensor import JointSensor
@@ -41,12 +42,14 @@ from ..sim.plant import PinocchioPlant, Plant
 from ..sim.sensor import Sensor
 from ..sim.simulate import simulate
 
-__all__ = ["NoiseGain", "noise_gain", "ObserverFactory"]
+__all__ = ["NoiseGain", "noise_gain", "ObserverFactory", "make_observer"]
 
 #: Makes an observer for a controller: ``factory(nominal_model, h)``.
 ObserverFactory = Callable[[pin.Model, float], Observer]
-#: Size of the test impulse relative to the boundary layer (keeps |s| < delta).
-_IMPULSE = 1e-3
+#: Size of the test impulse relative to the boundary layer: small enough that even the
+#: difference velocity's kick ``eps / h`` keeps ``|s|`` deep inside the boundary layer
+#: (1e-3 read 12 % low at h = 1 ms; 1e-6 and 1e-8 agree to 0.1 %).
+_IMPULSE = 1e-6
 #: Samples of impulse response recorded (the loops' slowest pole decays well within).
 _RESPONSE_SAMPLES = 400
 
@@ -87,7 +90,12 @@ class NoiseGain:
         res = _validate.vector("resolution", resolution, n, broadcast=True, low=0.0,
                                low_open=False)
         sq = np.sqrt(sq**2 + res**2 / 12.0)
-        return np.sqrt((self.position**2) @ (sq**2) + (self.velocity**2) @ (sv**2))
+        with np.errstate(over="ignore", invalid="ignore"):
+            out = np.sqrt((self.position**2) @ (sq**2) + (self.velocity**2) @ (sv**2))
+        if not np.all(np.isfinite(out)):
+            raise ParameterError("noise", "standard deviations this large",
+                                 "small enough for a finite torque noise")
+        return out
 
     def for_sensor(self, sensor: JointSensor) -> np.ndarray:
         """:meth:`torque_noise` for a :class:`~ivsrc.sim.joint_sensor.JointSensor`'s noise."""
@@ -101,6 +109,14 @@ class NoiseGain:
                 "velocity": self.velocity.tolist(),
                 "per_joint_position": np.linalg.norm(self.position, axis=1).tolist(),
                 "per_joint_velocity": np.linalg.norm(self.velocity, axis=1).tolist()}
+
+
+def make_observer(factory: ObserverFactory, model: pin.Model, h: float) -> Observer:
+    """``factory(model, h)``, checked to be an :class:`~ivsrc.control.observer.Observer`."""
+    obs = factory(model, h)
+    if not isinstance(obs, Observer):
+        raise PartError("observer", obs, "a factory whose result is an ivsrc.Observer")
+    return obs
 
 
 def noise_gain(robot: Robot, theta: _validate.ArrayLike, *,
@@ -124,10 +140,11 @@ def noise_gain(robot: Robot, theta: _validate.ArrayLike, *,
         velocity: ``"measured"`` or ``"difference"`` (the sensor's velocity).
         true: The arm the loop is closed on (default: the nominal one).
     """
+    _validate.instance("robot", robot, Robot, "an ivsrc.Robot (load_robot)")
     if velocity not in ("measured", "difference"):
-        from ..errors import ParameterError
-
         raise ParameterError("velocity", velocity, "'measured' or 'difference'")
+    if observer is not None and not callable(observer):
+        raise PartError("observer", observer, "a callable factory(nominal_model, h) -> Observer")
     n = robot.nv
     point = _validate.vector("theta", theta, n, unit="rad")
     d = _validate.vector("delta", delta, n, unit="rad/s", broadcast=True, low=0.0)
@@ -136,7 +153,7 @@ def noise_gain(robot: Robot, theta: _validate.ArrayLike, *,
     plant = PinocchioPlant(robot, nominal if true is None else true)
 
     def response(kind: str, j: int) -> np.ndarray:
-        obs = None if observer is None else observer(build_model(robot, nominal), h)
+        obs = None if observer is None else make_observer(observer, build_model(robot, nominal), h)
         ctrl = IVSRC(robot, point, surfaces=surfaces, kx1=kx1, kx2=kx2, delta=delta, h=h,
                      nominal=nominal, observer=obs)
         return _impulse(plant, ctrl, point, kind, j, eps, velocity)
@@ -154,7 +171,9 @@ def noise_gain(robot: Robot, theta: _validate.ArrayLike, *,
 class _Impulse(Sensor):
     """The exact state, plus ``eps`` on one joint's position or velocity at sample 1."""
 
-    def __init__(self, kind: str, j: int, eps: float, h: float, velocity: str) -> None:
+    def __init__(self, robot: Robot, kind: str, j: int, eps: float, h: float,
+                 velocity: str) -> None:
+        self.robot = robot
         self.kind, self.j, self.eps, self.h, self.velocity = kind, j, eps, h, velocity
         self.k = 0
 
@@ -166,8 +185,10 @@ class _Impulse(Sensor):
         self.k += 1
         q, v = q.copy(), v.copy()
         if self.kind == "q":
-            if k == 1:
-                q[j] += eps
+            if k == 1:  # through the coordinates: a continuous joint's q is (cos, sin)
+                theta = self.robot.coordinates(q)
+                theta[j] += eps
+                q = self.robot.configuration(theta)
             if self.velocity == "difference" and k in (1, 2):
                 v[j] += (eps if k == 1 else -eps) / self.h
         elif k == 1:
@@ -179,5 +200,5 @@ def _impulse(plant: Plant, ctrl: IVSRC, point: np.ndarray, kind: str, j: int, ep
              velocity: str) -> np.ndarray:
     """The closed-loop torque response to ``eps`` on joint ``j``'s measurement at sample 1."""
     duration = _RESPONSE_SAMPLES * ctrl.h
-    sensor = None if kind == "none" else _Impulse(kind, j, eps, ctrl.h, velocity)
+    sensor = None if kind == "none" else _Impulse(plant.robot, kind, j, eps, ctrl.h, velocity)
     return simulate(plant, ctrl, point, duration, sensor=sensor).tau

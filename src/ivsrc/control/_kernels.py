@@ -29,17 +29,27 @@ def loop_command(x1: np.ndarray, x2: np.ndarray, acc_d: np.ndarray, gains: np.nd
 
 @numba.njit(cache=True)
 def loop_command_flat(ref: np.ndarray, theta: np.ndarray, v: np.ndarray, gains: np.ndarray,
-                      half_h: float, state: np.ndarray,
-                      out: np.ndarray) -> None:  # pragma: no cover - compiled
+                      half_h: float, state: np.ndarray, out: np.ndarray,
+                      last: np.ndarray) -> bool:  # pragma: no cover - compiled
     """:func:`loop_command` with ``X1 = theta_d - theta`` and ``X2 = dtheta_d - v`` fused in.
 
     ``ref`` rows: ``theta_d, dtheta_d, ddtheta_d``. For a flat configuration
     space (``nq == nv``), where the configuration is the joint coordinates:
-    two numpy calls fewer per sample.
+    two numpy calls fewer per sample. The measurement guard is fused in too:
+    if any ``theta`` or ``v`` is not finite nothing is written and the
+    result is False; otherwise the sample is kept in ``last`` (rows
+    ``theta, v``: the last good sample) and the result is True.
     """
-    for i in range(theta.shape[0]):
+    n = theta.shape[0]
+    for i in range(n):
+        if not (np.isfinite(theta[i]) and np.isfinite(v[i])):
+            return False
+    for i in range(n):
+        last[0, i] = theta[i]
+        last[1, i] = v[i]
         out[i] = _joint(ref[0, i] - theta[i], ref[1, i] - v[i], ref[2, i], gains, half_h,
                         state, i)
+    return True
 
 
 @numba.njit(cache=True, inline="always")

@@ -11,13 +11,14 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
+from typing import Literal
 
 import numpy as np
 import pinocchio as pin
 
 from .. import _validate
 from ..constants import PAPER_DELTA, PAPER_H, PAPER_KX1, PAPER_KX2
-from ..errors import ParameterError
+from ..errors import MeasurementError, ParameterError, StateError
 from ..model.parameters import ParameterSet, build_model
 from ..model.robot import Robot
 from .loop import JointLoop, LoopBank
@@ -26,7 +27,10 @@ from .prediction import PredictedTrajectory, Prediction, Segment
 from .reference import ConstantReference, Reference
 from .surface import IntegralSlidingSurface, per_joint_surfaces
 
-__all__ = ["Controller", "IVSRC", "surfaces_from_poles", "as_reference"]
+__all__ = ["Controller", "IVSRC", "surfaces_from_poles", "as_reference", "BAD_SAMPLE_POLICIES"]
+
+#: What ``IVSRC(on_bad_sample=...)`` accepts.
+BAD_SAMPLE_POLICIES = ("raise", "hold")
 
 
 class Controller(ABC):
@@ -169,6 +173,10 @@ class IVSRC(Controller):
             default ``None`` evaluates it at every measured configuration.
         observer: The observer (default: the time-delay observer on the
             nominal model); ``frozen_inertia_at`` applies to the default only.
+        on_bad_sample: What a measurement that is not finite does: ``"raise"``
+            a :class:`~ivsrc.errors.MeasurementError` (default), or ``"hold"``
+            the last good sample and count it (``bad_samples``). Either way
+            no state of the controller is written with it.
     """
 
     def __init__(self, robot: Robot, target: _validate.ArrayLike | Reference, *,
@@ -177,7 +185,8 @@ class IVSRC(Controller):
                  delta: _validate.ArrayLike = PAPER_DELTA, h: float = PAPER_H,
                  nominal: ParameterSet | None = None,
                  frozen_inertia_at: _validate.ArrayLike | None = None,
-                 observer: Observer | None = None) -> None:
+                 observer: Observer | None = None,
+                 on_bad_sample: Literal["raise", "hold"] = "raise") -> None:
         _validate.instance("robot", robot, Robot, "an ivsrc.Robot (load_robot)")
         self.robot = robot
         n = robot.nv
@@ -207,6 +216,13 @@ class IVSRC(Controller):
         # the simulator reads it every sample.
         self._s_view = self._bank.s.view()
         self._s_view.flags.writeable = False
+        if on_bad_sample not in BAD_SAMPLE_POLICIES:
+            raise ParameterError("on_bad_sample", on_bad_sample, "'raise' or 'hold'")
+        self.on_bad_sample = on_bad_sample
+        self.bad_samples = 0
+        self._last_good = np.zeros((2, n))  # the last good sample (flat robots: theta, v)
+        self._good: tuple[np.ndarray, np.ndarray] | None = None
+        self._was_reset = False
 
     def _observer(self, observer: Observer | None,
                   frozen_inertia_at: _validate.ArrayLike | None) -> Observer:
@@ -269,6 +285,9 @@ class IVSRC(Controller):
         self._windup = False
         self._reseeded = None
         self._unwrapped = None
+        self.bad_samples = 0
+        self._good = None
+        self._was_reset = True
         self.observer.reset(q0, v0)
 
     def step(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -278,6 +297,8 @@ class IVSRC(Controller):
         and a simulator passes its own arrays).
         """
         if self._estimates:
+            if not (np.isfinite(q).all() and np.isfinite(v).all()):
+                return self._bad_sample(t, q, v)
             v = self.observer.estimate(q, v)
         look = self._lookahead
         ref = look.fixed
@@ -289,8 +310,15 @@ class IVSRC(Controller):
             else:
                 ref = look.block(t)
         if self._flat and self._seeded and not self._windup:
-            self._bank.command_flat(ref, q, v, self._accel)
+            if not self._bank.command_flat(ref, q, v, self._accel, self._last_good):
+                return self._bad_sample(t, q, v)
         else:
+            if not self._was_reset:
+                raise StateError("IVSRC.step must come after reset(q0, v0) (the observer's "
+                                 "first torque and the integral state start there)")
+            if not (np.isfinite(q).all() and np.isfinite(v).all()):
+                return self._bad_sample(t, q, v)
+            self._good = (np.array(q, dtype=float), np.array(v, dtype=float))
             theta_d, dtheta_d, acc_d = ref
             if not self._flat:
                 self._unwrap(q)
@@ -306,6 +334,21 @@ class IVSRC(Controller):
             self._bank.command(self._x1, self._x2, acc_d, self._accel)
         self._command = self.observer.torque(q, v, self._accel)
         return self._command
+
+    def _bad_sample(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """A measurement that is not finite: raise, or step on the last good one (``hold``)."""
+        good = self._good
+        if self._flat and self._seeded:
+            good = (self._last_good[0].copy(), self._last_good[1].copy())
+        if self.on_bad_sample == "hold" and good is not None:
+            self.bad_samples += 1
+            return self.step(t, *good)
+        bad_q = ~np.isfinite(np.asarray(q, dtype=float))
+        name, values = ("q", np.asarray(q)) if bad_q.any() else ("v", np.asarray(v))
+        i = int(np.flatnonzero(~np.isfinite(values.astype(float)))[0])
+        hint = ("no good sample to hold yet" if self.on_bad_sample == "hold" else
+                "IVSRC(on_bad_sample='hold') reuses the last good sample instead")
+        raise MeasurementError(float(t), name, i, float(values[i]), hint)
 
     def _segment(self, i: int, t: float, q: np.ndarray, theta_d: np.ndarray) -> Segment:
         """Joint ``i``'s prediction from this sample, where its ``s = 0`` (Eq. 7)."""

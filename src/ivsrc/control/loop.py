@@ -125,7 +125,7 @@ class LoopBank:
         return out
 
     def command_flat(self, ref: np.ndarray, theta: np.ndarray, v: np.ndarray,
-                     out: np.ndarray) -> np.ndarray:
+                     out: np.ndarray, last: np.ndarray) -> bool:
         """:meth:`command` from the reference and the measured ``theta``, ``v`` directly.
 
         Args:
@@ -133,14 +133,23 @@ class LoopBank:
             theta: Measured joint coordinates [rad].
             v: Measured velocities [rad/s].
             out: Where the commands go.
+            last: Shape ``(2, n)``: receives ``theta`` and ``v`` when they are used.
+
+        Returns:
+            False, with nothing written, when ``theta`` or ``v`` is not finite.
 
         The errors ``X1 = theta_d - theta`` and ``X2 = dtheta_d - v`` are formed
-        inside the compiled kernel (the hot path of a flat configuration space).
+        inside the compiled kernel (the hot path of a flat configuration space),
+        and so is the finite check.
         """
         if self._all_started:
-            _kernels.loop_command_flat(ref, theta, v, self.gains, self._half_h, self.state, out)
-            return out
-        return self.command(ref[0] - theta, ref[1] - v, ref[2], out)
+            return _kernels.loop_command_flat(ref, theta, v, self.gains, self._half_h,
+                                              self.state, out, last)
+        if not (np.isfinite(theta).all() and np.isfinite(v).all()):
+            return False
+        last[0], last[1] = theta, v
+        self.command(ref[0] - theta, ref[1] - v, ref[2], out)
+        return True
 
     def _advance_one(self, i: int, x1: float, x2: float) -> None:
         if self.started[i]:

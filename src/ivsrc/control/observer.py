@@ -84,6 +84,8 @@ class TimeDelayObserver(Observer):
     """
 
     def __init__(self, nominal: pin.Model, h: float, frozen_q: np.ndarray | None = None) -> None:
+        _validate.instance("nominal", nominal, pin.Model,
+                           "a pinocchio.Model (ivsrc.build_model(robot, parameters))")
         self.h = _validate.scalar("h", h, unit="s", low=0.0)
         self._inv_h = 1.0 / self.h
         self._model = pin.Model(nominal)
@@ -118,6 +120,8 @@ class TimeDelayObserver(Observer):
 
     def reset(self, q0: np.ndarray, v0: np.ndarray) -> None:
         """Set ``tau(-h)`` to the nominal generalized force and ``dq(-h) = dq(0)``."""
+        q0 = _validate.vector("q0", q0, self._model.nq)
+        v0 = _validate.vector("v0", v0, self._model.nv, unit="rad/s")
         self.tau_prev[:] = self.generalized_force(q0, v0)
         self.v_prev[:] = v0
         self._last = None

@@ -52,7 +52,7 @@ class Payload:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "mass", _validate.scalar(
-            "payload mass", self.mass, unit="kg", low=0.0, low_open=False))
+            "payload mass", self.mass, unit="kg", low=0.0, low_open=False, high=MAX_PAYLOAD))
         object.__setattr__(self, "offset", tuple(_validate.vector(
             "payload offset", self.offset, 3, unit="m").tolist()))
 
@@ -83,7 +83,7 @@ class ParameterSet:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "mass_scale", _validate.scalar(
-            "mass_scale", self.mass_scale, low=0.0))
+            "mass_scale", self.mass_scale, low=0.0, high=1.0 + MAX_MASS_ERROR))
         scales = {str(k): _validate.scalar(f"link_scales[{k!r}]", v, low=0.0)
                   for k, v in dict(self.link_scales).items()}
         object.__setattr__(self, "link_scales", scales)
@@ -113,8 +113,9 @@ class ParameterSet:
             coulomb: Coulomb friction [N m] (``None``: the URDF's).
             armature: Rotor inertia [kg m^2] (``None``: the model's).
         """
-        e = _validate.scalar("mass_error", mass_error, low=-1.0)
-        m = _validate.scalar("payload", payload, unit="kg", low=0.0, low_open=False)
+        e = _validate.scalar("mass_error", mass_error, low=-1.0, high=MAX_MASS_ERROR)
+        m = _validate.scalar("payload", payload, unit="kg", low=0.0, low_open=False,
+                             high=MAX_PAYLOAD)
         offset = _validate.vector("payload_offset", payload_offset, 3, unit="m")
         loads = (Payload(m, payload_frame, (offset[0], offset[1], offset[2])),) if m > 0 else ()
         return cls(mass_scale=1.0 + e, payloads=loads, viscous=_tuple(viscous),
@@ -123,6 +124,12 @@ class ParameterSet:
 
 #: The per-joint fields of a ParameterSet -> their unit.
 _JOINT_FIELDS = {"viscous": "N m s/rad", "coulomb": "N m", "armature": "kg m^2"}
+#: Largest friction (N m s/rad, N m) and rotor inertia (kg m^2) a joint may be given.
+MAX_JOINT_VALUE = 1e6
+#: Largest relative mass error (true = nominal x (1 + e)): an arm 11 times its model.
+MAX_MASS_ERROR = 10.0
+#: Largest payload [kg].
+MAX_PAYLOAD = 1e6
 #: Those fields -> the Pinocchio model attribute they set.
 _MODEL_FIELDS = {"viscous": "damping", "coulomb": "friction", "armature": "armature"}
 
@@ -131,11 +138,16 @@ def _joint_values(name: str, value: object, unit: str) -> float | tuple[float, .
     """``None``, one number >= 0, or a tuple of them (validated; length checked later)."""
     if value is None:
         return None
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value[()]
     if isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool):
-        return _validate.scalar(name, value, unit=unit, low=0.0, low_open=False)
+        return _validate.scalar(name, value, unit=unit, low=0.0, low_open=False,
+                                high=MAX_JOINT_VALUE)
     if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, np.ndarray)):
         raise ParameterError(name, value, f"None, a number >= 0 or one per joint [{unit}]")
     arr = _validate.vector(name, value, len(value), unit=unit, low=0.0, low_open=False)
+    if np.any(arr > MAX_JOINT_VALUE):
+        raise ParameterError(name, float(arr.max()), f"<= {MAX_JOINT_VALUE:g} [{unit}]")
     return tuple(arr.tolist())
 
 
@@ -177,7 +189,9 @@ def build_model(robot: Robot, parameters: ParameterSet | None = None) -> pin.Mod
 
 
 def _tuple(value: float | Sequence[float] | None) -> float | tuple[float, ...] | None:
-    if value is None or isinstance(value, (int, float, np.integer, np.floating)):
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        return float(value)
+    if value is None or isinstance(value, (int, float, np.integer, np.floating, str, bytes)):
         return value
     return tuple(value)
 

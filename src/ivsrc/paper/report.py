@@ -5,11 +5,12 @@ from __future__ import annotations
 import json
 import math
 import os
+import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from .._io import write_text_atomic
+from .._io import check_folder, check_writable, write_text_atomic
 from .._progress import Progress
 from ..constants import PAPER_DURATION, PAPER_EPS1, PAPER_H, PAPER_Q0, PAPER_ROBOT, PAPER_TARGET
 from ..errors import OutputPathError
@@ -49,7 +50,10 @@ def write_reproduction(rep: Reproduction, out: str | os.PathLike[str],
                        progress: Progress | None = None) -> list[Path]:
     """Write ``results.json``, ``results.md`` and the figures into ``out``.
 
-    Each file is written whole or not at all. Returns the paths written.
+    Everything is written into a temporary folder beside ``out`` first; only
+    when every file is complete are they moved into ``out``, each by a rename.
+    A failure or a Ctrl-C before then leaves ``out`` as it was. Returns the
+    paths written.
 
     Args:
         rep: The runs.
@@ -59,13 +63,25 @@ def write_reproduction(rep: Reproduction, out: str | os.PathLike[str],
     Raises:
         OutputPathError: ``out`` cannot be created or written.
     """
-    folder = Path(out)
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise OutputPathError("out", str(out), f"cannot be created: {exc.strerror}") from None
-    if not os.access(folder, os.W_OK):
-        raise OutputPathError("out", str(out), "is not writable")
+    folder = check_folder(out, "out")
+    parent = folder.parent if str(folder.parent) else Path(".")
+    with tempfile.TemporaryDirectory(prefix=f".{folder.name}.", dir=parent) as tmp:
+        staged = _write_all(rep, Path(tmp), progress)
+        try:
+            folder.mkdir(exist_ok=True)
+        except OSError as exc:
+            raise OutputPathError("out", str(out), f"cannot be created: {exc.strerror}") from None
+        written = []
+        for path in staged:
+            target = folder / path.name
+            check_writable(target, "out")
+            os.replace(path, target)
+            written.append(target)
+    return written
+
+
+def _write_all(rep: Reproduction, folder: Path, progress: Progress | None) -> list[Path]:
+    """Every file of the reproduction, into ``folder``."""
     data = {
         "scenario": {"robot": PAPER_ROBOT, "q0_deg": np.rad2deg(PAPER_Q0).tolist(),
                      "target_deg": np.rad2deg(PAPER_TARGET).tolist(), "h": PAPER_H,

@@ -24,7 +24,7 @@ from typing import Literal
 import numpy as np
 
 from .. import _validate
-from ..errors import ParameterError
+from ..errors import ParameterError, ShapeError
 from ..model.robot import Robot
 from .sensor import Sensor
 
@@ -32,6 +32,8 @@ __all__ = ["JointSensor", "VELOCITY_SOURCES"]
 
 #: How the drive obtains the velocity.
 VELOCITY_SOURCES = ("measured", "difference")
+#: Largest position noise [rad] (half a turn) and velocity noise [rad/s] a sensor may have.
+MAX_NOISE_Q, MAX_NOISE_V = np.pi, 1e3
 
 
 class JointSensor(Sensor):
@@ -69,6 +71,11 @@ class JointSensor(Sensor):
                                         low=0.0, low_open=False)
         self.noise_v = _validate.vector("noise_v", noise_v, n, unit="rad/s", broadcast=True,
                                         low=0.0, low_open=False)
+        for name, arr, top, unit in (("noise_q", self.noise_q, MAX_NOISE_Q, "rad"),
+                                     ("noise_v", self.noise_v, MAX_NOISE_V, "rad/s")):
+            if np.any(arr > top):
+                raise ParameterError(name, float(arr.max()), f"<= {top:g} [{unit}] (a spread "
+                                     "beyond it is no measurement)")
         if velocity == "difference" and self.noise_v.any():
             raise ParameterError("noise_v", self.noise_v.tolist(), "0 with velocity='difference' "
                                  "(that velocity is computed from the noisy positions)")
@@ -94,6 +101,9 @@ class JointSensor(Sensor):
 
     def measure(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """What the controller sees at ``t`` [s]: the chain of the module docstring."""
+        model = self.robot.model
+        if np.shape(q) != (model.nq,) or np.shape(v) != (model.nv,):
+            raise ShapeError("q, v", (model.nq, model.nv), (np.size(q), np.size(v)))
         theta = self.robot.coordinates(q)
         if self.noise_q.any():
             theta = theta + self.noise_q * self._rng.standard_normal(theta.shape[0])
@@ -117,8 +127,11 @@ class JointSensor(Sensor):
                 v_m += self.noise_v * self._rng.standard_normal(v_m.shape[0])
             return v_m
         prev, self._prev = self._prev, (t, theta_m)
-        if prev is None or t <= prev[0]:
+        if prev is None:
             return np.zeros(theta_m.shape[0])
+        if not t > prev[0]:
+            raise ParameterError("t", t, f"> the previous sample's {prev[0]:g} s (a difference "
+                                 "needs time to pass; reset() starts a new run)")
         step = theta_m - prev[1]
         cont = self.robot.continuous
         if cont.any():  # the short way round a continuous joint's +-pi

@@ -33,6 +33,7 @@ import numpy as np
 import pinocchio as pin
 
 from .. import _validate
+from ..errors import ParameterError
 from ..model.parameters import ParameterSet, build_model
 from ..model.robot import Robot
 from . import _kernels
@@ -45,6 +46,8 @@ COULOMB_VELOCITY = 0.01
 #: stable to 2.78 on a real eigenvalue; ``rate`` over-estimates the stiff mode, and
 #: on two_link at 2.0 the motion differs from one 40x finer by 3e-7 deg, docs/friction.md).
 STIFF_STEP = 2.0
+#: Most RK4 sub-steps one plant step may need (friction stiffer than this is refused).
+MAX_SUBSTEPS = 2000
 #: Random configurations (and a seed) at which the mass matrix's smallest eigenvalue is sampled.
 _INERTIA_SAMPLES, _INERTIA_SEED = 64, 0
 
@@ -87,6 +90,10 @@ class Plant(ABC):
 
     def reset(self) -> None:  # noqa: B027 - optional hook, no-op default
         """Prepare for a new motion (called by the simulator before the first sample)."""
+
+    def substeps(self, dt: float) -> int:
+        """Integration steps the plant takes inside one ``step`` of ``dt`` [s] (for work bounds)."""
+        return 1
 
 
 class PinocchioPlant(Plant):
@@ -156,7 +163,14 @@ class PinocchioPlant(Plant):
         """RK4 sub-steps this plant takes in a step of ``dt`` [s] (1 without friction)."""
         split = self._splits.get(dt)
         if split is None:
-            split = max(1, int(np.ceil(dt * self.stiffness_rate / STIFF_STEP)))
+            need = dt * self.stiffness_rate / STIFF_STEP
+            if not need <= MAX_SUBSTEPS:
+                raise ParameterError(
+                    "friction", f"a stiffness rate of {self.stiffness_rate:.3g} 1/s",
+                    f"soft enough for at most {MAX_SUBSTEPS} RK4 sub-steps in a step of {dt:g} s "
+                    f"(it needs {need:.3g}): smaller viscous or coulomb, or a larger "
+                    "coulomb_velocity")
+            split = max(1, int(np.ceil(need)))
             self._splits[dt] = split
         return split
 

@@ -14,9 +14,15 @@ from typing import Any
 
 import numpy as np
 
+from .. import _validate
 from .._io import write_text_atomic
 
-__all__ = ["SimulationResult"]
+__all__ = ["SimulationResult", "SETTLE_TOLERANCE", "SETTLE_FRACTION"]
+
+#: Smallest default final-error tolerance of :meth:`SimulationResult.settled` [rad] (0.1 deg).
+SETTLE_TOLERANCE = math.radians(0.1)
+#: Default tolerance as a fraction of each joint's move ``|target - q(0)|``.
+SETTLE_FRACTION = 0.01
 
 
 @dataclass(frozen=True, eq=False)
@@ -134,6 +140,28 @@ class SimulationResult:
             return np.zeros(self.theta.shape[1])
         return self.peak_torque / self.torque_limit
 
+    def settle_tolerance(self) -> np.ndarray:
+        """Default final-error tolerance per joint [rad]: max(0.1 deg, 1 % of the move)."""
+        move = np.abs(self.target - self.theta[0])
+        return np.maximum(SETTLE_TOLERANCE, SETTLE_FRACTION * move)
+
+    def settled(self, tolerance: _validate.ArrayLike | None = None) -> bool:
+        """Whether every joint ends within ``tolerance`` [rad] of the target.
+
+        Args:
+            tolerance: One value or one per joint [rad], > 0 (default:
+                :meth:`settle_tolerance`).
+        """
+        n = self.theta.shape[1]
+        tol = (self.settle_tolerance() if tolerance is None else
+               _validate.vector("tolerance", tolerance, n, unit="rad", broadcast=True, low=0.0))
+        return bool(np.all(self.final_error <= tol))
+
+    def _tolerance(self) -> np.ndarray:
+        """The run's tolerance [rad]: ``settings["settle_tolerance"]``, else the default."""
+        given = self.settings.get("settle_tolerance")
+        return self.settle_tolerance() if given is None else np.asarray(given, dtype=float)
+
     @property
     def final_error(self) -> np.ndarray:
         """``|target - q|`` at the last sample per joint [rad]."""
@@ -197,6 +225,8 @@ class SimulationResult:
             "rms_torque": self.rms_torque.tolist(),
             "torque_noise": self.torque_noise.tolist(),
             "final_error_deg": (self.final_error * deg).tolist(),
+            "settle_tolerance_deg": (self._tolerance() * deg).tolist(),
+            "settled": self.settled(self._tolerance()),
             "peak_torque_over_limit": self.peak_torque_over_limit.tolist(),
             "saturated_fraction": self.saturated_fraction.tolist(),
             "prediction_segments": self.prediction_segments.tolist(),

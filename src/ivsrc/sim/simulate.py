@@ -15,6 +15,7 @@ the controller's own prediction; it never corrects the prediction.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -23,17 +24,25 @@ import numpy as np
 
 from .. import _validate
 from ..control.controller import Controller
-from ..errors import ParameterError
+from ..errors import DivergedError, MeasurementError, ParameterError
 from ..model.robot import Robot
 from .actuator import Actuator, IdealActuator
 from .plant import Plant
 from .result import SimulationResult
 from .sensor import PerfectSensor, Sensor
 
-__all__ = ["simulate"]
+__all__ = ["simulate", "check_run_size", "MAX_SAMPLES", "MAX_STEPS"]
 
 #: Samples between two calls of ``progress``.
 PROGRESS_EVERY = 100
+#: Most samples one run may have (about 3 h at 1 kHz).
+MAX_SAMPLES = 10_000_000
+#: Most plant steps one run may take (samples x substeps).
+MAX_STEPS = 100_000_000
+#: Float arrays of one row per sample and joint a run and its result hold.
+_ARRAYS_PER_SAMPLE = 9
+#: Share of the available memory a run's arrays may take.
+_MEMORY_SHARE = 0.5
 
 
 @dataclass
@@ -99,15 +108,72 @@ def simulate(plant: Plant, controller: Controller, theta0: _validate.ArrayLike,
     if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
         raise ParameterError("substeps", substeps, "an integer >= 1")
     h = controller.h
-    samples = max(1, int(round(duration / h)))
+    samples = check_run_size(duration, h, substeps, n)
+    check_run_size(duration, h, substeps * plant.substeps(h / substeps), n)
     t = np.arange(samples + 1) * h
     rec = _Record.empty(samples + 1, n)
-    _run(plant, controller, sensor, actuator, robot.configuration(start), vel0.copy(), t,
-         substeps, rec, progress)
-    if not (np.all(np.isfinite(rec.theta)) and np.all(np.isfinite(rec.v))):
-        raise ParameterError("simulation", "non-finite state",
-                             "finite: the closed loop diverged (try a smaller h or gains)")
+    try:
+        _run(plant, controller, sensor, actuator, robot.configuration(start), vel0.copy(), t,
+             substeps, rec, progress)
+    except MeasurementError as exc:
+        # A perfect sensor hands a diverged plant's NaN to the controller: say "diverged".
+        _check_finite(robot, rec, t, int(round(exc.t / h)) + 1, sensor)
+        raise
+    _check_finite(robot, rec, t, t.size, sensor)
     return _result(robot, controller, actuator, t, rec, substeps, start, settings)
+
+
+def check_run_size(duration: float, h: float, substeps: int, n: int) -> int:
+    """The run's sample count, after refusing a run too short, too long or too large.
+
+    Args:
+        duration: Simulated time [s].
+        h: Sample time [s].
+        substeps: Plant steps per sample.
+        n: Joints.
+
+    Raises:
+        ParameterError: ``h >= duration``, more than :data:`MAX_SAMPLES` samples,
+            more than :data:`MAX_STEPS` plant steps, or arrays larger than half
+            the memory available now.
+    """
+    h = _validate.scalar("h", h, unit="s", low=0.0)
+    duration = _validate.scalar("duration", duration, unit="s", low=0.0)
+    if h >= duration:
+        raise ParameterError("h", h, f"< duration = {duration:g} s (a run of at least two samples)")
+    samples = int(round(duration / h))
+    if samples > MAX_SAMPLES:
+        raise ParameterError("duration", duration, f"<= {MAX_SAMPLES * h:g} s at h = {h:g} s "
+                             f"(at most {MAX_SAMPLES:g} samples; this is {samples:g})")
+    if samples * substeps > MAX_STEPS:
+        raise ParameterError("substeps", substeps, f"<= {MAX_STEPS // samples} for {samples} "
+                             f"samples (at most {MAX_STEPS:g} plant steps a run)")
+    need = (samples + 1) * n * 8 * _ARRAYS_PER_SAMPLE
+    free = _available_memory()
+    if free is not None and need > _MEMORY_SHARE * free:
+        raise ParameterError("duration", duration, f"a run whose arrays fit in memory: "
+                             f"{need / 1e9:.3g} GB needed, {free / 1e9:.3g} GB available")
+    return samples
+
+
+def _available_memory() -> int | None:
+    """Bytes of memory available now (None where the system does not say)."""
+    try:
+        return int(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def _check_finite(robot: Robot, rec: _Record, t: np.ndarray, rows: int,
+                  sensor: Sensor | None) -> None:
+    """Raise :class:`DivergedError` if the true state of the first ``rows`` samples is infinite."""
+    bad = ~(np.isfinite(rec.theta[:rows]) & np.isfinite(rec.v[:rows]))
+    if bad.any():
+        k, j = np.argwhere(bad)[0]
+        hint = "try a smaller h or gains"
+        if sensor is not None and type(sensor) is not PerfectSensor:
+            hint += ", or a sensor with less noise, delay or loss"
+        raise DivergedError(robot.joint_names[int(j)], float(t[int(k)]), hint)
 
 
 def _run(plant: Plant, controller: Controller, sensor: Sensor, actuator: Actuator,

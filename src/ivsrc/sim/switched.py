@@ -34,6 +34,8 @@ class SwitchedPlant(Plant):
     """
 
     def __init__(self, phases: Sequence[tuple[float, Plant]]) -> None:
+        if isinstance(phases, (str, bytes)) or not isinstance(phases, (list, tuple)):
+            raise ParameterError("phases", phases, "a list of (time [s], plant) pairs")
         phases = list(phases)
         if not phases:
             raise ParameterError("phases", phases, "at least one (time, plant) pair")
@@ -81,6 +83,10 @@ class SwitchedPlant(Plant):
             self._active = nxt
             nxt += 1
         self._step = self.plants[self._active].step
+
+    def substeps(self, dt: float) -> int:
+        """The most sub-steps any phase takes in a step of ``dt`` [s]."""
+        return max(p.substeps(dt) for p in self.plants)
 
     def step(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float
              ) -> tuple[np.ndarray, np.ndarray]:

@@ -23,7 +23,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from .._io import publish
+from .._io import check_writable, publish
 from ..sim.result import SimulationResult
 
 __all__ = ["Run", "Styles", "save_figure", "errors_figure", "phase_figure", "torque_figure",
@@ -41,7 +41,7 @@ _FLOOR = 1e-6  # deg: where a log-scale deviation is drawn when it is exactly 0
 
 def save_figure(fig: Figure, path: str | os.PathLike[str], *, dpi: int = DEFAULT_DPI) -> Path:
     """Save ``fig`` as PNG at ``path``, through a temporary file and a rename."""
-    out = Path(path)
+    out = check_writable(path, "path")
     fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".png", dir=out.parent)
     os.close(fd)
     try:

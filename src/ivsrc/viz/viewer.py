@@ -32,6 +32,7 @@ import base64
 import contextlib
 import ctypes
 import io
+import math
 import os
 import signal
 import subprocess
@@ -64,6 +65,8 @@ __all__ = ["Scene", "record", "check_recording_path", "LiveViewer", "RecordingWi
 ROBOT_PATH = "ivsrc/robot"
 GHOST_PATH = "ivsrc/ghost"
 GHOST_RGBA = (0.2, 0.8, 0.3, 0.35)
+#: Most frames one recording may have (an hour at 30 fps is 108 000).
+MAX_FRAMES = 200_000
 _VIEW = np.array([0.55, -0.75, 0.4])  # camera direction from the pivot (world, z up)
 
 
@@ -311,9 +314,16 @@ class Scene:
         Returns:
             ``(frames, duration [s])``.
         """
+        rate = 1.0 / float(result.t[1] - result.t[0]) if result.t.size > 1 else math.inf
         fps = _validate.scalar("fps", fps, unit="1/s", low=0.0)
+        if fps > rate * (1 + 1e-9):
+            raise ParameterError("fps", fps, f"<= the sample rate {rate:g} 1/s (a frame per "
+                                 "sample at most)")
         duration = float(result.t[-1] - result.t[0])
         frames = int(round(duration * fps)) + 1
+        if frames > MAX_FRAMES:
+            raise ParameterError("fps", fps, f"<= {(MAX_FRAMES - 1) / duration:.4g} 1/s for "
+                                 f"{duration:g} s (at most {MAX_FRAMES} frames a recording)")
         times = np.minimum(np.arange(frames) / fps, duration) + result.t[0]
         anim = Animation(default_framerate=fps)
         series = [(self._robot, result.theta)]
