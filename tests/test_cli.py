@@ -457,3 +457,20 @@ def test_divergence_exits_3_naming_the_joint(capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and re.search(r"diverged: joint joint\d became non-finite at t = ",
                                        err[0]), err
+
+
+def test_ctrl_c_exits_130_with_one_line_and_no_partial_file(tmp_path):
+    """SIGINT during a long run: exit 130, one line on stderr, no JSON (whole or nothing)."""
+    import signal
+    import time
+
+    out = tmp_path / "r.json"
+    proc = subprocess.Popen([sys.executable, "-m", "ivsrc", "simulate", "--duration", "600",
+                             "--allow-infeasible", "--json", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(4.0)  # past the imports, inside the simulation
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert err.strip().splitlines() == ["ivsrc: interrupted"]
+    assert not out.exists() and not list(tmp_path.iterdir())

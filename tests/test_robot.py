@@ -165,3 +165,34 @@ def test_folder_is_not_a_urdf(tmp_path):
     """A folder given as the robot is refused by name."""
     with pytest.raises(ivsrc.URDFError, match="is not a file"):
         ivsrc.load_robot(tmp_path)
+
+
+ROBOTS_DIR = ERD
+
+
+@pytest.mark.parametrize("relative, match", [
+    ("ur_description/urdf/ur3.urdf", "could not be parsed: Error:   No name given for the robot"),
+    ("icub_description/robots/icub.urdf", "singular mass matrix at the reference configuration"),
+])
+def test_odd_urdfs_are_refused_with_the_reason(relative, match):
+    """A URDF urdfdom rejects names urdfdom's own reason; a massless joint is named at load."""
+    with pytest.raises(ivsrc.URDFError, match=match):
+        ivsrc.load_robot(ROBOTS_DIR / relative)
+
+
+def test_joint_subsets_load_when_links_are_named_after_joints():
+    """anymal_c names each link after its joint: a subset of joints still reduces."""
+    robot = ivsrc.load_robot(ROBOTS_DIR / "anymal_c_simple_description" / "urdf" / "anymal.urdf",
+                             joints=["LF_HAA", "LF_HFE"])
+    assert robot.joint_names == ("LF_HAA", "LF_HFE")
+
+
+def test_negative_mass_is_refused_naming_the_joint(tmp_path, two_link):
+    """A link of -1 kg: a URDFError naming the joint that carries it."""
+    text = two_link.urdf_path.read_text()
+    bad = tmp_path / "neg.urdf"
+    start = text.index('<mass value="', text.index('name="link2"'))
+    end = text.index('"', start + len('<mass value="'))
+    bad.write_text(text[:start] + '<mass value="-1.0' + text[end:])
+    with pytest.raises(ivsrc.URDFError, match="negative mass .* of joint 'joint2'"):
+        ivsrc.load_robot(bad)

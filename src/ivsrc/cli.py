@@ -87,6 +87,13 @@ FLAGS: dict[str, str] = {
     "seed": "--seed", "bandwidth": "--observer-bandwidth",
     "disturbance_bandwidth": "--disturbance-bandwidth",
 }
+#: What ``ivsrc --help`` says of the exit statuses.
+EXIT_STATUS = """exit status:
+  0    done
+  1    design: no gains meet the accuracy; check: the motion is infeasible
+  2    bad input (one line, naming the flag), or a motion simulate refuses as infeasible
+  3    simulate: the run did not settle (--settle-tol) or the closed loop diverged
+  130  interrupted (Ctrl-C)"""
 #: Exit status of a run that did not settle or diverged.
 EXIT_NOT_SETTLED = 3
 #: Exit status after Ctrl-C (128 + SIGINT, as a shell reports it).
@@ -212,7 +219,8 @@ def _add_sensor_and_observer(p: argparse.ArgumentParser) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``ivsrc`` argument parser."""
-    parser = _Parser(prog="ivsrc", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="ivsrc", description=__doc__.splitlines()[0], epilog=EXIT_STATUS,
+                     formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     _add_simulate(sub)
     _add_design(sub)

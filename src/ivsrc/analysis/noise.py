@@ -89,8 +89,8 @@ class NoiseGain:
         sv = _validate.vector("noise_v", noise_v, n, broadcast=True, low=0.0, low_open=False)
         res = _validate.vector("resolution", resolution, n, broadcast=True, low=0.0,
                                low_open=False)
-        sq = np.sqrt(sq**2 + res**2 / 12.0)
         with np.errstate(over="ignore", invalid="ignore"):
+            sq = np.sqrt(sq**2 + res**2 / 12.0)
             out = np.sqrt((self.position**2) @ (sq**2) + (self.velocity**2) @ (sv**2))
         if not np.all(np.isfinite(out)):
             raise ParameterError("noise", "standard deviations this large",

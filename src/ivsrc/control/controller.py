@@ -193,6 +193,8 @@ class IVSRC(Controller):
         self.h = _validate.scalar("h", h, unit="s", low=0.0)
         self.reference = as_reference(target, n)
         surfaces = per_joint_surfaces(surfaces, n)
+        if nominal is not None:
+            _validate.instance("nominal", nominal, ParameterSet, "an ivsrc.ParameterSet")
         self._bank = LoopBank(surfaces, kx1, kx2, delta, self.h)
         self.loops: tuple[JointLoop, ...] = tuple(self._bank.loop(i) for i in range(n))
         self.nominal_model = build_model(robot, nominal)

@@ -162,6 +162,9 @@ def build_model(robot: Robot, parameters: ParameterSet | None = None) -> pin.Mod
         UnknownJointError: a link or payload frame is not in the model.
         ShapeError: a per-joint value (friction, armature) has the wrong length.
     """
+    _validate.instance("robot", robot, Robot, "an ivsrc.Robot (load_robot)")
+    if parameters is not None:
+        _validate.instance("parameters", parameters, ParameterSet, "an ivsrc.ParameterSet")
     model = pin.Model(robot.model)
     p = parameters or ParameterSet()
     for name, attr in _MODEL_FIELDS.items():
@@ -172,9 +175,9 @@ def build_model(robot: Robot, parameters: ParameterSet | None = None) -> pin.Mod
     for key, k in p.link_scales.items():
         per_joint[_joint_of_link(model, key)] *= k
     for j in range(1, model.njoints):
-        inertia = model.inertias[j]
-        model.inertias[j] = pin.Inertia(inertia.mass * per_joint[j], inertia.lever,
-                                        inertia.inertia * per_joint[j])
+        if per_joint[j] == 1.0:
+            continue  # the URDF's inertia, bit for bit
+        model.inertias[j] = _scaled(model.inertias[j], float(per_joint[j]))
     for load in p.payloads:
         frame = load.frame or robot.tip_frame
         if not model.existFrame(frame):
@@ -186,6 +189,16 @@ def build_model(robot: Robot, parameters: ParameterSet | None = None) -> pin.Mod
         model.inertias[f.parentJoint] = model.inertias[f.parentJoint] + pin.Inertia(
             load.mass, point, np.zeros((3, 3)))
     return model
+
+
+def _scaled(inertia: pin.Inertia, k: float) -> pin.Inertia:
+    """``inertia`` with its mass and rotational inertia (about the COM) times ``k``."""
+    try:
+        return pin.Inertia(inertia.mass * k, inertia.lever, inertia.inertia * k)
+    except RuntimeError:
+        # pin.Inertia refuses a rotational inertia with a principal value of -1e-20
+        # (some URDFs): the dynamic parameters, linear in both at a fixed COM, do not.
+        return pin.Inertia.FromDynamicParameters(k * inertia.toDynamicParameters())
 
 
 def _tuple(value: float | Sequence[float] | None) -> float | tuple[float, ...] | None:

@@ -23,6 +23,8 @@ from __future__ import annotations
 
 import os
 import sys
+import tempfile
+from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -33,7 +35,7 @@ import pinocchio as pin
 
 from .. import _validate
 from ..constants import PAPER_GRAVITY, PAPER_ROBOT
-from ..errors import ParameterError, UnknownJointError, UnknownRobotError, URDFError
+from ..errors import ParameterError, PartError, UnknownJointError, UnknownRobotError, URDFError
 
 __all__ = ["Robot", "load_robot", "robot_names", "example_robot_data_dir"]
 
@@ -249,6 +251,8 @@ def _bundled_urdf_dir() -> Path:
 
 
 def _resolve(robot: str | os.PathLike[str]) -> tuple[str, Path, _Entry | None, list[str]]:
+    if not isinstance(robot, (str, os.PathLike)):
+        raise PartError("robot", robot, "a robot name (robot_names()) or a URDF path")
     text = os.fspath(robot)
     if text in _REGISTRY:
         entry = _REGISTRY[text]
@@ -300,11 +304,11 @@ def load_robot(
     """
     name, urdf, entry, dirs = _resolve(robot)
     if package_dirs is not None:
+        if isinstance(package_dirs, (str, bytes, os.PathLike)) or not all(
+                isinstance(d, (str, os.PathLike)) for d in package_dirs):
+            raise PartError("package_dirs", package_dirs, "a list of folders, e.g. ['meshes/']")
         dirs = [os.fspath(d) for d in package_dirs] + dirs
-    try:
-        full = pin.buildModelFromUrdf(str(urdf))
-    except (RuntimeError, ValueError) as exc:
-        raise URDFError(str(urdf), f"could not be parsed: {str(exc).splitlines()[0]}") from None
+    full = _unclash(_parse(urdf))
     g = _validate.scalar("gravity", entry.gravity if gravity is None and entry else
                          (STANDARD_GRAVITY if gravity is None else gravity), unit="m/s^2",
                          low=0.0,
@@ -317,10 +321,70 @@ def load_robot(
     reduced.gravity = pin.Motion(np.array([0.0, 0.0, -g]), np.zeros(3))
     q_ref = _reduce_configuration(full, reduced, q_full)
     names = tuple(reduced.names[j] for j in range(1, reduced.njoints))
+    _check_physics(reduced, q_ref, urdf)
     tip = entry.tip if entry and entry.tip else _default_tip(reduced)
     return Robot(name=name, model=reduced, joint_names=names, q_ref=q_ref, tip_frame=tip,
                  urdf_path=Path(urdf), package_dirs=tuple(dirs), gravity=g,
                  _full_model=full, _locked=locked, _q_full=q_full)
+
+
+def _parse(urdf: Path) -> pin.Model:
+    """The URDF's model; a parse failure names urdfdom's own reason (it prints to fd 2)."""
+    with tempfile.TemporaryFile(mode="w+b") as log:
+        saved = os.dup(2)
+        try:
+            sys.stderr.flush()
+            os.dup2(log.fileno(), 2)
+            try:
+                return pin.buildModelFromUrdf(str(urdf))
+            finally:
+                os.dup2(saved, 2)
+        except (RuntimeError, ValueError) as exc:
+            log.seek(0)
+            said = [ln.strip() for ln in log.read().decode(errors="replace").splitlines()
+                    if ln.strip()]
+            reason = said[0] if said else str(exc).splitlines()[0]
+            raise URDFError(str(urdf), f"could not be parsed: {reason}") from None
+        finally:
+            os.close(saved)
+
+
+def _unclash(full: pin.Model) -> pin.Model:
+    """Rename a link frame that has its joint's name to ``<name>_link``.
+
+    Pinocchio's reduction cannot tell the two apart (anymal_c names each link after its joint).
+    """
+    counts = Counter(f.name for f in full.frames)
+    for i, frame in enumerate(full.frames):
+        if counts[frame.name] > 1 and frame.type == pin.FrameType.BODY:
+            frame.name = f"{frame.name}_link"
+            full.frames[i] = frame
+    return full
+
+
+def _check_physics(model: pin.Model, q_ref: np.ndarray, urdf: Path) -> None:
+    """Masses >= 0, rotational inertias positive semi-definite, a positive-definite mass matrix.
+
+    Raises:
+        URDFError: naming the joint whose body is wrong, or the one that moves no mass.
+    """
+    for j in range(1, model.njoints):
+        inertia = model.inertias[j]
+        rot = np.asarray(inertia.inertia)
+        if not (np.isfinite(inertia.mass) and np.isfinite(rot).all()):
+            raise URDFError(str(urdf), f"has a non-finite mass or inertia on the body of joint "
+                            f"{model.names[j]!r}")
+        if inertia.mass < 0 or np.linalg.eigvalsh(0.5 * (rot + rot.T))[0] < -1e-12:
+            raise URDFError(str(urdf), f"has a negative mass or a rotational inertia that is not "
+                            f"positive semi-definite on the body of joint {model.names[j]!r} "
+                            f"(mass {inertia.mass:g} kg)")
+    m = pin.crba(model, model.createData(), q_ref)
+    values, vectors = np.linalg.eigh(0.5 * (m + m.T))
+    if not values[0] > 1e-9 * max(values[-1], 1e-12):
+        joint = model.names[1 + int(np.argmax(np.abs(vectors[:, 0])))]
+        raise URDFError(str(urdf), f"gives a singular mass matrix at the reference configuration "
+                        f"(smallest eigenvalue {values[0]:.3g}): joint {joint!r} moves no mass "
+                        "(massless links, or a zero joint axis)")
 
 
 def _chosen_joints(full: pin.Model, urdf: Path, entry: _Entry | None,
@@ -331,6 +395,8 @@ def _chosen_joints(full: pin.Model, urdf: Path, entry: _Entry | None,
         raise URDFError(str(urdf), "has no 1-DOF joint to control")
     if joints is None:
         return list(entry.joints) if entry and entry.joints else one_dof
+    if not isinstance(joints, (str, Sequence)):
+        raise PartError("joints", joints, "a list of joint names")
     chosen = [joints] if isinstance(joints, str) else list(joints)
     if not chosen:
         raise ParameterError("joints", [], "a non-empty list of joint names")

@@ -16,9 +16,9 @@ velocity ``v_c`` [rad/s] (:data:`COULOMB_VELOCITY`): ``tanh`` replaces the
 sign of ``v``, which has no value at rest, by a smooth curve that reaches
 76 % of ``c`` at ``|v| = v_c``. Near rest that is a viscous slope ``c/v_c``,
 stiff on a light link, so the plant splits each step into as many RK4
-sub-steps as keep ``dt x rate <= STIFF_STEP`` (``rate``: the largest friction
-slope over the smallest eigenvalue of the mass matrix, sampled over the
-joint ranges); ``docs/friction.md`` gives the accuracy this buys. Rotor
+sub-steps as keep ``dt x rate <= STIFF_STEP`` (``rate``: the largest
+eigenvalue of ``M^-1 diag(b + c / v_c)``, sampled over the joint ranges);
+``docs/friction.md`` gives the accuracy this buys. Rotor
 inertia (``model.armature``) is part of Pinocchio's ABA itself.
 
 A second engine (MuJoCo) is one subclass of :class:`Plant`; a plant whose
@@ -31,6 +31,7 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 import pinocchio as pin
+import scipy.linalg
 
 from .. import _validate
 from ..errors import ParameterError
@@ -48,6 +49,10 @@ COULOMB_VELOCITY = 0.01
 STIFF_STEP = 2.0
 #: Most RK4 sub-steps one plant step may need (friction stiffer than this is refused).
 MAX_SUBSTEPS = 2000
+#: Stiffness rates computed so far, by robot, parameters and v_c (66 mass matrices each:
+#: a plant made anew for every run of one arm should not pay for them again).
+_RATES: dict[tuple[object, ...], float] = {}
+_MAX_RATES = 256
 #: Random configurations (and a seed) at which the mass matrix's smallest eigenvalue is sampled.
 _INERTIA_SAMPLES, _INERTIA_SEED = 64, 0
 
@@ -131,7 +136,16 @@ class PinocchioPlant(Plant):
         self._tau1 = np.empty(nv)
         self._fstages = [np.empty((3, nv)) for _ in range(3)]
         self._frows = [tuple(buf) for buf in self._fstages]
-        self.stiffness_rate = self._stiffness_rate() if self._has_friction else 0.0
+        self.stiffness_rate = 0.0
+        if self._has_friction:
+            key = (str(robot.urdf_path), robot.joint_names, tuple(np.asarray(robot.q_ref)),
+                   robot.gravity, repr(parameters), self.coulomb_velocity)
+            rate = _RATES.get(key)
+            if rate is None:
+                if len(_RATES) > _MAX_RATES:
+                    _RATES.clear()
+                rate = _RATES[key] = self._stiffness_rate()
+            self.stiffness_rate = rate
         self._splits: dict[float, int] = {}
         if not self._has_friction:
             # The frictionless step is the hot path: bound here, it costs no extra call.
@@ -147,17 +161,26 @@ class PinocchioPlant(Plant):
         return friction_torque(self.viscous, self.coulomb, v, self.coulomb_velocity)
 
     def _stiffness_rate(self) -> float:
-        """Largest friction slope over the smallest mass-matrix eigenvalue seen [1/s]."""
+        """The friction's fastest mode [1/s]: the largest eigenvalue of ``M(q)^-1 B`` seen.
+
+        ``B = diag(b + c / v_c)`` is the friction's slope at rest; the generalized
+        eigenvalues of ``(B, M)`` over the sampled configurations bound the rate of
+        the stiff mode, and friction on a heavy joint does not count as if it sat on
+        the lightest one.
+        """
         robot, model, data = self.robot, self.model, self.data
         lo = np.maximum(robot.lower_limits, -np.pi)
         hi = np.minimum(robot.upper_limits, np.pi)
         rng = np.random.default_rng(_INERTIA_SEED)
         thetas = [robot.theta_ref, np.zeros(robot.nv),
                   *rng.uniform(lo, hi, size=(_INERTIA_SAMPLES, robot.nv))]
-        smallest = min(float(np.linalg.eigvalsh(pin.crba(model, data, robot.configuration(th)))[0])
-                       for th in thetas)
-        slope = float(np.max(self.viscous + self.coulomb * self._inv_vc))
-        return slope / max(smallest, 1e-12)
+        slope = np.diag(self.viscous + self.coulomb * self._inv_vc)
+        rate = 0.0
+        for th in thetas:
+            m = pin.crba(model, data, robot.configuration(th))
+            m = 0.5 * (m + m.T)
+            rate = max(rate, float(scipy.linalg.eigh(slope, m, eigvals_only=True)[-1]))
+        return rate
 
     def substeps(self, dt: float) -> int:
         """RK4 sub-steps this plant takes in a step of ``dt`` [s] (1 without friction)."""

@@ -1,0 +1,390 @@
+"""Bad input, everywhere: one clear line (CLI, exit 2) or one IvsrcError (API), never a traceback.
+
+Each case is a distinct bad input or call; the CLI cases check the exit
+status, that stderr is one line (after argparse's usage line, for its own
+errors) and that the line matches what the case names. ``tests/test_cli.py``
+checks exit 3 (not settled, diverged) and the outputs' safety in detail.
+"""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+
+import ivsrc
+import ivsrc.model.robot
+from ivsrc.cli import main
+from ivsrc.constants import PAPER_H, PAPER_TARGET
+
+S = ["simulate", "--duration", "0.2"]
+CLI = [
+ # simulate: surfaces and gains
+ (S + ["--pole", "-6"], "--pole must be > 0"),
+ (S + ["--pole", "0"], "--pole must be > 0"),
+ (S + ["--pole", "nan"], "--pole must be finite"),
+ (S + ["--pole", "inf"], "--pole must be finite"),
+ (S + ["--pole", "abc"], "invalid float value"),
+ (S + ["--pole", "6", "6", "6"], r"--pole must have shape \(2,\)"),
+ (S + ["--kx1", "0"], "--kx1 must be > 0"),
+ (S + ["--kx1", "-1"], "--kx1 must be > 0"),
+ (S + ["--kx1", "nan"], "--kx1 must be finite"),
+ (S + ["--kx2", "0"], "--kx2 must be > 0"),
+ (S + ["--kx2", "1", "2", "3"], r"--kx2 must have shape \(2,\)"),
+ (S + ["--delta", "-0.05"], "--delta must be > 0"),
+ (S + ["--delta", "inf"], "--delta must be finite"),
+ # sampling and duration
+ (S + ["--h", "0"], "--h must be > 0"),
+ (S + ["--h", "-1"], "--h must be > 0"),
+ (S + ["--h", "nan"], "--h must be finite"),
+ (S + ["--h", "inf"], "--h must be finite"),
+ (S + ["--h", "10"], "--h must be < duration"),
+ (S + ["--h", "1e-9"], "--duration must be <= 0.01 s at h = 1e-09 s"),
+ (["simulate", "--duration", "0"], "--duration must be > 0"),
+ (["simulate", "--duration", "-1"], "--duration must be > 0"),
+ (["simulate", "--duration", "nan"], "--duration must be finite"),
+ (["simulate", "--duration", "1e9"], "--duration must be <= 20000 s"),
+ (S + ["--substeps", "0"], "--substeps must be an integer >= 1"),
+ (S + ["--substeps", "-3"], "--substeps must be an integer >= 1"),
+ (S + ["--substeps", "10000000"], "--substeps must be <="),
+ (S + ["--substeps", "1.5"], "invalid int value"),
+ (S + ["--gravity", "-1"], "--gravity must be >= 0"),
+ (S + ["--gravity", "nan"], "--gravity must be finite"),
+ # true arm
+ (S + ["--mass-error", "-1"], "--mass-error must be > -1"),
+ (S + ["--mass-error", "11"], "--mass-error must be <= 10"),
+ (S + ["--mass-error", "nan"], "--mass-error must be finite"),
+ (S + ["--payload", "-1"], "payload must be >= 0"),
+ (S + ["--payload", "2e6"], "payload must be <= 1e\\+06"),
+ (S + ["--payload-frame", "hand"], "--payload-frame must be a frame of the model"),
+ (S + ["--payload-at", "5", "1"], r"--payload-at T must be in \(0, 0.2\)"),
+ (S + ["--payload-at", "0", "1"], "--payload-at T must be > 0"),
+ (S + ["--payload-at", "-1", "1"], "--payload-at T must be > 0"),
+ (S + ["--payload-at", "nan", "1"], "--payload-at T must be finite"),
+ (S + ["--payload-at", "0.1", "-1"], "--payload-at KG must be >= 0"),
+ (S + ["--payload-at", "0.1", "1", "--payload-at", "0.1", "0"], "one change per time"),
+ (S + ["--payload-at", "0.1"], "expected 2 arguments"),
+ (S + ["--viscous", "-1"], "--viscous must be >= 0"),
+ (S + ["--viscous", "nan"], "--viscous must be finite"),
+ (S + ["--viscous", "1", "2", "3"], r"--viscous must have shape \(2,\)"),
+ (S + ["--viscous", "2e6"], r"--viscous must be <= 1e\+06"),
+ (S + ["--viscous", "1e5"], "friction must be soft enough"),
+ (S + ["--coulomb", "-0.1"], "--coulomb must be >= 0"),
+ (S + ["--coulomb", "inf"], "--coulomb must be finite"),
+ (S + ["--coulomb", "1", "--coulomb-velocity", "1e-9"], "friction must be soft enough"),
+ (S + ["--armature", "-1"], "--armature must be >= 0"),
+ (S + ["--armature", "1", "2", "3"], r"--armature must have shape \(2,\)"),
+ (S + ["--coulomb-velocity", "0"], "--coulomb-velocity must be > 0"),
+ (S + ["--coulomb-velocity", "nan"], "--coulomb-velocity must be finite"),
+ # sensor and observer
+ (S + ["--encoder-counts", "0"], "--encoder-counts must be >= 1"),
+ (S + ["--encoder-counts", "nan"], "--encoder-counts must be finite"),
+ (S + ["--encoder-counts", "1", "2", "3"], r"--encoder-counts must have shape \(2,\)"),
+ (S + ["--noise-q", "-1"], "--noise-q must be >= 0"),
+ (S + ["--noise-q", "4"], "--noise-q must be <= 3.14159"),
+ (S + ["--noise-q", "0", "0", "0"], r"--noise-q must have shape \(2,\)"),
+ (S + ["--noise-v", "-1"], "--noise-v must be >= 0"),
+ (S + ["--noise-v", "2e3"], "--noise-v must be <= 1000"),
+ (S + ["--noise-v", "nan"], "--noise-v must be finite"),
+ (S + ["--velocity", "guess"], "invalid choice"),
+ (S + ["--velocity", "difference", "--noise-v", "0.1"], "--noise-v must be 0 with"),
+ (S + ["--delay-samples", "-1"], "--delay-samples must be an integer >= 0"),
+ (S + ["--delay-samples", "1000"], "--delay-samples must be < the run's 100 samples"),
+ (S + ["--dropout", "1"], r"--dropout must be in \[0, 1\)"),
+ (S + ["--dropout", "-0.1"], "--dropout must be >= 0"),
+ (S + ["--dropout", "nan"], "--dropout must be finite"),
+ (S + ["--dropout", "1.5"], "--dropout must be <= 1"),
+ (S + ["--seed", "-1"], "--seed must be an integer >= 0"),
+ (S + ["--seed", "x"], "invalid int value"),
+ (S + ["--observer", "kalman"], "invalid choice"),
+ (S + ["--observer-bandwidth", "5"], "--observer-bandwidth must be given with --observer"),
+ (S + ["--disturbance-bandwidth", "5"], "--disturbance-bandwidth must be given with"),
+ (S + ["--observer", "filtered", "--observer-bandwidth", "0"], "--observer-bandwidth must be > 0"),
+ (S + ["--observer", "filtered", "--observer-bandwidth", "inf"], "--observer-bandwidth must be finite"),
+ (S + ["--observer", "filtered", "--observer-bandwidth", "nan"], "--observer-bandwidth must be finite"),
+ (S + ["--observer", "filtered", "--disturbance-bandwidth", "-1"], "--disturbance-bandwidth must be > 0"),
+ # motion
+ (S + ["--q0-deg", "10"], r"--q0-deg must have shape \(2,\)"),
+ (S + ["--q0-deg", "10", "nan"], "--q0-deg must be finite"),
+ (S + ["--target-deg", "90"], r"--target-deg must have shape \(2,\)"),
+ (S + ["--target-deg", "90", "inf"], "--target-deg must be finite"),
+ (S + ["--target-deg", "400", "0"], "infeasible motion"),
+ (S + ["--via-deg", "10", "10"], "given with --segment-time S"),
+ (S + ["--segment-time", "1"], "given with --via-deg"),
+ (S + ["--via-deg", "10", "10", "--segment-time", "-1"], "--segment-time must be > 0"),
+ (S + ["--via-deg", "10", "10", "--segment-time", "1", "--limits"], "left out with --limits"),
+ (S + ["--via-deg", "10", "10", "--limits", "--max-acc", "0"], "--max-acc must be > 0"),
+ (S + ["--via-deg", "10", "10", "--limits", "--max-jerk", "-1"], "--max-jerk must be > 0"),
+ (S + ["--sine-deg", "nan"], "--sine-deg must be finite"),
+ (S + ["--sine-deg", "5", "--sine-hz", "0"], "--sine-hz must be > 0"),
+ # robot
+ (S + ["--robot", "nope"], "robot must be a URDF path or one of"),
+ (S + ["--robot", "/no/such.urdf"], "does not exist"),
+ (S + ["--robot", "{tmp}/afolder"], "is not a file"),
+ (S + ["--robot", "{tmp}/garbage.urdf"], "could not be parsed"),
+ (S + ["--robot", "ur5", "--joints", "elbow"], "'elbow' is not in the model"),
+ (S + ["--robot", "ur5", "--joints", "elbow_joint", "elbow_joint"], "distinct joint names"),
+ # limits
+ (S + ["--torque-limit", "-1"], r"--torque-limit must be > 0 \[N m\]"),
+ (S + ["--torque-limit", "0"], r"--torque-limit must be > 0"),
+ (S + ["--torque-limit", "nan"], "--torque-limit must be finite"),
+ (S + ["--torque-limit", "1", "2", "3"], r"--torque-limit must have shape \(2,\)"),
+ (S + ["--torque-limit", "1", "--no-torque-limit"], "not allowed with argument"),
+ (S + ["--torque-limit", "1"], "infeasible motion"),
+ (S + ["--settle-tol", "0"], "--settle-tol must be > 0"),
+ (S + ["--settle-tol", "1", "2", "3"], r"--settle-tol must have shape \(2,\)"),
+ # outputs
+ (S + ["--json", "/no/such/dir/x.json"], "--json must be a writable file path"),
+ (S + ["--json", "{tmp}/afolder"], "is a folder, not a regular file"),
+ (S + ["--json", "{tmp}/link.json"], "is a symbolic link"),
+ (S + ["--json", "/dev/null"], "is a character device"),
+ (S + ["--json", "/proc/x.json"], "--json must be a writable file path"),
+ (S + ["--json", "{tmp}/same.out", "--record", "{tmp}/same.out"], "is the output --json"),
+ (S + ["--robot", "{tmp}/mine.urdf", "--json", "{tmp}/mine.urdf"], "is the input --robot"),
+ (S + ["--record", "/no/such/dir/r.html"], "--record must be a writable file path"),
+ (S + ["--record", "{tmp}/r.html", "--fps", "0"], "--fps must be > 0"),
+ (S + ["--record", "{tmp}/r.html", "--fps", "1e6"], "--fps must be <= the sample rate"),
+ (S + ["--record", "{tmp}/r.html", "--fps", "nan"], "--fps must be finite"),
+ # design
+ (["design", "--epsilon1-deg", "0"], "--epsilon1-deg must be > 0"),
+ (["design", "--epsilon1-deg", "nan"], "--epsilon1-deg must be finite"),
+ (["design", "--pole", "6", "7"], r"--pole must have shape \(1,\)"),
+ (["design", "--fit-limits"], "--fit-limits must be used with --robot"),
+ (["design", "--encoder-counts", "4096"], "--encoder-counts must be used with --robot"),
+ (["design", "--observer", "filtered"], "--observer must be used with --robot"),
+ (["design", "--viscous", "1"], "--viscous must be used with --robot"),
+ (["design", "--bound", "loose"], "invalid choice"),
+ (["design", "--robot", "two_link", "--armature", "0.1"], "--armature must be left out"),
+ (["design", "--robot", "two_link", "--mass-error", "1", "2", "3"], r"--mass-error must have shape \(2,\)"),
+ (["design", "--robot", "two_link", "--payload", "-1"], "payload must be >= 0"),
+ (["design", "--robot", "two_link", "--viscous", "-1"], "--viscous must be >= 0"),
+ (["design", "--robot", "two_link", "--margin", "1.5", "--fit-limits"], "margin"),
+ (["design", "--robot", "two_link", "--samples", "-1"], "--samples must be an integer >= 0"),
+ (["design", "--robot", "two_link", "--json", "{tmp}/afolder"], "is a folder"),
+ (["design", "--robot", "two_link", "--h", "0"], "--h must be > 0"),
+ # check
+ (["check", "--epsilon1-deg", "0"], "--epsilon1-deg must be > 0"),
+ (["check", "--coulomb", "-1"], "--coulomb must be >= 0"),
+ (["check", "--h", "1e-9"], "--duration must be <="),
+ (["check", "--json", "/dev/null"], "is a character device"),
+ (["check", "--payload-at", "1", "1"], "unrecognized arguments"),
+ # reproduce
+ (["reproduce", "--out", ""], "--out must be a writable folder, '' is empty"),
+ (["reproduce", "--out", "{tmp}/garbage.urdf"], "is a file, not a folder"),
+ (["reproduce", "--out", "/no/such/dir/out"], "is in a folder that does not exist"),
+ (["reproduce"], "the following arguments are required: --out"),
+ (["bogus"], "invalid choice"),
+]
+
+R = ivsrc.load_robot("two_link")
+SURF = ivsrc.surfaces_from_poles(6.0, 2)
+E, P, T, SH = ivsrc.IvsrcError, ivsrc.ParameterError, ivsrc.PartError, ivsrc.ShapeError
+
+
+def ctrl(**kw):
+    return ivsrc.IVSRC(R, PAPER_TARGET, surfaces=SURF, **kw)
+
+
+def plant(**kw):
+    return ivsrc.PinocchioPlant(R, **kw)
+
+
+def sim(**kw):
+    args = dict(plant=plant(), controller=ctrl(), theta0=[0, 0], duration=0.1)
+    args.update(kw)
+    return ivsrc.simulate(**args)
+
+
+def _twice_same_t():
+    s = ivsrc.JointSensor(R, velocity="difference")
+    s.measure(0.1, np.zeros(2), np.zeros(2))
+    s.measure(0.1, np.zeros(2), np.zeros(2))
+
+
+def _gain():
+    return ivsrc.noise_gain(R, PAPER_TARGET, surfaces=SURF)
+
+
+API = [
+ # load_robot
+ (lambda: ivsrc.load_robot(123), T, "robot must be a robot name"),
+ (lambda: ivsrc.load_robot(None), T, "robot must be a robot name"),
+ (lambda: ivsrc.load_robot("nope"), E, "robot must be a URDF path or one of"),
+ (lambda: ivsrc.load_robot("panda", package_dirs="abc"), T, "package_dirs must be a list of folders"),
+ (lambda: ivsrc.load_robot("panda", joints=[]), P, "non-empty list"),
+ (lambda: ivsrc.load_robot("panda", joints=["x"]), E, "'x' is not in the model"),
+ (lambda: ivsrc.load_robot("panda", joints=5), T, "joints must be a list of joint names"),
+ (lambda: ivsrc.load_robot("two_link", gravity=-1), P, "gravity must be >= 0"),
+ (lambda: ivsrc.load_robot("two_link", gravity="9.8"), P, "gravity must be a real number"),
+ (lambda: ivsrc.load_robot("two_link", reference=[0]), SH, "reference must have shape"),
+ # IVSRC
+ (lambda: ivsrc.IVSRC("two_link", PAPER_TARGET, surfaces=SURF), T, "robot must be an ivsrc.Robot"),
+ (lambda: ivsrc.IVSRC(R, PAPER_TARGET, surfaces=None), E, "surfaces"),
+ (lambda: ivsrc.IVSRC(R, PAPER_TARGET, surfaces="abc"), E, "surfaces"),
+ (lambda: ctrl(kx1="20"), P, r"kx1 must be an array of 2 real numbers \[1/s\], not text"),
+ (lambda: ctrl(h="PAPER_H"), P, "h must be a real number"),
+ (lambda: ctrl(kx1=-1), P, "kx1 must be > 0"),
+ (lambda: ctrl(kx2=[1, 2, 3]), SH, "kx2 must have shape"),
+ (lambda: ctrl(delta=float("nan")), P, "delta must be finite"),
+ (lambda: ctrl(h=0), P, "h must be > 0"),
+ (lambda: ctrl(observer="tde"), T, "observer must be an ivsrc.Observer"),
+ (lambda: ctrl(nominal="x"), T, "nominal must be an ivsrc.ParameterSet"),
+ (lambda: ctrl(on_bad_sample="skip"), P, "on_bad_sample must be 'raise' or 'hold'"),
+ (lambda: ctrl(frozen_inertia_at=[0]), SH, "frozen_inertia_at must have shape"),
+ (lambda: ivsrc.IVSRC(R, [1.0], surfaces=SURF), SH, "target|qd"),
+ (lambda: ivsrc.IVSRC(R, [1.0, float("nan")], surfaces=SURF), P, "finite"),
+ (lambda: ctrl().step(0.0, np.zeros(2), np.zeros(2)), ivsrc.StateError, "must come after reset"),
+ (lambda: ctrl().reset(np.zeros(3), np.zeros(2)), SH, "q0 must have shape"),
+ (lambda: ctrl().reset(np.zeros(2), np.full(2, np.nan)), P, "v0 must be finite"),
+ # surfaces
+ (lambda: ivsrc.surfaces_from_poles(6, 0), P, "n must be an integer >= 1"),
+ (lambda: ivsrc.surfaces_from_poles(-6, 2), P, "pole must be > 0"),
+ (lambda: ivsrc.surfaces_from_poles("6", 2), P, "pole must be an array of 2 real numbers"),
+ (lambda: ivsrc.surfaces_from_poles(6, 2.5), P, "n must be an integer >= 1"),
+ (lambda: ivsrc.IntegralSlidingSurface(kp=-1, ki=1), E, "Hurwitz|kp"),
+ (lambda: ivsrc.IntegralSlidingSurface.from_double_pole(0), P, "pole|> 0"),
+ # plant and parts
+ (lambda: ivsrc.PinocchioPlant(R, "x"), T, "parameters must be an ivsrc.ParameterSet"),
+ (lambda: ivsrc.PinocchioPlant("two_link"), T, "robot must be an ivsrc.Robot"),
+ (lambda: plant(coulomb_velocity=0), P, "coulomb_velocity must be > 0"),
+ (lambda: plant(coulomb_velocity="1"), P, "coulomb_velocity must be a real number"),
+ (lambda: sim(controller=None), T, "controller must be an ivsrc.Controller"),
+ (lambda: sim(plant=None), T, "plant must be an ivsrc.Plant"),
+ (lambda: sim(sensor="perfect"), T, "sensor must be an ivsrc.Sensor"),
+ (lambda: sim(actuator=3.0), T, "actuator must be an ivsrc.Actuator"),
+ (lambda: sim(theta0=[0]), SH, "theta0 must have shape"),
+ (lambda: sim(duration=-1), P, "duration must be > 0"),
+ (lambda: sim(duration=1e9), P, "duration must be <="),
+ (lambda: sim(substeps=0), P, "substeps must be an integer >= 1"),
+ (lambda: sim(substeps=True), P, "substeps must be an integer >= 1"),
+ (lambda: sim(v0=[np.inf, 0]), P, "v0 must be finite"),
+ (lambda: sim(duration=0.001), P, "h must be < duration"),
+ # parameters
+ (lambda: ivsrc.ParameterSet(mass_scale=0), P, "mass_scale must be > 0"),
+ (lambda: ivsrc.ParameterSet(mass_scale=20), P, "mass_scale must be <= 11"),
+ (lambda: ivsrc.ParameterSet(payloads=[3]), P, "payloads must be a sequence of Payload"),
+ (lambda: ivsrc.ParameterSet(link_scales={"x": -1}), P, "link_scales"),
+ (lambda: ivsrc.ParameterSet(viscous=-1), P, "viscous must be >= 0"),
+ (lambda: ivsrc.ParameterSet(coulomb="1"), P, "coulomb must be None, a number"),
+ (lambda: ivsrc.ParameterSet(armature=[1, np.nan]), P, "armature must be finite"),
+ (lambda: ivsrc.ParameterSet(viscous=2e6), P, "viscous must be <= 1e\\+06"),
+ (lambda: ivsrc.ParameterSet.from_errors(mass_error=11), P, "mass_error must be <= 10"),
+ (lambda: ivsrc.ParameterSet.from_errors(payload=-1), P, "payload must be >= 0"),
+ (lambda: ivsrc.Payload(-1.0), P, "payload mass must be >= 0"),
+ (lambda: ivsrc.Payload(1.0, offset=(0, 0)), SH, "payload offset must have shape"),
+ (lambda: ivsrc.build_model(R, ivsrc.ParameterSet(viscous=(1, 2, 3))), SH, "viscous must have shape"),
+ (lambda: ivsrc.build_model(R, ivsrc.ParameterSet(payloads=(ivsrc.Payload(1.0, "nosuch"),))), P, "payload frame"),
+ (lambda: ivsrc.UncertaintySet(mass_error=(0.2, 0.1)), P, "low <= high"),
+ (lambda: ivsrc.UncertaintySet(payload=-1), P, "payload must be >= 0"),
+ (lambda: ivsrc.UncertaintySet(coulomb=-1), P, "coulomb must be >= 0"),
+ # sensors
+ (lambda: ivsrc.JointSensor("two_link"), T, "robot must be an ivsrc.Robot"),
+ (lambda: ivsrc.JointSensor(R, counts=0), P, "counts must be >= 1"),
+ (lambda: ivsrc.JointSensor(R, counts="4096"), P, "counts must be an array of 2 real numbers, not text"),
+ (lambda: ivsrc.JointSensor(R, noise_q=4.0), P, "noise_q must be <= 3.14159"),
+ (lambda: ivsrc.JointSensor(R, velocity="estimated"), P, "velocity must be 'measured' or 'difference'"),
+ (lambda: ivsrc.JointSensor(R, dropout="0.1"), P, "dropout must be a real number"),
+ (lambda: ivsrc.JointSensor(R, delay_samples=-1), P, "delay_samples must be an integer >= 0"),
+ (lambda: ivsrc.JointSensor(R, seed=1.5), P, "seed must be an integer >= 0"),
+ (lambda: ivsrc.JointSensor(R).measure(0.0, np.zeros(5), np.zeros(2)), SH, "q, v must have shape"),
+ (lambda: _twice_same_t(), P, "t must be > the previous sample"),
+ # observers
+ (lambda: ivsrc.TimeDelayObserver(None, PAPER_H), T, "nominal must be a pinocchio.Model"),
+ (lambda: ivsrc.FilteredTimeDelayObserver(None, PAPER_H, 20), T, "nominal must be a pinocchio.Model"),
+ (lambda: ivsrc.FilteredTimeDelayObserver(R.model, PAPER_H, 0), P, "bandwidth must be > 0"),
+ (lambda: ivsrc.FilteredTimeDelayObserver(R.model, PAPER_H, "20"), P, "bandwidth must be a real number"),
+ (lambda: ivsrc.FilteredTimeDelayObserver(R.model, 0), P, "h must be > 0"),
+ (lambda: ivsrc.FilteredTimeDelayObserver(R.model, PAPER_H).reset(np.zeros(3), np.zeros(3)), SH, "q0 must have shape"),
+ # switched plant
+ (lambda: ivsrc.SwitchedPlant(None), P, "phases must be a list"),
+ (lambda: ivsrc.SwitchedPlant([]), P, "at least one"),
+ (lambda: ivsrc.SwitchedPlant([(0.0, "p")]), T, r"phases\[0\] plant must be an ivsrc.Plant"),
+ (lambda: ivsrc.SwitchedPlant([(0.5, plant())]), P, r"phases\[0\] time must be 0"),
+ (lambda: ivsrc.SwitchedPlant([(0.0, plant()), (0.0, plant())]), P, "increasing order"),
+ (lambda: ivsrc.SwitchedPlant([(0.0, plant()), (1.0, ivsrc.PinocchioPlant(ivsrc.load_robot("ur5")))]), P, "one robot"),
+ # noise gain
+ (lambda: ivsrc.noise_gain(None, [0, 0], surfaces=SURF), T, "robot must be an ivsrc.Robot"),
+ (lambda: ivsrc.noise_gain(R, [0, 0], surfaces=SURF, observer=5), T, "observer must be a callable"),
+ (lambda: ivsrc.noise_gain(R, [0, 0], surfaces=SURF, observer=lambda m, h: None), T, "result is an ivsrc.Observer"),
+ (lambda: ivsrc.noise_gain(R, [0, 0], surfaces=SURF, velocity="x"), P, "velocity must be 'measured'"),
+ (lambda: ivsrc.noise_gain(R, [0], surfaces=SURF), SH, "theta must have shape"),
+ (lambda: _gain().torque_noise(noise_q=1e300), P, "noise must be small enough"),
+ (lambda: _gain().torque_noise(noise_v=-1), P, "noise_v must be >= 0"),
+ # design and feasibility
+ (lambda: ivsrc.design(R, [0, 0], PAPER_TARGET, surfaces=SURF, eps1=0), P, "eps1 must be > 0"),
+ (lambda: ivsrc.design(R, [0, 0], PAPER_TARGET, surfaces=SURF, eps1=0.01, bound="loose"), P, "bound must be"),
+ (lambda: ivsrc.design(R, [0, 0], PAPER_TARGET, surfaces=SURF, eps1=0.01, sensor="x"), T, "sensor must be an ivsrc.Sensor"),
+ (lambda: ivsrc.design(R, [0, 0], PAPER_TARGET, surfaces=SURF, eps1=0.01, observer=3), T, "observer must be a callable"),
+ (lambda: ivsrc.check_feasibility(R, [0, 0], PAPER_TARGET, surfaces=SURF, h=1e-9), P, "duration must be <="),
+ (lambda: ivsrc.check_feasibility(R, [0, 0], PAPER_TARGET, surfaces=SURF, torque_limit=[1, 2, 3]), SH, "torque_limit must have shape"),
+ (lambda: ivsrc.check_feasibility(R, [0, 0], PAPER_TARGET, surfaces=SURF, coulomb_velocity=0), P, "coulomb_velocity must be > 0"),
+ (lambda: ivsrc.TorqueLimit([-1, 1]), P, "must be > 0"),
+]
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    """A folder with a symlink, a garbage URDF, a sub-folder and a copy of two_link.urdf."""
+    tmp = tmp_path_factory.mktemp("bad")
+    (tmp / "link.json").symlink_to(tmp / "nowhere")
+    (tmp / "garbage.urdf").write_text("not xml")
+    (tmp / "afolder").mkdir()
+    (tmp / "mine.urdf").write_text(R.urdf_path.read_text())
+    return tmp
+
+
+def test_there_are_over_120_cli_and_80_api_cases():
+    """The issue's count: at least 120 distinct bad CLI inputs and 80 bad API calls."""
+    assert len({tuple(a) for a, _ in CLI}) == len(CLI) >= 120
+    assert len(API) >= 80
+
+
+@pytest.mark.parametrize("argv, message", CLI, ids=[" ".join(a)[:60] for a, _ in CLI])
+def test_bad_cli_input_exits_2_with_one_line(files, argv, message, capsys):
+    """Exit 2, stderr one line (or argparse's usage and one line) matching the message."""
+    before = {p.name: p.read_bytes() if p.is_file() and not p.is_symlink() else None
+              for p in files.iterdir()}
+    argv = [a.replace("{tmp}", str(files)) for a in argv]
+    try:
+        code = main(argv)
+    except SystemExit as exc:  # argparse's own errors
+        code = exc.code
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert code == 2, lines
+    assert len(lines) == 1 or (len(lines) == 2 and lines[0].startswith("usage:")), lines
+    assert re.search(message, lines[-1]), lines[-1]
+    after = {p.name: p.read_bytes() if p.is_file() and not p.is_symlink() else None
+             for p in files.iterdir()}
+    assert after == before  # nothing written, replaced or left half-written
+
+
+@pytest.mark.parametrize("index", range(len(API)))
+def test_bad_api_call_raises_the_packages_error(index):
+    """Every bad call raises the named IvsrcError subclass, its message naming the argument."""
+    call, error, message = API[index]
+    with pytest.raises(error, match=message):
+        call()
+
+
+URDFS = sorted((ivsrc.model.robot.example_robot_data_dir() / "example-robot-data" / "robots")
+               .rglob("*.urdf"))
+
+
+@pytest.mark.parametrize("urdf", URDFS, ids=[p.name for p in URDFS])
+def test_every_installed_urdf_runs_or_is_refused_in_one_line(urdf, capsys):
+    """A 30 deg move on every joint of every installed URDF: exit 0, 2 or 3, never a traceback.
+
+    Exit 3 (not settled) is honest for a 0.2 s run; 2 comes with one clear line.
+    """
+    try:
+        robot = ivsrc.load_robot(urdf)
+    except ivsrc.IvsrcError:
+        robot = None  # refused at load: the CLI says so in one line, checked below
+    target = [] if robot is None else ["--target-deg",
+                                       *map(str, np.rad2deg(robot.theta_ref) + 30.0)]
+    code = main(["simulate", "--robot", str(urdf), "--duration", "0.2", *target])
+    err = [ln for ln in capsys.readouterr().err.strip().splitlines() if ln.startswith("ivsrc:")]
+    assert code in (0, 2, 3)
+    assert code == 0 or len(err) == 1
+    assert len(URDFS) >= 30
