@@ -109,7 +109,10 @@ CLI = [
  (S + ["--q0-deg", "10", "nan"], "--q0-deg must be finite"),
  (S + ["--target-deg", "90"], r"--target-deg must have shape \(2,\)"),
  (S + ["--target-deg", "90", "inf"], "--target-deg must be finite"),
- (S + ["--target-deg", "400", "0"], "infeasible motion"),
+ (S + ["--target-deg", "400", "0"], r"--target-deg must be inside joint joint1's URDF range \[-180, 180\]"),
+ (S + ["--q0-deg", "0", "200"], r"--q0-deg must be inside joint joint2's URDF range"),
+ (S + ["--target-deg", "400", "0", "--allow-outside-limits"], "infeasible motion"),
+ (["design", "--robot", "panda", "--target-deg", "400", "0", "0", "-100", "0", "100", "0"], "--target-deg must be inside joint panda_joint1"),
  (S + ["--via-deg", "10", "10"], "given with --segment-time S"),
  (S + ["--segment-time", "1"], "given with --via-deg"),
  (S + ["--via-deg", "10", "10", "--segment-time", "-1"], "--segment-time must be > 0"),
@@ -125,6 +128,10 @@ CLI = [
  (S + ["--robot", "{tmp}/garbage.urdf"], "could not be parsed"),
  (S + ["--robot", "ur5", "--joints", "elbow"], "'elbow' is not in the model"),
  (S + ["--robot", "ur5", "--joints", "elbow_joint", "elbow_joint"], "distinct joint names"),
+ (S + ["--robot", "ur5", "--joints", "wrist_1_joint", "shoulder_pan_joint"], "--joints must be listed in the URDF's order"),
+ (S + ["--robot", "{erd}/panda_description/urdf/panda.urdf", "--joints", "panda_finger_joint2"], "'panda_finger_joint2' mimics 'panda_finger_joint1'"),
+ (S + ["--robot", "{erd}/icub_description/robots/icub.urdf"], "singular mass matrix"),
+ (S + ["--robot", "{erd}/ur_description/urdf/ur3.urdf"], "No name given for the robot"),
  # limits
  (S + ["--torque-limit", "-1"], r"--torque-limit must be > 0 \[N m\]"),
  (S + ["--torque-limit", "0"], r"--torque-limit must be > 0"),
@@ -345,7 +352,8 @@ def test_bad_cli_input_exits_2_with_one_line(files, argv, message, capsys):
     """Exit 2, stderr one line (or argparse's usage and one line) matching the message."""
     before = {p.name: p.read_bytes() if p.is_file() and not p.is_symlink() else None
               for p in files.iterdir()}
-    argv = [a.replace("{tmp}", str(files)) for a in argv]
+    erd = ivsrc.model.robot.example_robot_data_dir() / "example-robot-data" / "robots"
+    argv = [a.replace("{tmp}", str(files)).replace("{erd}", str(erd)) for a in argv]
     try:
         code = main(argv)
     except SystemExit as exc:  # argparse's own errors

@@ -58,8 +58,8 @@ def test_per_joint_lists_are_accepted(tmp_path):
 
 
 def test_joint_subset_on_panda(tmp_path):
-    """--joints selects a subset; the JSON reports those joints in model order."""
-    data = run_json(tmp_path, "--robot", "panda", "--joints", "panda_joint4", "panda_joint2",
+    """--joints selects a subset (in URDF order); the JSON reports those joints."""
+    data = run_json(tmp_path, "--robot", "panda", "--joints", "panda_joint2", "panda_joint4",
                     "--duration", "0.5")
     assert data["joint_names"] == ["panda_joint2", "panda_joint4"]
     assert data["settings"]["target_deg"] == pytest.approx(data["settings"]["q0_deg"])
@@ -303,7 +303,7 @@ def test_design_fit_limits_keeps_the_margin(tmp_path, capsys):
 def test_design_fit_limits_without_a_feasible_pole_exits_1(capsys):
     """A target beyond joint1's range: no pole helps; exit 1 naming the joint and the limit."""
     assert exit_code(["design", "--robot", "two_link", "--target-deg", "200", "0",
-                      "--fit-limits"]) == 1
+                      "--fit-limits", "--allow-outside-limits"]) == 1
     text = capsys.readouterr().out
     assert "no feasible surface" in text and "joint joint1: predicted position" in text
 
@@ -326,6 +326,9 @@ TRACK_BAD = [
     (["--via-deg", "90", "-60", "--limits", "--max-acc", "0"], "--max-acc must be > 0"),
     (["--sine-deg", "20", "--sine-hz", "0"], "--sine-hz must be > 0"),
     (["--via-deg", "200", "0", "--segment-time", "1"],
+     r"reference \(--via-deg, --target-deg, --sine-deg\) must be inside joint joint1's URDF "
+     r"range \[-180, 180\] \(at t = 0.765 s\)"),
+    (["--via-deg", "200", "0", "--segment-time", "1", "--allow-outside-limits"],
      "infeasible motion: joint joint1: predicted position"),
 ]
 
@@ -464,13 +467,46 @@ def test_ctrl_c_exits_130_with_one_line_and_no_partial_file(tmp_path):
     import signal
     import time
 
+    import psutil
+
     out = tmp_path / "r.json"
     proc = subprocess.Popen([sys.executable, "-m", "ivsrc", "simulate", "--duration", "600",
                              "--allow-infeasible", "--json", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(4.0)  # past the imports, inside the simulation
+    # Past the imports and into the simulation however loaded the machine is: the
+    # process has run for 4 s of CPU time (imports and kernel loading take about 2).
+    child = psutil.Process(proc.pid)
+    deadline = time.monotonic() + 120
+    while child.cpu_times().user < 4.0 and time.monotonic() < deadline:
+        time.sleep(0.2)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     assert err.strip().splitlines() == ["ivsrc: interrupted"]
     assert not out.exists() and not list(tmp_path.iterdir())
+
+
+SLIDER = """<robot name="slider">
+  <link name="base"/>
+  <link name="carriage"><inertial><mass value="2.0"/><origin xyz="0 0 0"/>
+    <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="arm"><inertial><mass value="1.0"/><origin xyz="0.2 0 0"/>
+    <inertia ixx="0.005" iyy="0.005" izz="0.005" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="lift" type="prismatic"><parent link="base"/><child link="carriage"/>
+    <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="500" velocity="2"/></joint>
+  <joint name="turn" type="revolute"><parent link="carriage"/><child link="arm"/>
+    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="50" velocity="5"/></joint>
+</robot>"""
+
+
+def test_prismatic_joints_take_and_report_metres(tmp_path, capsys):
+    """A slider: --target-deg 0.1 30 moves 0.1 m and 30 deg; JSON and table say which is which."""
+    urdf = tmp_path / "slider.urdf"
+    urdf.write_text(SLIDER)
+    data = run_json(tmp_path, "--robot", str(urdf), "--target-deg", "0.1", "30",
+                    "--q0-deg", "0", "0")
+    assert data["units"] == ["m", "deg"]
+    assert data["settings"]["target_deg"] == pytest.approx([0.1, 30.0])
+    assert data["final_error_deg"][0] < 1e-4  # [m]
+    assert data["settle_tolerance_deg"][0] == pytest.approx(1e-3)  # 1 % of the 0.1 m move
+    assert "prismatic joints lift in m" in capsys.readouterr().out

@@ -196,3 +196,50 @@ def test_negative_mass_is_refused_naming_the_joint(tmp_path, two_link):
     bad.write_text(text[:start] + '<mass value="-1.0' + text[end:])
     with pytest.raises(ivsrc.URDFError, match="negative mass .* of joint 'joint2'"):
         ivsrc.load_robot(bad)
+
+
+@pytest.mark.parametrize("name, n", [("xarm7", 7), ("kinova", 6), ("so100", 5), ("so101", 5),
+                                     ("baxter_left", 7), ("baxter_right", 7), ("tiago_arm", 7),
+                                     ("pr2_left", 7), ("pr2_right", 7), ("talos_left_arm", 6)])
+def test_the_other_arms_load_by_short_name(name, n):
+    """Every arm of example-robot-data loads by name: its arm joints, a tool frame as tip.
+
+    Its reference lies inside its position limits (SRDF states shifted by a turn if needed).
+    """
+    robot = ivsrc.load_robot(name)
+    assert robot.nv == n and robot.model.existFrame(robot.tip_frame)
+    assert np.all((robot.theta_ref >= robot.lower_limits - 1e-9)
+                  & (robot.theta_ref <= robot.upper_limits + 1e-9))
+
+
+def test_mimic_joints_are_locked_by_default_and_said():
+    """Panda's URDF: panda_finger_joint2 mimics joint1; it is locked, and the robot says so."""
+    robot = ivsrc.load_robot(ROBOTS_DIR / "panda_description" / "urdf" / "panda.urdf")
+    assert "panda_finger_joint2" not in robot.joint_names
+    assert robot.mimic_locked == ("panda_finger_joint2",)
+
+
+PLANAR = """<robot name="rover">
+  <link name="world"/>
+  <link name="base"><inertial><mass value="5.0"/><origin xyz="0 0 0"/>
+    <inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="arm"><inertial><mass value="1.0"/><origin xyz="0.3 0 0"/>
+    <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="drive" type="planar"><parent link="world"/><child link="base"/></joint>
+  <joint name="shoulder" type="revolute"><parent link="base"/><child link="arm"/>
+    <axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="50" velocity="5"/></joint>
+</robot>"""
+
+
+def test_a_planar_base_is_welded_and_said(tmp_path):
+    """A planar joint at the root: locked (welded to the world), listed in Robot.welded."""
+    urdf = tmp_path / "rover.urdf"
+    urdf.write_text(PLANAR)
+    robot = ivsrc.load_robot(urdf)
+    assert robot.joint_names == ("shoulder",) and robot.welded == ("drive",)
+
+
+def test_example_robot_data_paths_find_their_meshes():
+    """Loaded by path, an example-robot-data URDF resolves its package:// meshes itself."""
+    robot = ivsrc.load_robot(ROBOTS_DIR / "panda_description" / "urdf" / "panda.urdf")
+    assert robot.visual_model().ngeoms > 0

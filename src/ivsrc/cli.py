@@ -117,10 +117,11 @@ def _add_motion(p: argparse.ArgumentParser, *, robot_default: str | None) -> Non
     p.add_argument("--package-dir", action="append", default=None, metavar="DIR",
                    help="folder resolving package:// URIs (repeatable)")
     p.add_argument("--q0-deg", nargs="+", type=float, metavar="DEG",
-                   help="initial joint angles [deg] (default: 0 on two_link, else the "
-                        "robot's reference)")
+                   help="initial joint angles [deg] (metres for prismatic joints; default: 0 on "
+                        "two_link, else the robot's reference)")
     p.add_argument("--target-deg", nargs="+", type=float, metavar="DEG",
-                   help="target joint angles [deg] (default: 90 -60 on two_link, else q0)")
+                   help="target joint angles [deg] (metres for prismatic joints; default: 90 -60 "
+                        "on two_link, else q0)")
     p.add_argument("--via-deg", nargs="+", type=float, action="append", metavar="DEG",
                    help="a waypoint [deg], one value per joint; repeat for more (the last, or "
                         "--target-deg, is the goal); needs --segment-time or --limits")
@@ -253,6 +254,8 @@ def _add_simulate(sub: argparse._SubParsersAction[_Parser]) -> None:
                      help="frame rate of the --record animation [1/s] [30]")
     sim.add_argument("--allow-infeasible", action="store_true",
                      help="simulate even if the predicted motion violates a limit of the arm")
+    sim.add_argument("--allow-outside-limits", action="store_true",
+                     help="accept a start or reference outside the URDF's position limits")
     sim.add_argument("--settle-tol", nargs="+", type=float, metavar="DEG",
                      help="final error [deg] above which the run did not settle (exit 3); one "
                           "value or one per joint (default: the larger of 0.1 deg and 1 %% of "
@@ -268,6 +271,8 @@ def _add_design(sub: argparse._SubParsersAction[_Parser]) -> None:
                     "--payload), and report every check. --kx1/--kx2/--delta are the "
                     "starting gains.")
     _add_motion(des, robot_default=None)
+    des.add_argument("--allow-outside-limits", action="store_true",
+                     help="accept a start or reference outside the URDF's position limits")
     des.add_argument("--epsilon1-deg", type=float, default=math.degrees(PAPER_EPS1),
                      help=f"prescribed accuracy eps1 [deg] [{math.degrees(PAPER_EPS1):g}]")
     des.add_argument("--kappa", type=float, default=None,
@@ -314,20 +319,59 @@ def _add_check_and_reproduce(sub: argparse._SubParsersAction[_Parser]) -> None:
 def _robot_and_motion(args: argparse.Namespace) -> tuple[Robot, np.ndarray, Reference]:
     robot = load_robot(args.robot, joints=args.joints, package_dirs=args.package_dir,
                        gravity=args.gravity)
+    if args.joints and tuple(args.joints) != robot.joint_names:
+        # Per-joint values follow one order: the model's (URDF tree) order, as the output does.
+        raise ParameterError("--joints", " ".join(args.joints), "listed in the URDF's order ("
+                             f"{' '.join(robot.joint_names)}), the order every per-joint value "
+                             "and the output follow")
     n = robot.nv
     paper = robot.name == PAPER_ROBOT and n == len(PAPER_TARGET)
     default_q0 = np.array(PAPER_Q0) if paper else robot.theta_ref
     q0 = (default_q0 if args.q0_deg is None
-          else np.deg2rad(_validate.vector("--q0-deg", args.q0_deg, n, unit="deg")))
+          else _coordinates("--q0-deg", args.q0_deg, robot))
     if args.target_deg is None:
         target = np.array(PAPER_TARGET) if paper and not args.via_deg else q0
     else:
-        target = np.deg2rad(_validate.vector("--target-deg", args.target_deg, n, unit="deg"))
+        target = _coordinates("--target-deg", args.target_deg, robot)
     for flag, values in (("--pole", args.pole), ("--kx1", args.kx1), ("--kx2", args.kx2),
                          ("--delta", args.delta)):
         if len(values) not in (1, n):
             raise ShapeError(flag, (n,), (len(values),))
-    return robot, q0, _reference(args, robot, q0, target)
+    reference = _reference(args, robot, q0, target)
+    if not getattr(args, "allow_outside_limits", True):
+        _check_inside(robot, q0, reference, args.duration)
+    return robot, q0, reference
+
+
+def _check_inside(robot: Robot, q0: np.ndarray, reference: Reference, duration: float) -> None:
+    """The start and the reference stay inside the URDF's position limits."""
+    lo, hi = robot.lower_limits - 1e-9, robot.upper_limits + 1e-9
+    t = np.linspace(0.0, duration, 201)
+    moving = "--target-deg" if isinstance(reference, ConstantReference) else \
+        "the reference (--via-deg, --target-deg, --sine-deg)"
+    for flag, rows, times in (("--q0-deg", q0[None, :], t[:1]),
+                              (moving, np.asarray(reference.sample(t)[0]), t)):
+        bad = (rows < lo) | (rows > hi)
+        if bad.any():
+            k, j = np.argwhere(bad)[0]
+            name = robot.joint_names[int(j)]
+            scale = 1.0 if robot.prismatic[j] else 180.0 / math.pi
+            span = scale * np.array([robot.lower_limits[j], robot.upper_limits[j]])
+            raise ParameterError(flag, float(scale * rows[k, j]),
+                                 f"inside joint {name}'s URDF range [{span[0]:.4g}, "
+                                 f"{span[1]:.4g}] (at t = {times[k]:.3g} s), or "
+                                 "--allow-outside-limits")
+
+
+def _coordinates(flag: str, values: _validate.ArrayLike, robot: Robot) -> np.ndarray:
+    """A ``-deg`` flag's values in SI: degrees -> rad, but metres as they are (prismatic)."""
+    x = _validate.vector(flag, values, robot.nv, unit="deg")
+    return np.where(robot.prismatic, x, np.deg2rad(x))
+
+
+def _shown(theta: np.ndarray, robot: Robot) -> np.ndarray:
+    """Coordinates as the CLI writes them: degrees, or metres for a prismatic joint."""
+    return np.where(robot.prismatic, theta, np.rad2deg(theta))
 
 
 def _reference(args: argparse.Namespace, robot: Robot, q0: np.ndarray,
@@ -342,7 +386,7 @@ def _reference(args: argparse.Namespace, robot: Robot, q0: np.ndarray,
         raise ParameterError("--segment-time" if args.limits is False else "--limits", True,
                              "given with --via-deg (they time waypoints)")
     if args.via_deg:
-        vias = [np.deg2rad(_validate.vector("--via-deg", v, n, unit="deg")) for v in args.via_deg]
+        vias = [_coordinates("--via-deg", v, robot) for v in args.via_deg]
         points = np.array([q0, *vias] + ([target] if args.target_deg is not None else []))
         if args.segment_time is not None:
             step = _validate.scalar("--segment-time", args.segment_time, unit="s", low=0.0)
@@ -363,8 +407,8 @@ def _reference(args: argparse.Namespace, robot: Robot, q0: np.ndarray,
                                  "given with --segment-time S (quintic) or --limits "
                                  "(jerk-limited)")
     if args.sine_deg is not None:
-        amp = np.deg2rad(_validate.vector("--sine-deg", args.sine_deg, n, unit="deg",
-                                          broadcast=True))
+        amp = _coordinates("--sine-deg", _validate.vector("--sine-deg", args.sine_deg, n,
+                                                          unit="deg", broadcast=True), robot)
         ref = SumReference(ref, SineReference(amp, _validate.scalar(
             "--sine-hz", args.sine_hz, unit="Hz", low=0.0)))
     return ref
@@ -384,12 +428,13 @@ def _settings(args: argparse.Namespace, robot: Robot, q0: np.ndarray,
               target: Reference) -> dict[str, Any]:
     return {
         "robot": args.robot, "joint_names": list(robot.joint_names),
-        "q0_deg": np.rad2deg(q0).tolist(),
-        "target_deg": np.rad2deg(target.at(args.duration)[0]).tolist(),
+        "q0_deg": _shown(q0, robot).tolist(),
+        "target_deg": _shown(np.asarray(target.at(args.duration)[0]), robot).tolist(),
         "reference": type(target).__name__,
         "pole": list(args.pole), "kx1": list(args.kx1), "kx2": list(args.kx2),
         "delta": list(args.delta), "gravity": robot.gravity, "mass_error": args.mass_error,
         "payload": args.payload, "payload_frame": args.payload_frame or robot.tip_frame,
+        "welded": list(robot.welded), "mimic_locked": list(robot.mimic_locked),
     }
 
 
@@ -551,9 +596,9 @@ def run_simulate(args: argparse.Namespace) -> tuple[SimulationResult, Robot]:
                         int(round(args.duration / args.h)) + 1)),
                     **_physics_settings(args, plant), **_measurement_settings(args))
     if args.settle_tol is not None:
-        settings["settle_tolerance"] = np.deg2rad(_validate.vector(
-            "--settle-tol", args.settle_tol, robot.nv, unit="deg", broadcast=True,
-            low=0.0)).tolist()
+        tol = _validate.vector("--settle-tol", args.settle_tol, robot.nv, unit="deg",
+                               broadcast=True, low=0.0)
+        settings["settle_tolerance"] = _coordinates("--settle-tol", tol, robot).tolist()
     result = simulate(plant, controller, q0, args.duration, substeps=args.substeps,
                       actuator=_actuator(limit), settings=settings, sensor=sensor)
     return result, robot
@@ -729,7 +774,13 @@ def run_design(args: argparse.Namespace) -> tuple[dict[str, Any], DesignReport |
 def _report_simulate(result: SimulationResult) -> str:
     m = result.metrics()
     width = max(5, max(len(j) for j in result.joint_names))
-    lines = [f"{'joint':<{width}}  max|q-q_s*| [deg]  |s(0)| [rad/s]  overshoot [deg]"
+    if "m" in m["units"]:
+        lines = ["(lengths of the prismatic joints " + ", ".join(
+            j for j, u in zip(result.joint_names, m["units"], strict=True) if u == "m")
+            + " in m where the header says deg)"]
+    else:
+        lines = []
+    lines += [f"{'joint':<{width}}  max|q-q_s*| [deg]  |s(0)| [rad/s]  overshoot [deg]"
              "  peak |tau| [N m]  |tau|/limit  saturated [%]  final error [deg]  segments"
              "  torque noise [N m]"]
     for i, name in enumerate(result.joint_names):
@@ -858,6 +909,18 @@ def run_reproduce(args: argparse.Namespace) -> list[str]:
     return [str(p) for p in paths]
 
 
+def _interrupted(exc: BaseException) -> bool:
+    """Whether a KeyboardInterrupt is among ``exc``'s causes."""
+    seen: set[int] = set()
+    cause: BaseException | None = exc
+    while cause is not None and id(cause) not in seen:
+        if isinstance(cause, KeyboardInterrupt):
+            return True
+        seen.add(id(cause))
+        cause = cause.__cause__ or cause.__context__
+    return False
+
+
 def _error_line(exc: IvsrcError) -> str:
     """The one line for ``exc``, naming the flag where a library parameter is one."""
     text = str(exc)
@@ -873,9 +936,23 @@ def _write_json(path: str | None, data: dict[str, Any]) -> None:
         print(f"wrote {path}")
 
 
+def _notes(robot: Robot, args: argparse.Namespace) -> list[str]:
+    """What the model leaves out of the URDF, and where a payload sits, said after the table."""
+    notes = []
+    if args.payload or args.payload_at:
+        notes.append(f"note: the payload sits at frame {args.payload_frame or robot.tip_frame}")
+    if robot.welded:
+        notes.append(f"note: joints of more than one degree of freedom are welded to the world: "
+                     f"{', '.join(robot.welded)}")
+    if robot.mimic_locked:
+        notes.append(f"note: mimic joints are locked at the reference: "
+                     f"{', '.join(robot.mimic_locked)}")
+    return notes
+
+
 def _main_simulate(args: argparse.Namespace) -> int:
     result, robot = run_simulate(args)
-    print(_report_simulate(result))
+    print("\n".join([_report_simulate(result), *_notes(robot, args)]))
     unsettled = _unsettled(result)
     if args.json:
         result.write_json(args.json)
@@ -952,6 +1029,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     except KeyboardInterrupt:
         # Ctrl-C: one line, the shell's status for SIGINT; files are written whole or not at all.
+        print("ivsrc: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except SystemError as exc:
+        # A Ctrl-C that lands inside a compiled kernel's call surfaces as a SystemError
+        # whose cause is the KeyboardInterrupt (numba); it is still an interruption.
+        if not _interrupted(exc):
+            raise
         print("ivsrc: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     except BrokenPipeError:

@@ -22,6 +22,7 @@ configuration is ``(cos, sin)``; :meth:`Robot.coordinates` and
 from __future__ import annotations
 
 import os
+import re
 import sys
 import tempfile
 from collections import Counter
@@ -29,6 +30,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
+from xml.etree import ElementTree
 
 import numpy as np
 import pinocchio as pin
@@ -57,6 +59,20 @@ class _Entry:
     gravity: float = STANDARD_GRAVITY
 
 
+#: The SO-100/101 arm joints (the gripper is locked).
+_SO_ARM = ("shoulder_pan", "shoulder_lift", "elbow_flex", "wrist_flex", "wrist_roll")
+
+
+def _baxter(side: str) -> tuple[str, ...]:
+    return tuple(f"{side}_{j}" for j in ("s0", "s1", "e0", "e1", "w0", "w1", "w2"))
+
+
+def _pr2(side: str) -> tuple[str, ...]:
+    return tuple(f"{side}_{j}_joint" for j in ("shoulder_pan", "shoulder_lift", "upper_arm_roll",
+                                               "elbow_flex", "forearm_roll", "wrist_flex",
+                                               "wrist_roll"))
+
+
 #: Robots known by name. Paths are relative to example-robot-data's
 #: ``robots`` folder, except ``two_link`` which ships with ivsrc.
 _REGISTRY: dict[str, _Entry] = {
@@ -77,6 +93,33 @@ _REGISTRY: dict[str, _Entry] = {
     "z1": _Entry(urdf="z1_description/urdf/z1.urdf", srdf="z1_description/srdf/z1.srdf",
                  state="arm_up", joints=tuple(f"joint{i}" for i in range(1, 7))),
     "double_pendulum": _Entry(urdf="double_pendulum_description/urdf/double_pendulum.urdf"),
+    # The other arms of example-robot-data, their arm joints selected (the rest locked).
+    "xarm7": _Entry(urdf="xarm_description/urdf/xarm7.urdf",
+                    joints=tuple(f"joint{i}" for i in range(1, 8)), tip="link_eef"),
+    "kinova": _Entry(urdf="kinova_description/robots/kinova.urdf",
+                     srdf="kinova_description/srdf/kinova.srdf", state="arm_up",
+                     joints=tuple(f"j2s6s200_joint_{i}" for i in range(1, 7)),
+                     tip="j2s6s200_end_effector"),
+    "so100": _Entry(urdf="so_arm_description/urdf/so100.urdf", joints=_SO_ARM, tip="gripper"),
+    "so101": _Entry(urdf="so_arm_description/urdf/so101.urdf", joints=_SO_ARM,
+                    tip="gripper_frame_link"),
+    "baxter_left": _Entry(urdf="baxter_description/urdf/baxter.urdf",
+                          srdf="baxter_description/srdf/baxter_manipulation.srdf",
+                          state="neutral", joints=_baxter("left"), tip="left_gripper"),
+    "baxter_right": _Entry(urdf="baxter_description/urdf/baxter.urdf",
+                           srdf="baxter_description/srdf/baxter_manipulation.srdf",
+                           state="neutral", joints=_baxter("right"), tip="right_gripper"),
+    "tiago_arm": _Entry(urdf="tiago_description/robots/tiago_no_hand.urdf",
+                        joints=tuple(f"arm_{i}_joint" for i in range(1, 8)), tip="arm_tool_link"),
+    "pr2_left": _Entry(urdf="pr2_description/urdf/pr2.urdf", joints=_pr2("l"),
+                       srdf="pr2_description/srdf/pr2.srdf", state="tuck_left_arm",
+                       tip="l_gripper_tool_frame"),
+    "pr2_right": _Entry(urdf="pr2_description/urdf/pr2.urdf", joints=_pr2("r"),
+                        srdf="pr2_description/srdf/pr2.srdf", state="tuck_right_arm",
+                        tip="r_gripper_tool_frame"),
+    "talos_left_arm": _Entry(urdf="talos_data/robots/talos_left_arm.urdf",
+                             joints=tuple(f"arm_left_{i}_joint" for i in range(2, 8)),
+                             tip="wrist_left_ft_tool_link"),
 }
 
 
@@ -118,6 +161,10 @@ class Robot:
         urdf_path: The URDF file.
         package_dirs: Folders that resolve ``package://`` mesh URIs.
         gravity: Magnitude of gravity along -z [m/s^2].
+        welded: Joints of more than one degree of freedom (floating, planar,
+            spherical) that are locked: the arm's base is welded to the world.
+        mimic_locked: Joints that mimic another in the URDF, locked at the
+            reference (ivsrc controls independent joints only).
     """
 
     name: str
@@ -131,6 +178,8 @@ class Robot:
     _full_model: pin.Model = field(repr=False)
     _locked: tuple[int, ...] = field(repr=False)
     _q_full: np.ndarray = field(repr=False)
+    welded: tuple[str, ...] = ()
+    mimic_locked: tuple[str, ...] = ()
 
     @property
     def nv(self) -> int:
@@ -266,7 +315,13 @@ def _resolve(robot: str | os.PathLike[str]) -> tuple[str, Path, _Entry | None, l
             raise URDFError(text, "does not exist")
         if not path.is_file():
             raise URDFError(text, "is not a file")
-        dirs = [str(path.parent), str(path.parent.parent)]
+        # package://name/... resolves against a folder that holds name/: the URDF's
+        # ancestors (a description package keeps its URDF two levels down), and
+        # example-robot-data's share folder for its own files.
+        dirs = [str(a) for a in list(path.resolve().parents)[:4]]
+        share = example_robot_data_dir()
+        if share.is_dir() and share in path.resolve().parents:
+            dirs.append(str(share))
         return path.stem, path, None, dirs
     raise UnknownRobotError(text, robot_names())
 
@@ -314,7 +369,8 @@ def load_robot(
                          low=0.0,
                          low_open=False)
 
-    chosen = _chosen_joints(full, urdf, entry, joints)
+    mimics = _mimic_joints(urdf)
+    chosen = _chosen_joints(full, urdf, entry, joints, mimics)
     q_full = _reference(full, urdf, entry, reference)
     locked = tuple(full.getJointId(n) for n in full.names[1:] if n not in chosen)
     reduced = pin.buildReducedModel(full, list(locked), q_full) if locked else pin.Model(full)
@@ -322,10 +378,13 @@ def load_robot(
     q_ref = _reduce_configuration(full, reduced, q_full)
     names = tuple(reduced.names[j] for j in range(1, reduced.njoints))
     _check_physics(reduced, q_ref, urdf)
-    tip = entry.tip if entry and entry.tip else _default_tip(reduced)
+    tip = (entry.tip if entry and entry.tip else
+           _default_tip(reduced, {full.names[j] for j in locked}))
+    welded = tuple(full.names[j] for j in range(1, full.njoints) if full.nvs[j] > 1)
     return Robot(name=name, model=reduced, joint_names=names, q_ref=q_ref, tip_frame=tip,
                  urdf_path=Path(urdf), package_dirs=tuple(dirs), gravity=g,
-                 _full_model=full, _locked=locked, _q_full=q_full)
+                 _full_model=full, _locked=locked, _q_full=q_full, welded=welded,
+                 mimic_locked=tuple(m for m in mimics if m not in chosen))
 
 
 def _parse(urdf: Path) -> pin.Model:
@@ -387,14 +446,29 @@ def _check_physics(model: pin.Model, q_ref: np.ndarray, urdf: Path) -> None:
                         "(massless links, or a zero joint axis)")
 
 
+def _mimic_joints(urdf: Path) -> dict[str, str]:
+    """URDF joints with a ``<mimic joint="...">`` tag -> the joint they follow."""
+    try:
+        root = ElementTree.parse(urdf).getroot()
+    except (ElementTree.ParseError, OSError):
+        return {}  # Pinocchio parsed it: a file ElementTree cannot read has no mimic to find
+    return {j.get("name", ""): m.get("joint", "") for j in root.iter("joint")
+            for m in j.findall("mimic")}
+
+
 def _chosen_joints(full: pin.Model, urdf: Path, entry: _Entry | None,
-                   joints: Sequence[str] | None) -> list[str]:
-    """The controlled joints: the given ones (checked), the registry's, or every 1-DOF joint."""
+                   joints: Sequence[str] | None, mimics: dict[str, str]) -> list[str]:
+    """The controlled joints: the given ones (checked), the registry's, or every 1-DOF joint.
+
+    A joint that mimics another is never chosen by default, and refused when named.
+    """
     one_dof = [full.names[j] for j in range(1, full.njoints) if full.nvs[j] == 1]
     if not one_dof:
         raise URDFError(str(urdf), "has no 1-DOF joint to control")
     if joints is None:
-        return list(entry.joints) if entry and entry.joints else one_dof
+        if entry and entry.joints:
+            return list(entry.joints)
+        return [j for j in one_dof if j not in mimics] or one_dof
     if not isinstance(joints, (str, Sequence)):
         raise PartError("joints", joints, "a list of joint names")
     chosen = [joints] if isinstance(joints, str) else list(joints)
@@ -406,6 +480,11 @@ def _chosen_joints(full: pin.Model, urdf: Path, entry: _Entry | None,
             raise UnknownJointError(jn, one_dof, why)
     if len(set(chosen)) != len(chosen):
         raise ParameterError("joints", chosen, "a list of distinct joint names")
+    for jn in chosen:
+        if jn in mimics:
+            raise ParameterError("joints", jn, f"independent joints; {jn!r} mimics "
+                                 f"{mimics[jn]!r} in the URDF (control {mimics[jn]!r}; "
+                                 f"{jn!r} is then locked)")
     return chosen
 
 
@@ -417,10 +496,28 @@ def _reference(full: pin.Model, urdf: Path, entry: _Entry | None,
     if entry and entry.srdf and entry.state:
         srdf = urdf.parents[2] / entry.srdf
         pin.loadReferenceConfigurations(full, str(srdf), False)
-        q = np.array(full.referenceConfigurations[entry.state])
+        q = _into_limits(full, np.array(full.referenceConfigurations[entry.state]))
     elif entry and entry.reference:
         idx = [full.idx_qs[j] for j in range(1, full.njoints) if full.nqs[j] == 1]
         q[idx[: len(entry.reference)]] = entry.reference
+    return q
+
+
+def _into_limits(model: pin.Model, q: np.ndarray) -> np.ndarray:
+    """Shift 1-DOF revolute angles by 2 pi k into their URDF range where that is possible.
+
+    An SRDF state may write an angle one turn off its range (kinova's arm_up).
+    """
+    lo, hi = model.lowerPositionLimit, model.upperPositionLimit
+    for j in range(1, model.njoints):
+        if model.nqs[j] != 1 or "Prismatic" in model.joints[j].shortname():
+            continue
+        i = model.idx_qs[j]
+        if not (np.isfinite(lo[i]) and np.isfinite(hi[i])) or lo[i] <= q[i] <= hi[i]:
+            continue
+        shifted = q[i] + 2.0 * np.pi * np.ceil((lo[i] - q[i]) / (2.0 * np.pi))
+        if lo[i] <= shifted <= hi[i]:
+            q[i] = shifted
     return q
 
 
@@ -433,8 +530,41 @@ def _reduce_configuration(full: pin.Model, reduced: pin.Model, q_full: np.ndarra
     return q
 
 
-def _default_tip(model: pin.Model) -> str:
-    # The deepest frame carried by the last joint: its end effector, if any.
+#: Frame names that say "tool" (preferred as the default payload frame).
+_TOOL = re.compile(r"tool|tcp|eef|end_effector|flange|gripper_frame|(^|_)gripper$|(^|_)ee($|_)",
+                   re.I)
+
+
+def _default_tip(model: pin.Model, locked: set[str]) -> str:
+    """The payload's default frame: a tool frame (the deepest, by joints from the base).
+
+    Without one, the deepest frame of the last controlled joint; never a frame behind
+    a locked joint (a finger or a wheel).
+    """
+    def depth(j: int) -> int:
+        d = 0
+        while j > 0:
+            j, d = model.parents[j], d + 1
+        return d
+
+    tools = [i for i, f in enumerate(model.frames) if _TOOL.search(f.name) and f.parentJoint > 0]
+    if tools:
+        return model.frames[max(tools, key=lambda i: (depth(model.frames[i].parentJoint),
+                                                      i))].name
     last = model.njoints - 1
-    frames = [f for f in model.frames if f.parentJoint == last]
-    return frames[-1].name if frames else model.names[last]
+
+    def chain(i: int) -> list[str]:
+        names: list[str] = []
+        while (model.frames[i].parentJoint == last and model.frames[i].type != pin.FrameType.JOINT
+               and len(names) < len(model.frames)):  # a frame may be its own previous one
+            names.append(model.frames[i].name)
+            i = model.frames[i].parentFrame
+        return names
+
+    frames = [i for i, f in enumerate(model.frames) if f.parentJoint == last]
+    free = [i for i in frames if not locked.intersection(chain(i))]
+    tools = [i for i in free if _TOOL.search(model.frames[i].name)]
+    pool = tools or free or frames
+    if not pool:
+        return model.names[last]
+    return model.frames[max(pool, key=lambda i: (len(chain(i)), i))].name

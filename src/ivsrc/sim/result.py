@@ -21,6 +21,8 @@ __all__ = ["SimulationResult", "SETTLE_TOLERANCE", "SETTLE_FRACTION"]
 
 #: Smallest default final-error tolerance of :meth:`SimulationResult.settled` [rad] (0.1 deg).
 SETTLE_TOLERANCE = math.radians(0.1)
+#: Smallest default final-error tolerance of a prismatic joint [m] (0.1 mm).
+SETTLE_TOLERANCE_M = 1e-4
 #: Default tolerance as a fraction of each joint's move ``|target - q(0)|``.
 SETTLE_FRACTION = 0.01
 
@@ -54,6 +56,8 @@ class SimulationResult:
             than the command (``(T, n)`` bool; all False when nothing limits).
         torque_limit: The actuator's per-joint limit [N m] (inf where none),
             or None for an unlimited actuator.
+        prismatic: Per joint, whether it is prismatic: its coordinates are in
+            metres, and the metrics' ``*_deg`` values for it are in metres too.
         theta_d: The reference ``q_d(t)`` [rad], shape ``(T, n)`` (the target
             repeated for regulation), or None.
     """
@@ -72,6 +76,7 @@ class SimulationResult:
     saturated: np.ndarray | None = None
     torque_limit: np.ndarray | None = None
     theta_d: np.ndarray | None = None
+    prismatic: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.saturated is None:
@@ -141,9 +146,15 @@ class SimulationResult:
         return self.peak_torque / self.torque_limit
 
     def settle_tolerance(self) -> np.ndarray:
-        """Default final-error tolerance per joint [rad]: max(0.1 deg, 1 % of the move)."""
+        """Default final-error tolerance per joint [rad or m]: max(0.1 deg, 1 % of the move).
+
+        A prismatic joint's floor is 0.1 mm (:data:`SETTLE_TOLERANCE_M`).
+        """
         move = np.abs(self.target - self.theta[0])
-        return np.maximum(SETTLE_TOLERANCE, SETTLE_FRACTION * move)
+        floor = np.full(move.shape, SETTLE_TOLERANCE)
+        if self.prismatic is not None:
+            floor[self.prismatic] = SETTLE_TOLERANCE_M
+        return np.maximum(floor, SETTLE_FRACTION * move)
 
     def settled(self, tolerance: _validate.ArrayLike | None = None) -> bool:
         """Whether every joint ends within ``tolerance`` [rad] of the target.
@@ -212,10 +223,16 @@ class SimulationResult:
         return np.sqrt(np.mean(self.tau**2, axis=0))
 
     def metrics(self) -> dict[str, Any]:
-        """Per-joint metrics, JSON-ready (angles in degrees, as labelled)."""
-        deg = 180.0 / math.pi
+        """Per-joint metrics, JSON-ready: angles in degrees, as labelled.
+
+        A prismatic joint's ``*_deg`` values are in metres (``units`` says ``"m"``).
+        """
+        n = self.theta.shape[1]
+        slide = np.zeros(n, dtype=bool) if self.prismatic is None else self.prismatic
+        deg = np.where(slide, 1.0, 180.0 / math.pi)
         return {
             "joint_names": list(self.joint_names),
+            "units": ["m" if p else "deg" for p in slide],
             "max_deviation_deg": (self.max_deviation * deg).tolist(),
             "s0": self.s0.tolist(),
             "max_abs_s": self.max_abs_s.tolist(),

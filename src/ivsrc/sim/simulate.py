@@ -259,4 +259,5 @@ def _result(robot: Robot, controller: Controller, actuator: Actuator, t: np.ndar
                             joint_names=robot.joint_names, settings=info,
                             segment_starts=controller.segment_starts or (),
                             saturated=rec.saturated, torque_limit=actuator.torque_limit,
+                            prismatic=robot.prismatic,
                             theta_d=_reference(controller, t, theta_pred, robot.continuous))
