@@ -164,6 +164,11 @@ def _add_motion(p: argparse.ArgumentParser, *, robot_default: str | None) -> Non
                         help="no torque limit (an ideal actuator)")
 
 
+def _add_outside(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--allow-outside-limits", action="store_true",
+                   help="accept a start or reference outside the URDF's position limits")
+
+
 def _add_box(p: argparse.ArgumentParser) -> None:
     """The uncertainty box of ``design`` and ``check``."""
     p.add_argument("--mass-error", nargs="+", type=float, default=[0.0],
@@ -254,8 +259,7 @@ def _add_simulate(sub: argparse._SubParsersAction[_Parser]) -> None:
                      help="frame rate of the --record animation [1/s] [30]")
     sim.add_argument("--allow-infeasible", action="store_true",
                      help="simulate even if the predicted motion violates a limit of the arm")
-    sim.add_argument("--allow-outside-limits", action="store_true",
-                     help="accept a start or reference outside the URDF's position limits")
+    _add_outside(sim)
     sim.add_argument("--settle-tol", nargs="+", type=float, metavar="DEG",
                      help="final error [deg] above which the run did not settle (exit 3); one "
                           "value or one per joint (default: the larger of 0.1 deg and 1 %% of "
@@ -271,8 +275,7 @@ def _add_design(sub: argparse._SubParsersAction[_Parser]) -> None:
                     "--payload), and report every check. --kx1/--kx2/--delta are the "
                     "starting gains.")
     _add_motion(des, robot_default=None)
-    des.add_argument("--allow-outside-limits", action="store_true",
-                     help="accept a start or reference outside the URDF's position limits")
+    _add_outside(des)
     des.add_argument("--epsilon1-deg", type=float, default=math.degrees(PAPER_EPS1),
                      help=f"prescribed accuracy eps1 [deg] [{math.degrees(PAPER_EPS1):g}]")
     des.add_argument("--kappa", type=float, default=None,
