@@ -200,7 +200,8 @@ def test_negative_mass_is_refused_naming_the_joint(tmp_path, two_link):
 
 @pytest.mark.parametrize("name, n", [("xarm7", 7), ("kinova", 6), ("so100", 5), ("so101", 5),
                                      ("baxter_left", 7), ("baxter_right", 7), ("tiago_arm", 7),
-                                     ("pr2_left", 7), ("pr2_right", 7), ("talos_left_arm", 6)])
+                                     ("pr2_left", 7), ("pr2_right", 7), ("talos_left_arm", 7),
+                                     ("talos_right_arm", 7)])
 def test_the_other_arms_load_by_short_name(name, n):
     """Every arm of example-robot-data loads by name: its arm joints, a tool frame as tip.
 

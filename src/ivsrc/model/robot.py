@@ -109,17 +109,23 @@ _REGISTRY: dict[str, _Entry] = {
     "baxter_right": _Entry(urdf="baxter_description/urdf/baxter.urdf",
                            srdf="baxter_description/srdf/baxter_manipulation.srdf",
                            state="neutral", joints=_baxter("right"), tip="right_gripper"),
-    "tiago_arm": _Entry(urdf="tiago_description/robots/tiago_no_hand.urdf",
-                        joints=tuple(f"arm_{i}_joint" for i in range(1, 8)), tip="arm_tool_link"),
+    # With its hand (locked, merged into the wrist): the hand-less file's wrist friction
+    # on a bare flange needs 2.5e4 plant sub-steps per 2 ms, this one 447.
+    "tiago_arm": _Entry(urdf="tiago_description/robots/tiago.urdf",
+                        joints=tuple(f"arm_{i}_joint" for i in range(1, 8)),
+                        tip="hand_tool_link"),
     "pr2_left": _Entry(urdf="pr2_description/urdf/pr2.urdf", joints=_pr2("l"),
                        srdf="pr2_description/srdf/pr2.srdf", state="tuck_left_arm",
                        tip="l_gripper_tool_frame"),
     "pr2_right": _Entry(urdf="pr2_description/urdf/pr2.urdf", joints=_pr2("r"),
                         srdf="pr2_description/srdf/pr2.srdf", state="tuck_right_arm",
                         tip="r_gripper_tool_frame"),
-    "talos_left_arm": _Entry(urdf="talos_data/robots/talos_left_arm.urdf",
-                             joints=tuple(f"arm_left_{i}_joint" for i in range(2, 8)),
+    "talos_left_arm": _Entry(urdf="talos_data/robots/talos_reduced.urdf",
+                             joints=tuple(f"arm_left_{i}_joint" for i in range(1, 8)),
                              tip="wrist_left_ft_tool_link"),
+    "talos_right_arm": _Entry(urdf="talos_data/robots/talos_reduced.urdf",
+                              joints=tuple(f"arm_right_{i}_joint" for i in range(1, 8)),
+                              tip="wrist_right_ft_tool_link"),
 }
 
 
