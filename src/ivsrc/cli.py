@@ -569,13 +569,14 @@ def run_simulate(args: argparse.Namespace) -> tuple[SimulationResult, Robot]:
     if args.substeps < 1:
         raise ParameterError("--substeps", args.substeps, "an integer >= 1")
     robot, q0, target = _robot_and_motion(args)
-    check_run_size(args.duration, args.h, args.substeps, robot.nv)  # before any allocation
     _check_payload_frame(args, robot)
-    if args.record:
-        robot.visual_model()  # meshes that cannot load fail here, before the simulation
+    check_run_size(args.duration, args.h, args.substeps, robot.nv)  # h, duration named first
     plant, truths = _truth(args, robot)
+    # Before anything the size of the run is allocated (the feasibility check's samples too).
     check_run_size(args.duration, args.h,
                    args.substeps * plant.substeps(args.h / args.substeps), robot.nv)
+    if args.record:
+        robot.visual_model()  # meshes that cannot load fail here, before the simulation
     sensor = _sensor(args, robot)
     factory = _observer(args, robot, q0 if args.frozen_inertia else None)
     surfaces = surfaces_from_poles(args.pole, robot.nv)

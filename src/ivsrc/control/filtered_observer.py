@@ -106,7 +106,7 @@ class FilteredTimeDelayObserver(TimeDelayObserver):
         self._q = q
         if self.disturbance_gain == 1.0:
             return super().torque(q, v, accel)
-        j_accel = self._inertia_times(q, accel)
+        j_accel = self.inertia_times(q, accel)
         # d = tau(t-h) - J_N qdd_est = tau_paper - J_N accel, with tau_paper the parent's torque.
         d = super().torque(q, v, accel) - j_accel
         self._d_f += self.disturbance_gain * (d - self._d_f)
@@ -120,9 +120,3 @@ class FilteredTimeDelayObserver(TimeDelayObserver):
         if tau is not self._last and self._last is not None and self._q is not None:
             self._a_prev += np.linalg.solve(self.inertia(self._q), tau - self._last)
         super().applied(tau)
-
-    def _inertia_times(self, q: np.ndarray, x: np.ndarray) -> np.ndarray:
-        """``J_N(q) x`` [N m] (frozen or at ``q``)."""
-        if self._frozen is not None:
-            return self._frozen @ x
-        return pin.rnea(self._inertial, self._idata, q, self._zero_v, np.asarray(x, dtype=float))

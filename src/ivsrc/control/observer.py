@@ -114,6 +114,12 @@ class TimeDelayObserver(Observer):
             return self._frozen.copy()
         return pin.crba(self._model, self._data, np.asarray(q, dtype=float)).copy()
 
+    def inertia_times(self, q: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """``J_N(q) x`` [N m] without forming ``J_N`` (frozen, or ``rnea(q, 0, x)``)."""
+        if self._frozen is not None:
+            return self._frozen @ x
+        return pin.rnea(self._inertial, self._idata, q, self._zero_v, np.asarray(x, dtype=float))
+
     def generalized_force(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Nominal generalized force at rest acceleration, ``rnea_N(q, v, 0)`` [N m]."""
         return pin.rnea(self._model, self._data, q, v, self._zero_v)
@@ -135,6 +141,7 @@ class TimeDelayObserver(Observer):
         """
         acc = self._acc
         _kernels.acceleration_error(accel, v, self.v_prev, self._inv_h, acc)
+        # inertia_times(q, acc), inline: this is the control step's hot path.
         if self._frozen is None:
             tau = pin.rnea(self._inertial, self._idata, q, self._zero_v, acc)
         else:

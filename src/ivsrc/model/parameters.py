@@ -118,8 +118,8 @@ class ParameterSet:
                              high=MAX_PAYLOAD)
         offset = _validate.vector("payload_offset", payload_offset, 3, unit="m")
         loads = (Payload(m, payload_frame, (offset[0], offset[1], offset[2])),) if m > 0 else ()
-        return cls(mass_scale=1.0 + e, payloads=loads, viscous=_tuple(viscous),
-                   coulomb=_tuple(coulomb), armature=_tuple(armature))
+        return cls(mass_scale=1.0 + e, payloads=loads, viscous=viscous,  # type: ignore[arg-type]
+                   coulomb=coulomb, armature=armature)  # type: ignore[arg-type]
 
 
 #: The per-joint fields of a ParameterSet -> their unit.
@@ -199,14 +199,6 @@ def _scaled(inertia: pin.Inertia, k: float) -> pin.Inertia:
         # pin.Inertia refuses a rotational inertia with a principal value of -1e-20
         # (some URDFs): the dynamic parameters, linear in both at a fixed COM, do not.
         return pin.Inertia.FromDynamicParameters(k * inertia.toDynamicParameters())
-
-
-def _tuple(value: float | Sequence[float] | None) -> float | tuple[float, ...] | None:
-    if isinstance(value, np.ndarray) and value.ndim == 0:
-        return float(value)
-    if value is None or isinstance(value, (int, float, np.integer, np.floating, str, bytes)):
-        return value
-    return tuple(value)
 
 
 def _joint_of_link(model: pin.Model, key: str) -> int:

@@ -184,6 +184,8 @@ class PinocchioPlant(Plant):
 
     def substeps(self, dt: float) -> int:
         """RK4 sub-steps this plant takes in a step of ``dt`` [s] (1 without friction)."""
+        if not self._has_friction:
+            return 1
         split = self._splits.get(dt)
         if split is None:
             need = dt * self.stiffness_rate / STIFF_STEP

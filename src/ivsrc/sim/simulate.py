@@ -108,8 +108,7 @@ def simulate(plant: Plant, controller: Controller, theta0: _validate.ArrayLike,
     if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
         raise ParameterError("substeps", substeps, "an integer >= 1")
     h = controller.h
-    samples = check_run_size(duration, h, substeps, n)
-    check_run_size(duration, h, substeps * plant.substeps(h / substeps), n)
+    samples = check_run_size(duration, h, substeps * plant.substeps(h / substeps), n)
     t = np.arange(samples + 1) * h
     rec = _Record.empty(samples + 1, n)
     try:
