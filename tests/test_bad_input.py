@@ -128,7 +128,7 @@ CLI = [
  (S + ["--robot", "{tmp}/garbage.urdf"], "could not be parsed"),
  (S + ["--robot", "ur5", "--joints", "elbow"], "'elbow' is not in the model"),
  (S + ["--robot", "ur5", "--joints", "elbow_joint", "elbow_joint"], "distinct joint names"),
- (S + ["--robot", "ur5", "--joints", "wrist_1_joint", "shoulder_pan_joint"], "--joints must be listed in the URDF's order"),
+ (S + ["--robot", "ur5", "--joints", "elbow_joint", "shoulder_pan_joint", "--kx1", "1", "2", "3"], "--kx1 must have shape"),
  (S + ["--robot", "{erd}/panda_description/urdf/panda.urdf", "--joints", "panda_finger_joint2"], "'panda_finger_joint2' mimics 'panda_finger_joint1'"),
  (S + ["--robot", "{erd}/icub_description/robots/icub.urdf"], "singular mass matrix"),
  (S + ["--robot", "{erd}/ur_description/urdf/ur3.urdf"], "No name given for the robot"),

@@ -58,11 +58,61 @@ def test_per_joint_lists_are_accepted(tmp_path):
 
 
 def test_joint_subset_on_panda(tmp_path):
-    """--joints selects a subset (in URDF order); the JSON reports those joints."""
+    """--joints selects a subset; the JSON reports those joints."""
     data = run_json(tmp_path, "--robot", "panda", "--joints", "panda_joint2", "panda_joint4",
                     "--duration", "0.5")
     assert data["joint_names"] == ["panda_joint2", "panda_joint4"]
     assert data["settings"]["target_deg"] == pytest.approx(data["settings"]["q0_deg"])
+
+
+UR5_ARM = ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint"]
+#: Per-joint flags with a different value on each joint, in UR5_ARM's order.
+PER_JOINT = {"--target-deg": [10, 20, 30], "--pole": [4, 4.5, 5], "--kx1": [20, 21, 22],
+             "--viscous": [0.1, 0.2, 0.3]}
+SHUFFLE = [2, 0, 1]
+
+
+def _ordered_run(tmp_path, capsys, command: str, shuffle: list[int]) -> tuple[dict, list[str]]:
+    """``ivsrc COMMAND`` on three UR5 joints in the order ``shuffle``: its JSON and table rows."""
+    args = [command, "--robot", "ur5", "--duration", "0.5", "--joints",
+            *[UR5_ARM[i] for i in shuffle]]
+    for flag, values in PER_JOINT.items():
+        args += [flag, *[str(values[i]) for i in shuffle]]
+    if command == "design":
+        args += ["--samples", "10", "--mass-error", "0.1"]
+    out = tmp_path / f"{command}{shuffle}.json"
+    capsys.readouterr()
+    assert main([*args, "--json", str(out)]) in (0, 3)
+    rows = [ln.split()[0] for ln in capsys.readouterr().out.splitlines()
+            if ln.split() and ln.split()[0] in UR5_ARM]
+    return json.loads(out.read_text()), rows
+
+
+@pytest.mark.parametrize("command", ["simulate", "check", "design"])
+def test_joints_in_any_order(tmp_path, capsys, command):
+    """--joints out of URDF order: each value reaches its joint; table and JSON follow the order."""
+    plain, plain_rows = _ordered_run(tmp_path, capsys, command, [0, 1, 2])
+    shuffled, rows = _ordered_run(tmp_path, capsys, command, SHUFFLE)
+    given = [UR5_ARM[i] for i in SHUFFLE]
+    assert plain_rows == UR5_ARM and rows == given
+    assert shuffled["model_joint_names"] == UR5_ARM
+    if command == "check":
+        assert [j["name"] for j in shuffled["joints"]] == given
+        assert shuffled["joints"] == [plain["joints"][i] for i in SHUFFLE]
+        return
+    per_joint = [k for k, v in plain.items() if isinstance(v, list) and len(v) == 3
+                 and k not in ("corners",)]
+    measured = "kx1" if command == "design" else "max_deviation_deg"
+    assert {"joint_names", "torque_noise", measured} <= set(per_joint)
+    for key in per_joint:
+        assert shuffled[key] == [plain[key][i] for i in SHUFFLE], key
+    if command == "design":
+        assert [j["name"] for j in shuffled["joints"]] == given
+        for corner, dev in plain["max_deviation_deg"].items():
+            assert shuffled["max_deviation_deg"][corner] == [dev[i] for i in SHUFFLE]
+    settings = plain["settings"]
+    assert shuffled["settings"]["target_deg"] == [settings["target_deg"][i] for i in SHUFFLE]
+    assert shuffled["settings"]["pole"] == [settings["pole"][i] for i in SHUFFLE]
 
 
 def test_prints_table(capsys):

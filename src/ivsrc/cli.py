@@ -24,6 +24,7 @@ from scipy.optimize import brentq
 
 from . import _validate
 from ._io import check_distinct, check_folder, check_writable, write_text_atomic
+from ._joint_order import JointOrder
 from ._progress import Progress
 from .analysis.checks import sampled_loop_check
 from .analysis.design import DesignReport, design
@@ -113,7 +114,9 @@ def _add_motion(p: argparse.ArgumentParser, *, robot_default: str | None) -> Non
                    help="robot name (two_link, panda, ur5, ...) or URDF path"
                         + (f" [{robot_default}]" if robot_default else ""))
     p.add_argument("--joints", nargs="+", metavar="NAME",
-                   help="controlled joints; the others are locked at the reference")
+                   help="controlled joints, in any order: per-joint values are read and the "
+                        "output is written in this order; the others are locked at the "
+                        "reference")
     p.add_argument("--package-dir", action="append", default=None, metavar="DIR",
                    help="folder resolving package:// URIs (repeatable)")
     p.add_argument("--q0-deg", nargs="+", type=float, metavar="DEG",
@@ -322,11 +325,10 @@ def _add_check_and_reproduce(sub: argparse._SubParsersAction[_Parser]) -> None:
 def _robot_and_motion(args: argparse.Namespace) -> tuple[Robot, np.ndarray, Reference]:
     robot = load_robot(args.robot, joints=args.joints, package_dirs=args.package_dir,
                        gravity=args.gravity)
-    if args.joints and tuple(args.joints) != robot.joint_names:
-        # Per-joint values follow one order: the model's (URDF tree) order, as the output does.
-        raise ParameterError("--joints", " ".join(args.joints), "listed in the URDF's order ("
-                             f"{' '.join(robot.joint_names)}), the order every per-joint value "
-                             "and the output follow")
+    # Per-joint values come in the order of --joints; the library works in the model's,
+    # and the output goes back to the given one (args.joint_order).
+    args.joint_order = JointOrder(args.joints or robot.joint_names, robot.joint_names)
+    args.joint_order.reorder_args(args)
     n = robot.nv
     paper = robot.name == PAPER_ROBOT and n == len(PAPER_TARGET)
     default_q0 = np.array(PAPER_Q0) if paper else robot.theta_ref
@@ -775,19 +777,20 @@ def run_design(args: argparse.Namespace) -> tuple[dict[str, Any], DesignReport |
     return out, report
 
 
-def _report_simulate(result: SimulationResult) -> str:
-    m = result.metrics()
-    width = max(5, max(len(j) for j in result.joint_names))
+def _report_simulate(result: SimulationResult, order: JointOrder) -> str:
+    m = order.document(result.metrics())
+    names = m["joint_names"]
+    width = max(5, max(len(j) for j in names))
     if "m" in m["units"]:
         lines = ["(lengths of the prismatic joints " + ", ".join(
-            j for j, u in zip(result.joint_names, m["units"], strict=True) if u == "m")
+            j for j, u in zip(names, m["units"], strict=True) if u == "m")
             + " in m where the header says deg)"]
     else:
         lines = []
     lines += [f"{'joint':<{width}}  max|q-q_s*| [deg]  |s(0)| [rad/s]  overshoot [deg]"
              "  peak |tau| [N m]  |tau|/limit  saturated [%]  final error [deg]  segments"
              "  torque noise [N m]"]
-    for i, name in enumerate(result.joint_names):
+    for i, name in enumerate(names):
         over = "-" if m["overshoot_deg"] is None else f"{m['overshoot_deg'][i]:.5f}"
         lines.append(f"{name:<{width}}  {m['max_deviation_deg'][i]:17.5f}  {m['s0'][i]:14.3g}"
                      f"  {over:>15}  {m['peak_torque'][i]:16.4f}"
@@ -807,10 +810,10 @@ def _report_simulate(result: SimulationResult) -> str:
     return "\n".join(lines)
 
 
-def _report_check(check: FeasibilityReport) -> str:
+def _report_check(check: FeasibilityReport, order: JointOrder) -> str:
     width = max(5, max(len(j.name) for j in check.joints))
     lines = [f"{'joint':<{width}}  position  velocity    torque  worst"]
-    for j in check.joints:
+    for j in order.rows(check.joints):
         ratios = "".join(f"  {m.ratio:8.1%}" if m.ratio < 100 else f"  {percent(m.ratio):>8}"
                          for m in j.margins)
         when = ("at the target" if math.isinf(j.worst.time)
@@ -835,7 +838,8 @@ def _report_fit(fit: dict[str, Any]) -> str:
             " (simulate it with at least that --duration)")
 
 
-def _report_design(out: dict[str, Any], report: DesignReport | None) -> str:
+def _report_design(out: dict[str, Any], report: DesignReport | None,
+                   order: JointOrder | None) -> str:
     if report is None:
         keys = ["K", "kappa", "eps1_over_gamma", "eps2_over_gamma", "gamma",
                 "tight_eps1_over_gamma", "tight_eps2_over_gamma", "eta", "alpha1", "beta1",
@@ -862,7 +866,7 @@ def _report_design(out: dict[str, Any], report: DesignReport | None) -> str:
     width = max(len(j) for j in report.joint_names)
     lines.append(f"{'joint':<{width}}  {'kx1':>9} {'kx2':>9} {'delta':>7}  "
                  f"max|q-q_s*| [deg]  N [rad/s^2]  eta [rad/s]  certified eps1 [deg]")
-    for j in report.joints:
+    for j in report.joints if order is None else order.rows(report.joints):
         lines.append(f"{j.name:<{width}}  {j.kx1:9.4g} {j.kx2:9.4g} {j.delta:7.4g}  "
                      f"{math.degrees(j.max_deviation):17.4f}  {j.n_bound:11.4g}  "
                      f"{j.theorem2.eta:11.4g}  {math.degrees(j.certified_eps1):10.4g} "
@@ -956,11 +960,9 @@ def _notes(robot: Robot, args: argparse.Namespace) -> list[str]:
 
 def _main_simulate(args: argparse.Namespace) -> int:
     result, robot = run_simulate(args)
-    print("\n".join([_report_simulate(result), *_notes(robot, args)]))
+    print("\n".join([_report_simulate(result, args.joint_order), *_notes(robot, args)]))
     unsettled = _unsettled(result)
-    if args.json:
-        result.write_json(args.json)
-        print(f"wrote {args.json}")
+    _write_json(args.json, args.joint_order.document(result.to_dict()))
     if args.record:
         from .viz.viewer import record
 
@@ -987,10 +989,13 @@ def _unsettled(result: SimulationResult) -> str:
 
 def _main_design(args: argparse.Namespace) -> int:
     out, report = run_design(args)
+    order: JointOrder | None = getattr(args, "joint_order", None)
+    if order is not None:
+        out = order.document(out)
     if "fit" in out:
         print(_report_fit(out["fit"]))
     if report is not None or "fit" not in out:
-        print(_report_design(out, report))
+        print(_report_design(out, report, order))
     _write_json(args.json, out)
     return 0 if (report is None and "fit" not in out) or (report is not None and report.ok) \
         else 1
@@ -998,8 +1003,8 @@ def _main_design(args: argparse.Namespace) -> int:
 
 def _main_check(args: argparse.Namespace) -> int:
     check = run_check(args)
-    print(_report_check(check))
-    _write_json(args.json, check.to_dict())
+    print(_report_check(check, args.joint_order))
+    _write_json(args.json, args.joint_order.document(check.to_dict()))
     return 0 if check.ok else 1
 
 

@@ -1,0 +1,69 @@
+"""``ivsrc._joint_order``: the permutation between ``--joints`` as given and the model's order."""
+
+from __future__ import annotations
+
+from argparse import Namespace
+
+from hypothesis import given
+from hypothesis import strategies as st
+
+from ivsrc._joint_order import JointOrder
+
+MODEL = ("a", "b", "c")
+
+
+@given(st.permutations(list(range(5))))
+def test_to_given_undoes_to_model(perm):
+    """Reading values in the given order and writing them back returns them unchanged."""
+    model = [f"j{i}" for i in range(5)]
+    order = JointOrder([model[i] for i in perm], model)
+    values = [10 * i for i in range(5)]
+    assert order.to_given(order.to_model(values)) == values
+
+
+def test_values_land_on_their_joint():
+    """The value given for a joint reaches that joint in model order."""
+    order = JointOrder(["c", "a", "b"], MODEL)
+    assert order.to_model([3.0, 1.0, 2.0]) == [1.0, 2.0, 3.0]
+    assert order.to_given(["A", "B", "C"]) == ["C", "A", "B"]
+
+
+def test_broadcast_values_are_left_alone():
+    """One value for every joint (or a wrong length, left for validation) is not permuted."""
+    order = JointOrder(["c", "a", "b"], MODEL)
+    args = Namespace(pole=[5.0], kx1=[1.0, 2.0], via_deg=[[3.0, 1.0, 2.0]], max_vel=None)
+    order.reorder_args(args)
+    assert args.pole == [5.0] and args.kx1 == [1.0, 2.0]
+    assert args.via_deg == [[1.0, 2.0, 3.0]] and args.max_vel is None
+
+
+def test_document_permutes_named_keys_only():
+    """Per-joint keys permute; a list of the same length under another key (corners) does not."""
+    order = JointOrder(["c", "a", "b"], MODEL)
+    doc = {"joint_names": list(MODEL), "corners": ["x", "y", "z"],
+           "max_deviation_deg": {"x": [1, 2, 3]}, "settings": {"kx1": [1, 2, 3], "h": 0.001},
+           "sampled_loop": {"worst_q": [1, 2, 3]}}
+    out = order.document(doc)
+    assert out["joint_names"] == ["c", "a", "b"] and out["corners"] == ["x", "y", "z"]
+    assert out["max_deviation_deg"] == {"x": [3, 1, 2]}
+    assert out["settings"] == {"kx1": [3, 1, 2], "h": 0.001}
+    assert out["sampled_loop"]["worst_q"] == [1, 2, 3]  # a configuration, in model order
+    assert out["model_joint_names"] == list(MODEL)
+
+
+def test_records_and_matrices():
+    """Per-joint records reorder; a noise-gain matrix permutes both axes, a margin does not."""
+    order = JointOrder(["b", "a"], ("a", "b"))
+    doc = {"joints": [{"name": "a", "position": {"ratio": 1}}, {"name": "b", "position": {}}],
+           "noise_gain": {"position": [[1, 2], [3, 4]]}}
+    out = order.document(doc)
+    assert [j["name"] for j in out["joints"]] == ["b", "a"]
+    assert out["joints"][1]["position"] == {"ratio": 1}
+    assert out["noise_gain"]["position"] == [[4, 3], [2, 1]]
+
+
+def test_same_order_is_identity():
+    """Joints given in the model's order change nothing and add no key."""
+    order = JointOrder(MODEL, MODEL)
+    doc = {"joint_names": list(MODEL), "kx1": [1, 2, 3]}
+    assert order.identity and order.document(doc) == doc
