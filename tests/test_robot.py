@@ -244,3 +244,12 @@ def test_example_robot_data_paths_find_their_meshes():
     """Loaded by path, an example-robot-data URDF resolves its package:// meshes itself."""
     robot = ivsrc.load_robot(ROBOTS_DIR / "panda_description" / "urdf" / "panda.urdf")
     assert robot.visual_model().ngeoms > 0
+
+
+def test_urdf_path_reference_lies_inside_the_ranges():
+    """A URDF path's default reference is inside every finite range (Panda's joint 4 excludes 0)."""
+    robot = ivsrc.load_robot(ROBOTS_DIR / "panda_description" / "urdf" / "panda.urdf")
+    theta = robot.theta_ref
+    assert np.all((theta >= robot.lower_limits) & (theta <= robot.upper_limits))
+    j4 = robot.joint_names.index("panda_joint4")
+    assert theta[j4] == pytest.approx(0.5 * (robot.lower_limits[j4] + robot.upper_limits[j4]))

@@ -344,17 +344,20 @@ def _robot_and_motion(args: argparse.Namespace) -> tuple[Robot, np.ndarray, Refe
             raise ShapeError(flag, (n,), (len(values),))
     reference = _reference(args, robot, q0, target)
     if not getattr(args, "allow_outside_limits", True):
-        _check_inside(robot, q0, reference, args.duration)
+        _check_inside(robot, q0, reference, args.duration,
+                      "--q0-deg" if args.q0_deg is not None else
+                      "the start (the robot's reference configuration; --q0-deg sets it)")
     return robot, q0, reference
 
 
-def _check_inside(robot: Robot, q0: np.ndarray, reference: Reference, duration: float) -> None:
+def _check_inside(robot: Robot, q0: np.ndarray, reference: Reference, duration: float,
+                  start: str) -> None:
     """The start and the reference stay inside the URDF's position limits."""
     lo, hi = robot.lower_limits - 1e-9, robot.upper_limits + 1e-9
     t = np.linspace(0.0, duration, 201)
     moving = "--target-deg" if isinstance(reference, ConstantReference) else \
         "the reference (--via-deg, --target-deg, --sine-deg)"
-    for flag, rows, times in (("--q0-deg", q0[None, :], t[:1]),
+    for flag, rows, times in ((start, q0[None, :], t[:1]),
                               (moving, np.asarray(reference.sample(t)[0]), t)):
         bad = (rows < lo) | (rows > hi)
         if bad.any():

@@ -498,7 +498,7 @@ def _reference(full: pin.Model, urdf: Path, entry: _Entry | None,
                reference: Sequence[float] | np.ndarray | None) -> np.ndarray:
     if reference is not None:
         return _validate.vector("reference", reference, full.nq)
-    q = pin.neutral(full)
+    q = _neutral_in_limits(full)
     if entry and entry.srdf and entry.state:
         srdf = urdf.parents[2] / entry.srdf
         pin.loadReferenceConfigurations(full, str(srdf), False)
@@ -506,6 +506,23 @@ def _reference(full: pin.Model, urdf: Path, entry: _Entry | None,
     elif entry and entry.reference:
         idx = [full.idx_qs[j] for j in range(1, full.njoints) if full.nqs[j] == 1]
         q[idx[: len(entry.reference)]] = entry.reference
+    return q
+
+
+def _neutral_in_limits(model: pin.Model) -> np.ndarray:
+    """Pinocchio's neutral configuration, with a 1-DOF joint whose range excludes 0 at its centre.
+
+    A URDF's zero can lie outside its own range (Panda's joint 4 spans [-176, -4] deg); a
+    default start there would be refused as outside the limits the user never chose.
+    """
+    q = pin.neutral(model)
+    lo, hi = model.lowerPositionLimit, model.upperPositionLimit
+    for j in range(1, model.njoints):
+        if model.nqs[j] != 1:
+            continue
+        i = model.idx_qs[j]
+        if np.isfinite(lo[i]) and np.isfinite(hi[i]) and not lo[i] <= q[i] <= hi[i]:
+            q[i] = 0.5 * (lo[i] + hi[i])
     return q
 
 
