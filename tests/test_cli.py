@@ -508,8 +508,10 @@ def test_divergence_exits_3_naming_the_joint(capsys):
     """A sample time far too long for the gains: exit 3, one line saying which joint and when."""
     assert main(["simulate", "--h", "0.05", "--kx1", "2000", "--allow-infeasible"]) == 3
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and re.search(r"diverged: joint joint\d became non-finite at t = ",
-                                       err[0]), err
+    errors = [ln for ln in err if ln.startswith("ivsrc: error:")]
+    assert len(errors) == 1 and re.search(r"diverged: joint joint\d became non-finite at t = ",
+                                          errors[0]), err
+    assert err[0].startswith("ivsrc: warning: the sampled loop is unstable")  # said before
 
 
 def test_ctrl_c_exits_130_with_one_line_and_no_partial_file(tmp_path):
@@ -560,3 +562,39 @@ def test_prismatic_joints_take_and_report_metres(tmp_path, capsys):
     assert data["final_error_deg"][0] < 1e-4  # [m]
     assert data["settle_tolerance_deg"][0] == pytest.approx(1e-3)  # 1 % of the 0.1 m move
     assert "prismatic joints lift in m" in capsys.readouterr().out
+
+
+def test_long_sample_time_warns_before_running(tmp_path, capsys):
+    """--h 0.05 with the paper's gains: one warning line on stderr and in the JSON, then the run."""
+    out = tmp_path / "w.json"
+    code = main(["simulate", "--h", "0.05", "--json", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code in (0, 3)
+    assert len(err) >= 1 and re.match(r"ivsrc: warning: the sampled loop is unstable: h \(kx1 "
+                                      r"\+ kx2/delta\) = 11 on joint joint1", err[0]), err
+    loop = json.loads(out.read_text())["settings"]["sampled_loop"]
+    assert loop["analysed"] and not loop["ok"] and loop["warning"] in err[0]
+
+
+def test_strict_refuses_what_it_would_warn_of(tmp_path, capsys):
+    """--strict turns the sampled-loop warning into exit 2, one line, nothing written."""
+    out = tmp_path / "w.json"
+    assert main(["simulate", "--h", "0.05", "--strict", "--json", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and re.match(r"ivsrc: error: --h must be a sample time the gains are "
+                                      r"stable at \(--strict\)", err[0]), err
+    assert not out.exists()
+
+
+def test_paper_defaults_do_not_warn(capsys):
+    """The paper's h and gains (h ks = 0.44 of the limit 1.976): no warning."""
+    assert main(["simulate", "--duration", "0.3", "--strict"]) == 3  # too short to settle
+    assert "warning" not in capsys.readouterr().err
+
+
+def test_gains_near_the_limit_warn(capsys):
+    """h (Kp + ks) at 95 % of 4/rho - 2: the warning says the margin is under 10 %."""
+    ks = 0.95 * (2.0 - PAPER_H * 12.0) / PAPER_H
+    main(["simulate", "--duration", "0.3", "--kx1", f"{ks - 200.0:.6f}", "--allow-infeasible"])
+    err = capsys.readouterr().err
+    assert "ivsrc: warning: the sampled loop is within 10% of its stability limit" in err

@@ -58,7 +58,7 @@ def test_observer_fails_when_nominal_is_far_too_heavy(two_link):
 
 
 def test_equal_slopes_matrix_check_agrees_with_scalar_limit(two_link):
-    """With equal slopes the spectral-radius test flips exactly at h k_s = 4/rho - 2."""
+    """J_N = 1.5 J and equal surfaces and slopes: the arm's radius flips at the one-joint limit."""
     nominal = ivsrc.build_model(two_link, ivsrc.ParameterSet(mass_scale=1.5))
     import pinocchio as pin
 
@@ -66,12 +66,14 @@ def test_equal_slopes_matrix_check_agrees_with_scalar_limit(two_link):
     jn = pin.crba(nominal, nominal.createData(), q)
     jt = pin.crba(two_link.model, two_link.model.createData(), q)
     jn, jt = (np.triu(m) + np.triu(m, 1).T for m in (jn, jt))
-    limit = 4 / 1.5 - 2
+    surfaces = ivsrc.surfaces_from_poles(6, 2)
+    limit = (4 / 1.5 - 2) - PAPER_H * surfaces[0].kp
     for frac, stable in ((0.98, True), (1.02, False)):
         k = frac * limit / PAPER_H
-        check = sampled_loop_check([k, k], [1e-9, 1e-9], [1.0, 1.0], PAPER_H, 1.5,
-                                   pairs=[("c", q, jn, jt)])
+        check = sampled_loop_check(surfaces, [k, k], [1e-9, 1e-9], [1.0, 1.0], PAPER_H,
+                                   rho=1.5, pairs=[("c", q, jn, jt)])
         assert check.ok is stable
+        assert check.limit == [pytest.approx(limit, rel=1e-8)] * 2
 
 
 def test_unequal_slopes_can_be_unstable_where_each_joint_is_not(two_link):
@@ -83,9 +85,10 @@ def test_unequal_slopes_can_be_unstable_where_each_joint_is_not(two_link):
     from ivsrc.analysis.checks import inertia_pairs, sample_configurations
 
     pairs = inertia_pairs(two_link, box, None, sample_configurations(two_link, 0, 0, [[0, 0]]))
-    check = sampled_loop_check([80, 520], [10, 10], [0.05, 0.05], PAPER_H, 1.0, pairs=pairs)
+    check = sampled_loop_check(ivsrc.surfaces_from_poles(6, 2), [80, 520], [10, 10],
+                               [0.05, 0.05], PAPER_H, pairs=pairs)
     assert check.radius > 1.0 and not check.ok
-    assert all(s < 2.0 for s in check.slope_h)
+    assert all(s < lim for s, lim in zip(check.slope_h, check.limit, strict=True))
     ctrl = ivsrc.IVSRC(two_link, TARGET, surfaces=ivsrc.surfaces_from_poles(6, 2),
                        kx1=[80, 520], kx2=PAPER_KX2, delta=PAPER_DELTA)
     truth = ivsrc.ParameterSet.from_errors(payload=1.0)
@@ -130,8 +133,37 @@ def test_paper_design_reports_certification(paper_design):
     """The report states per joint whether the theorems certify eps1, with eta and N."""
     for j in paper_design.joints:
         assert j.n_bound > 0 and j.theorem2.eta > 0
-        assert j.certified == (j.certified_eps1 <= paper_design.eps1 and j.theorem2.condition_39)
+        assert j.certified == (j.certified_eps1 <= paper_design.eps1)
+        assert j.sampled.eta >= j.theorem2.eta
     assert paper_design.certified == all(j.certified for j in paper_design.joints)
+
+
+def _sampled_eta_covers_every_corner(robot, rep, surfaces, box, theta0, target, duration=3.0):
+    """Max |s| of every corner's run at the designed gains, against the certified eta."""
+    for label, params in box.corners():
+        ctrl = ivsrc.IVSRC(robot, target, surfaces=surfaces, kx1=rep.kx1, kx2=rep.kx2,
+                           delta=rep.delta, h=rep.h)
+        res = ivsrc.simulate(ivsrc.PinocchioPlant(robot, params), ctrl, theta0, duration)
+        for j, joint in enumerate(rep.joints):
+            assert np.max(np.abs(res.s[:, j])) <= joint.sampled.eta, (label, joint.name)
+
+
+def test_paper_design_certified_eta_covers_every_corner(paper_design, two_link):
+    """Case 3's design: the sampled eta bounds the simulated max |s| on every corner."""
+    _sampled_eta_covers_every_corner(two_link, paper_design, ivsrc.surfaces_from_poles(6, 2),
+                                     PAPER_BOX, [0.0, 0.0], TARGET)
+    assert max(j.sampled.slope_h for j in paper_design.joints) > 1.0  # the folding case
+
+
+def test_panda_design_certified_eta_covers_every_corner(panda):
+    """A Panda design into the folding regime (h ks = 1.42): eta bounds every corner's max |s|."""
+    box = UncertaintySet(mass_error=0.1, payload=1.0)
+    target = np.deg2rad([20, -25, 20, -110, 20, 110, 60])
+    surfaces = ivsrc.surfaces_from_poles(6, 7)
+    rep = design(panda, panda.theta_ref, target, surfaces=surfaces, eps1=math.radians(0.015),
+                 uncertainty=box, samples=20, duration=2.0)
+    assert rep.ok and min(j.sampled.slope_h for j in rep.joints) > 1.0
+    _sampled_eta_covers_every_corner(panda, rep, surfaces, box, panda.theta_ref, target, 2.0)
 
 
 def test_paper_gains_miss_case3(paper_design):

@@ -15,12 +15,11 @@ from ivsrc import IntegralSlidingSurface as Surface
 from ivsrc.analysis.theorems import (
     k_for_kappa,
     optimal_kappa,
-    sampled_loop_limit,
     theorem1,
     theorem2,
     tight_bounds,
 )
-from ivsrc.constants import PAPER_DELTA, PAPER_H, PAPER_KAPPA, PAPER_KX1, PAPER_KX2, PAPER_TARGET
+from ivsrc.constants import PAPER_DELTA, PAPER_KAPPA, PAPER_KX1, PAPER_KX2
 
 SURFACE_1 = Surface.from_double_pole(6.0)
 
@@ -152,24 +151,3 @@ def test_eta_decreases_with_kx1(kx1, factor, kx2, delta, n):
 def test_condition_39_can_fail():
     """kx2 < N - kx1 delta violates (39)."""
     assert not theorem2(20, 1, 0.05, 5).condition_39
-
-
-@pytest.mark.parametrize("rho", [0.5, 1.0, 1.5])
-def test_sampled_loop_limit_matches_simulation(two_link, rho):
-    """J_N = rho J: the loop is stable at 0.9 of h k_s = 4/rho - 2 and diverges at 1.1."""
-    limit = sampled_loop_limit(rho)
-    assert limit == pytest.approx(4 / rho - 2)
-    target = np.array(PAPER_TARGET)
-    outcomes = []
-    for frac in (0.9, 1.1):
-        slope = frac * limit / PAPER_H
-        ctrl = ivsrc.IVSRC(two_link, target, surfaces=ivsrc.surfaces_from_poles(6, 2),
-                           kx1=slope - 1e-3, kx2=1e-3, delta=1.0, h=PAPER_H,
-                           nominal=ivsrc.ParameterSet(mass_scale=rho))
-        try:
-            res = ivsrc.simulate(ivsrc.PinocchioPlant(two_link), ctrl, [0.0, 0.0], 1.0)
-            outcomes.append(float(np.max(np.abs(res.s[-50:]))))
-        except ivsrc.ParameterError:
-            outcomes.append(math.inf)
-    assert outcomes[0] < 0.01
-    assert outcomes[1] == math.inf or outcomes[1] > 1.0

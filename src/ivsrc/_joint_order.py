@@ -26,7 +26,7 @@ PER_JOINT_KEYS = frozenset({
     "encoder_counts", "noise_q", "noise_v",
     # design: report, corners' deviations, noise gains
     "start_max_deviation_deg", "slope_h", "poles", "per_joint_position",
-    "per_joint_velocity", "predicted_torque_noise",
+    "per_joint_velocity", "predicted_torque_noise", "limit", "kind", "limit_cycle",
 })
 #: Keys whose value is a joint-by-joint matrix (both axes permute).
 PER_JOINT_MATRICES = frozenset({"position", "velocity"})

@@ -16,7 +16,7 @@ import math
 import os
 import sys
 from collections.abc import Callable, Sequence
-from dataclasses import replace
+from dataclasses import asdict, replace
 from typing import Any, NoReturn
 
 import numpy as np
@@ -27,7 +27,7 @@ from ._io import check_distinct, check_folder, check_writable, write_text_atomic
 from ._joint_order import JointOrder
 from ._progress import Progress
 from .analysis.checks import sampled_loop_check
-from .analysis.design import DesignReport, design
+from .analysis.design import SAFETY, DesignReport, design
 from .analysis.feasibility import (
     DEFAULT_MARGIN,
     FeasibilityReport,
@@ -37,6 +37,7 @@ from .analysis.feasibility import (
     percent,
 )
 from .analysis.noise import ObserverFactory
+from .analysis.sampled_loop import MAX_DELAY, sampled_eta
 from .analysis.theorems import theorem1, theorem2
 from .constants import (
     PAPER_DELTA,
@@ -260,6 +261,9 @@ def _add_simulate(sub: argparse._SubParsersAction[_Parser]) -> None:
                      help="write a standalone HTML animation: robot and predicted ghost")
     sim.add_argument("--fps", type=float, default=30.0,
                      help="frame rate of the --record animation [1/s] [30]")
+    sim.add_argument("--strict", action="store_true",
+                     help="refuse (exit 2) a run the sampled-loop check warns of, instead of "
+                          "warning and running it")
     sim.add_argument("--allow-infeasible", action="store_true",
                      help="simulate even if the predicted motion violates a limit of the arm")
     _add_outside(sim)
@@ -598,7 +602,9 @@ def run_simulate(args: argparse.Namespace) -> tuple[SimulationResult, Robot]:
             raise InfeasibleError(f"infeasible motion: {check.describe()}; --allow-infeasible "
                                   "runs it anyway, ivsrc design --fit-limits finds a feasible "
                                   "surface", check)
+    loop_settings = _sampled_loop_warning(args, robot, surfaces)
     settings = _settings(args, robot, q0, target)
+    settings["sampled_loop"] = loop_settings
     settings.update(frozen_inertia=bool(args.frozen_inertia),
                     torque_limit=[None if np.isinf(x) else float(x) for x in limit],
                     **_reference_limits(robot, target, args.h * np.arange(
@@ -611,6 +617,42 @@ def run_simulate(args: argparse.Namespace) -> tuple[SimulationResult, Robot]:
     result = simulate(plant, controller, q0, args.duration, substeps=args.substeps,
                       actuator=_actuator(limit), settings=settings, sensor=sensor)
     return result, robot
+
+
+def _sampled_loop_warning(args: argparse.Namespace, robot: Robot,
+                          surfaces: Sequence[IntegralSlidingSurface]) -> dict[str, Any]:
+    """The sampled-loop check at the nominal rho = 1; warn (or, --strict, refuse) near its edge.
+
+    Modelled for the paper's observer and up to MAX_DELAY samples of delay; the JSON says so.
+    """
+    if args.observer != "tde" or args.delay_samples > MAX_DELAY:
+        why = ("--observer filtered adds a lag the check does not model"
+               if args.observer != "tde" else f"--delay-samples over {MAX_DELAY}")
+        return {"analysed": False, "why": why, "warning": None}
+    n = len(surfaces)
+    k1, k2, dl = (_validate.vector(flag, getattr(args, flag[2:]), n, broadcast=True, low=0.0)
+                  for flag in ("--kx1", "--kx2", "--delta"))
+    check = sampled_loop_check(surfaces, k1, k2, dl, args.h, delay=args.delay_samples)
+    worst = max(range(n), key=lambda i: check.slope_h[i] / max(check.limit[i], 1e-300))
+    share = check.slope_h[worst] / check.limit[worst] if check.limit[worst] > 0 else math.inf
+    warning = None
+    slope = f"h (kx1 + kx2/delta) = {check.slope_h[worst]:.3g} on joint {robot.joint_names[worst]}"
+    if share >= 1.0:
+        cycle = check.limit_cycle[worst]
+        warning = (f"the sampled loop is unstable: {slope} is over its limit "
+                   f"{check.limit[worst]:.3g} (h = {args.h:g} s, Kp included, rho = 1); expect "
+                   + (f"a period-2 oscillation of |s| about {cycle:.3g} rad/s" if cycle
+                      else "divergence") + "; a smaller --h or smaller gains fix it")
+    elif share >= SAFETY:
+        warning = (f"the sampled loop is within {1 - SAFETY:.0%} of its stability limit: "
+                   f"{slope} against {check.limit[worst]:.3g} (rho = 1); a model error can "
+                   "tip it over")
+    if warning is not None and args.strict:
+        raise ParameterError("--h", args.h, f"a sample time the gains are stable at (--strict): "
+                             f"{warning}")
+    if warning is not None:
+        print(f"ivsrc: warning: {warning}", file=sys.stderr)
+    return {"analysed": True, **asdict(check), "share_of_limit": share, "warning": warning}
 
 
 def _physics_settings(args: argparse.Namespace, plant: Plant) -> dict[str, Any]:
@@ -699,7 +741,8 @@ def _design_theorems(args: argparse.Namespace, eps1: float) -> dict[str, Any]:
     surface = IntegralSlidingSurface.from_double_pole(args.pole[0])
     t1 = theorem1(surface, args.kappa)
     t2 = theorem2(args.kx1[0], args.kx2[0], args.delta[0], args.n_bound)
-    loop = sampled_loop_check(args.kx1, args.kx2, args.delta, args.h)
+    loop = sampled_loop_check([surface], args.kx1, args.kx2, args.delta, args.h)
+    sampled = sampled_eta(args.kx1[0], args.kx2[0], args.delta[0], args.n_bound, args.h)
     gamma = t1.gamma_for(eps1)
     tight_gamma = t1.gamma_for(eps1, tight=True)
     return {
@@ -711,13 +754,15 @@ def _design_theorems(args: argparse.Namespace, eps1: float) -> dict[str, Any]:
         "tight_eps2_over_gamma": t1.tight_eps2_over_gamma, "tight_gamma": tight_gamma,
         "kx1": args.kx1[0], "kx2": args.kx2[0], "delta": args.delta[0], "N": args.n_bound,
         "eta": t2.eta, "alpha1": t2.alpha1, "beta1": t2.beta1,
-        "condition_39": t2.condition_39,
-        "certified": bool(t2.condition_39 and t2.eta <= gamma),
-        "certified_tight": bool(t2.condition_39 and t2.eta <= tight_gamma),
-        "certified_eps1_deg": math.degrees(t1.eps1_for(t2.eta)),
-        "tight_certified_eps1_deg": math.degrees(t1.eps1_for(t2.eta, tight=True)),
+        "condition_39": t2.condition_39, "sampled_eta": sampled.eta,
+        "sampled_map_monotone": sampled.monotone,
+        "certified": bool(loop.ok and sampled.eta <= gamma),
+        "certified_tight": bool(loop.ok and sampled.eta <= tight_gamma),
+        "certified_eps1_deg": math.degrees(t1.eps1_for(sampled.eta)),
+        "tight_certified_eps1_deg": math.degrees(t1.eps1_for(sampled.eta, tight=True)),
         "h": args.h, "sampled_loop_slope_h": loop.slope_h[0],
-        "sampled_loop_limit": loop.limit, "sampled_loop_ok": loop.ok,
+        "sampled_loop_limit": loop.limit[0], "sampled_loop_kind": loop.kind[0],
+        "sampled_loop_ok": loop.ok, "sampled_loop_limit_cycle": loop.limit_cycle[0],
     }
 
 
@@ -846,8 +891,10 @@ def _report_design(out: dict[str, Any], report: DesignReport | None,
     if report is None:
         keys = ["K", "kappa", "eps1_over_gamma", "eps2_over_gamma", "gamma",
                 "tight_eps1_over_gamma", "tight_eps2_over_gamma", "eta", "alpha1", "beta1",
-                "condition_39", "certified", "certified_tight", "certified_eps1_deg",
-                "tight_certified_eps1_deg", "sampled_loop_slope_h", "sampled_loop_ok"]
+                "condition_39", "sampled_eta", "sampled_map_monotone", "certified",
+                "certified_tight", "certified_eps1_deg", "tight_certified_eps1_deg",
+                "sampled_loop_slope_h", "sampled_loop_limit", "sampled_loop_kind",
+                "sampled_loop_ok"]
         return "\n".join(f"{k:<26} {out[k]:.6g}" if isinstance(out[k], float)
                          else f"{k:<26} {out[k]}" for k in keys)
     lines = []
@@ -858,10 +905,7 @@ def _report_design(out: dict[str, Any], report: DesignReport | None,
     lines.append(f"observer (Euclidean, sufficient only): "
                  f"{'pass' if obs.euclidean_ok else 'fail'}, ||I - J^-1 J_N|| up to "
                  f"{obs.euclidean_norm:.3g}")
-    lines.append(f"sampled loop: {'pass' if loop.ok else 'FAIL'}, spectral radius "
-                 f"{loop.radius:.3g}, h (kx1 + kx2/delta) = "
-                 f"{', '.join(f'{x:.3g}' for x in loop.slope_h)} (equal-slope limit "
-                 f"{loop.limit:.3g})")
+    lines.append(loop.describe())
     if not report.ok:
         lines.append("no design:")
         lines += [f"  {p}" for p in report.problems]
@@ -872,7 +916,7 @@ def _report_design(out: dict[str, Any], report: DesignReport | None,
     for j in report.joints if order is None else order.rows(report.joints):
         lines.append(f"{j.name:<{width}}  {j.kx1:9.4g} {j.kx2:9.4g} {j.delta:7.4g}  "
                      f"{math.degrees(j.max_deviation):17.4f}  {j.n_bound:11.4g}  "
-                     f"{j.theorem2.eta:11.4g}  {math.degrees(j.certified_eps1):10.4g} "
+                     f"{j.sampled.eta:11.4g}  {math.degrees(j.certified_eps1):10.4g} "
                      f"({'yes' if j.certified else 'no'})")
     lines.append(f"eps1 = {math.degrees(report.eps1):g} deg met in simulation on every "
                  f"corner; Theorems 1 and 2 ({report.bound} bound) "

@@ -3,9 +3,9 @@
 - :func:`observer_check`: the time-delay observer's condition on the
   generalized eigenvalues ``rho`` of ``(J_N, J)`` over configurations and the
   corners of an uncertainty box.
-- :func:`sampled_loop_check`: stability of the sampled switching loop near
-  ``s = 0`` (the scalar limit of :func:`ivsrc.analysis.theorems.sampled_loop_limit`,
-  or the spectral radius of the linearized loop).
+- :func:`sampled_loop_check`: stability of the sampled loop near ``s = 0``
+  (the one-joint boundaries of :mod:`ivsrc.analysis.sampled_loop`, or the
+  spectral radius of the linearized arm loop).
 - :func:`estimate_disturbance_bound`: ``N`` of Eq. (35) from a run.
 """
 
@@ -21,11 +21,12 @@ import pinocchio as pin
 import scipy.linalg
 
 from .. import _validate
+from ..control.surface import IntegralSlidingSurface
 from ..errors import ParameterError
 from ..model.parameters import ParameterSet, UncertaintySet, build_model
 from ..model.robot import Robot
 from ..sim.result import SimulationResult
-from .theorems import sampled_loop_limit
+from .sampled_loop import boundary_over, flip_amplitude, loop_matrix, spectral_radius
 
 __all__ = [
     "InertiaPair",
@@ -152,68 +153,106 @@ def observer_check_pairs(pairs: list[InertiaPair], count: int) -> ObserverCheck:
 
 @dataclass(frozen=True)
 class SampledLoopCheck:
-    """The switching term's discrete stability near ``s = 0``.
+    """The sampled loop's stability near ``s = 0`` (:mod:`ivsrc.analysis.sampled_loop`).
 
     Attributes:
         slope_h: ``h (kx1 + kx2/delta)`` per joint.
-        limit: ``4/rho_max - 2``: the largest stable ``slope_h`` when every
-            joint has the same slope (the loop then decouples along the
-            generalized eigenvectors of ``(J_N, J)``).
-        radius: Largest spectral radius of the linearized sampled loop
-            (``None`` without a robot): the exact test for unequal slopes,
-            where inertia coupling can destabilize what each joint alone
-            would not.
-        ok: ``radius < 1`` where evaluated, else ``max(slope_h) < limit``.
-        margin: ``1 - radius``, else ``1 - max(slope_h)/limit``.
+        limit: Per joint, the largest stable ``slope_h`` of its one-joint loop
+            over the ratios ``rho`` in ``[rho_min, rho_max]`` (exact for equal
+            surfaces and slopes, where the arm decouples along the generalized
+            eigenvectors of ``(J_N, J)``).
+        kind: Per joint, how that loop loses stability (``"flip"``, ``"complex"``, ...).
+        radius: Largest spectral radius of the linearized arm loop over the
+            given inertia pairs (``None`` without them): exact for any surfaces
+            and slopes, inertia coupling included.
+        ok: ``radius < 1`` where evaluated, else ``slope_h < limit`` on every joint.
+        margin: ``1 - radius``, else ``1 - max(slope_h / limit)``.
+        limit_cycle: Per joint, the predicted amplitude [rad/s] of the period-2
+            cycle of ``s`` where the flip boundary is passed (else None).
+        delay: Computation delay modelled [samples].
+        rho_min: Smallest inertia ratio considered.
+        rho_max: Largest.
         worst_q: Configuration of the largest radius [rad] (or None).
         worst_corner: Its corner (or None).
     """
 
     slope_h: list[float]
-    limit: float
+    limit: list[float]
+    kind: list[str]
     radius: float | None
     ok: bool
     margin: float
+    limit_cycle: list[float | None]
+    delay: int = 0
+    rho_min: float = 1.0
+    rho_max: float = 1.0
     worst_q: list[float] | None = None
     worst_corner: str | None = None
 
+    def describe(self) -> str:
+        """One line: pass or fail, the slopes against the limits, what happens past them."""
+        slopes = ", ".join(f"{x:.3g}" for x in self.slope_h)
+        limits = ", ".join(f"{x:.3g}" for x in self.limit)
+        line = (f"sampled loop: {'pass' if self.ok else 'FAIL'}, h (kx1 + kx2/delta) = "
+                f"{slopes} against the limit {limits} (Kp included, rho in "
+                f"[{self.rho_min:.3g}, {self.rho_max:.3g}], delay {self.delay})")
+        if self.radius is not None:
+            line += f", spectral radius {self.radius:.3g}"
+        cycles = [x for x in self.limit_cycle if x is not None]
+        if cycles:
+            line += (f"; past the flip boundary s settles into a period-2 oscillation of "
+                     f"about {max(cycles):.3g} rad/s")
+        return line
 
-def _loop_matrix(p: np.ndarray, slope: np.ndarray, h: float) -> np.ndarray:
-    # State (s[k], u[k-1]) with u = qdd_eq - a and a[k] = (I - P) a[k-1] + P v[k]:
-    #   s[k+1] = (I - h P Ks) s[k] + h (I - P) u[k-1],  u[k] = -P Ks s[k] + (I - P) u[k-1].
-    n = p.shape[0]
-    eye = np.eye(n)
-    pk = p * slope  # P @ diag(slope)
-    return np.block([[eye - h * pk, h * (eye - p)], [-pk, eye - p]])
 
-
-def sampled_loop_check(kx1: _validate.ArrayLike, kx2: _validate.ArrayLike,
-                       delta: _validate.ArrayLike, h: float, rho_max: float = 1.0,
+def sampled_loop_check(surfaces: Sequence[IntegralSlidingSurface], kx1: _validate.ArrayLike,
+                       kx2: _validate.ArrayLike, delta: _validate.ArrayLike, h: float, *,
+                       rho: float | tuple[float, float] = 1.0, delay: int = 0,
                        pairs: list[InertiaPair] | None = None) -> SampledLoopCheck:
-    """Check the sampled loop's stability near ``s = 0`` (see :mod:`ivsrc.theorems`).
+    """Check the sampled loop's stability near ``s = 0``.
 
-    Without ``pairs``: the scalar condition ``h (kx1 + kx2/delta) < 4/rho_max - 2``.
-    With ``pairs`` (corner, q, J_N, J): the spectral radius of the linearized
-    sampled loop at each, which is exact for any per-joint slopes.
+    Args:
+        surfaces: One surface per joint (their ``Kp, KI`` enter the loop).
+        kx1: Linear switching gains [1/s], per joint.
+        kx2: Continuous switching gains [rad/s^2], per joint.
+        delta: Boundary layers [rad/s], per joint.
+        h: Sample time [s].
+        rho: The inertia ratio ``J_N/J`` (1: an exact nominal), or its range
+            ``(rho_min, rho_max)`` (e.g. an :class:`ObserverCheck`'s).
+        delay: Computation (or measurement) delay [samples].
+        pairs: Inertia pairs (corner, q, J_N, J); with them, the spectral radius
+            of the linearized arm loop at each, exact for any per-joint slopes.
     """
     h = _validate.scalar("h", h, unit="s", low=0.0)
-    slope = np.asarray(kx1, dtype=float) + np.asarray(kx2, dtype=float) / np.asarray(
-        delta, dtype=float)
-    limit = sampled_loop_limit(rho_max)
+    n = len(surfaces)
+    k1, k2, dl = (_validate.vector(name, x, n, broadcast=True, low=0.0)
+                  for name, x in (("kx1", kx1), ("kx2", kx2), ("delta", delta)))
+    lo, hi = (rho, rho) if isinstance(rho, (int, float)) else rho
+    slope = k1 + k2 / dl
+    bounds = [boundary_over(lo, hi, h, srf.kp, srf.ki, delay) for srf in surfaces]
+    limit = [b.slope_h_max for b in bounds]
+    ratio = max(h * float(x) / y if y > 0 else math.inf for x, y in zip(slope, limit,
+                                                                        strict=True))
+    cycles: list[float | None] = [
+        flip_amplitude(k1[i], k2[i], dl[i], hi, h, surfaces[i].kp)
+        if delay == 0 and h * slope[i] >= limit[i] and bounds[i].kind == "flip" else None
+        for i in range(n)]
+    common = {"slope_h": (h * slope).tolist(), "limit": limit,
+              "kind": [b.kind for b in bounds], "limit_cycle": cycles, "delay": delay,
+              "rho_min": float(lo), "rho_max": float(hi)}
     if pairs is None:
-        ok = limit > 0 and h * slope.max() < limit
-        margin = 1.0 - h * slope.max() / limit if limit > 0 else -math.inf
-        return SampledLoopCheck(slope_h=(h * slope).tolist(), limit=limit, radius=None,
-                                ok=bool(ok), margin=margin)
-    worst: tuple[float, Any, str] = (-math.inf, None, "")
-    for label, q, j_n, j in pairs:
-        r = float(np.max(np.abs(np.linalg.eigvals(_loop_matrix(np.linalg.solve(j, j_n),
-                                                                 slope, h)))))
-        if r > worst[0]:
-            worst = (r, q, label)
-    return SampledLoopCheck(slope_h=(h * slope).tolist(), limit=limit, radius=worst[0],
-                            ok=bool(worst[0] < 1.0), margin=1.0 - worst[0],
-                            worst_q=np.asarray(worst[1]).tolist(), worst_corner=worst[2])
+        return SampledLoopCheck(radius=None, ok=bool(ratio < 1.0), margin=1.0 - ratio,
+                                **common)
+    kp = [srf.kp for srf in surfaces]
+    ki = [srf.ki for srf in surfaces]
+    stack = np.stack([loop_matrix(np.linalg.solve(j, j_n), kp, ki, slope, h, delay)
+                      for _, _, j_n, j in pairs])
+    radii = spectral_radius(stack)
+    worst = int(np.argmax(radii))
+    r = float(radii[worst])
+    return SampledLoopCheck(radius=r, ok=bool(r < 1.0), margin=1.0 - r,
+                            worst_q=np.asarray(pairs[worst][1]).tolist(),
+                            worst_corner=pairs[worst][0], **common)
 
 
 def estimate_disturbance_bound(result: SimulationResult, kx1: _validate.ArrayLike,

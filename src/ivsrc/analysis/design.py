@@ -11,8 +11,10 @@ executable):
 1. Theorem 1 per joint (``K``, optimal ``kappa``, tight bound).
 2. The observer condition over sampled configurations and every corner of
    the uncertainty set (:func:`ivsrc.analysis.checks.observer_check`). If it fails, no gain helps.
-3. The sampled-loop cap on the slope ``kx1 + kx2/delta``:
-   ``0.9 (4/rho_max - 2) / h`` (:func:`ivsrc.analysis.theorems.sampled_loop_limit`).
+3. The sampled-loop cap on the slope ``kx1 + kx2/delta``: 0.9 of the
+   smallest stable slope of the joints' sampled loops over the observer
+   check's ``rho`` range, ``Kp`` and any sensor delay included
+   (:func:`ivsrc.analysis.sampled_loop.boundary_over`).
 4. Simulate every corner with the current gains. A joint that misses
    ``eps1`` gets its linear gain ``kx1`` doubled, up to the cap; at the cap
    its boundary layer ``delta`` is doubled, which halves the switching
@@ -20,9 +22,13 @@ executable):
 5. Stop when every corner meets ``eps1`` on every joint (the design), or
    when a joint still misses with ``kx2/delta`` under 5 % of the cap (no
    design: the report says which joint, by how much, and what would help).
-6. With the final gains, estimate ``N`` from the corners' surface signals
-   (Eq. 35) and evaluate Theorem 2; the theorems *certify* ``eps1`` on a
-   joint when (``K/kappa`` or the tight factor) x ``eta`` <= ``eps1``.
+6. With the final gains, measure ``N`` from the corners' sampled surface
+   signals (Eq. 35, at the final gains: the ``N`` the certificate uses is
+   the one those gains produce), and bound the sampled ``|s|`` by the
+   invariant ``eta`` of :func:`ivsrc.analysis.sampled_loop.sampled_eta`
+   (the paper's Eq. 40 where ``h (kx1 + kx2/delta) <= 1``, larger beyond).
+   The theorems *certify* ``eps1`` on a joint when (``K/kappa`` or the tight
+   factor) x ``eta`` <= ``eps1``.
 """
 
 from __future__ import annotations
@@ -58,7 +64,8 @@ from .checks import (
     sampled_loop_check,
 )
 from .noise import NoiseGain, ObserverFactory, make_observer, noise_gain
-from .theorems import Theorem1, Theorem2, sampled_loop_limit, theorem1, theorem2
+from .sampled_loop import MAX_DELAY, SampledEta, boundary_over, sampled_eta
+from .theorems import Theorem1, Theorem2, theorem1, theorem2
 
 __all__ = ["JointDesign", "DesignReport", "design", "SAFETY", "MAX_ROUNDS"]
 
@@ -80,9 +87,10 @@ class JointDesign:
         kx2: Continuous switching gain [rad/s^2].
         delta: Boundary layer [rad/s].
         theorem1: Theorem 1's constants for the joint's surface.
-        n_bound: Estimated ``N`` [rad/s^2] (max over corners).
-        theorem2: Theorem 2 at these gains and ``N``.
-        certified_eps1: ``factor x eta`` [rad], with the design's bound.
+        n_bound: Measured ``N`` [rad/s^2] (max over corners, at these gains).
+        theorem2: Theorem 2 at these gains and ``N`` (continuous time).
+        sampled: Its sampled-loop counterpart: the invariant bound on ``|s|``.
+        certified_eps1: ``factor x sampled.eta`` [rad], with the design's bound.
         certified: Whether ``certified_eps1 <= eps1``.
         max_deviation: Simulated max ``|q - q_s*|`` over all corners [rad].
         worst_corner: Corner where it occurs.
@@ -95,6 +103,7 @@ class JointDesign:
     theorem1: Theorem1
     n_bound: float
     theorem2: Theorem2
+    sampled: SampledEta
     certified_eps1: float
     certified: bool
     max_deviation: float
@@ -211,8 +220,7 @@ def design(robot: Robot, theta0: _validate.ArrayLike, target: _validate.ArrayLik
     Args:
         robot: The robot.
         theta0: Start [rad], one per joint.
-        target: Reference ``qd`` [rad], or any :class:`~ivsrc.control.reference.Reference`
-            (the corners are then simulated along it, tracking error and all).
+        target: Reference ``qd`` [rad], or any ``Reference`` (the corners follow it).
         surfaces: The performance design (one surface per joint, or one for all).
         eps1: Prescribed accuracy [rad], > 0.
         h: Sample time [s].
@@ -234,9 +242,10 @@ def design(robot: Robot, theta0: _validate.ArrayLike, target: _validate.ArrayLik
     Returns:
         A :class:`DesignReport`; ``report.ok`` says whether there is a design.
     """
+    parts = _parts(sensor, observer)
     proc = _Procedure.setup(robot, theta0, target, surfaces, eps1, h, uncertainty, nominal,
-                            bound, (kx1, kx2, delta), samples, seed, duration)
-    proc.sensor, proc.observer = _parts(sensor, observer)
+                            bound, (kx1, kx2, delta), samples, seed, duration, _delay(sensor))
+    proc.sensor, proc.observer = parts
     if not proc.obs.weighted_ok or proc.cap <= 0:
         proc.observer_problem()
         return proc.report(False, (), {}, {}, 0)
@@ -287,6 +296,7 @@ class _Procedure:
     observer: ObserverFactory | None = None
     torque_noise: np.ndarray | None = None
     duration: float = PAPER_DURATION
+    delay: int = 0
 
     @classmethod
     def setup(cls, robot: Robot, theta0: _validate.ArrayLike,
@@ -294,7 +304,7 @@ class _Procedure:
               surfaces: IntegralSlidingSurface | Sequence[IntegralSlidingSurface], eps1: float,
               h: float, uncertainty: UncertaintySet | None, nominal: ParameterSet | None,
               bound: str, gains: tuple[_validate.ArrayLike, ...], samples: int, seed: int,
-              duration: float) -> _Procedure:
+              duration: float, delay: int = 0) -> _Procedure:
         """Validate the inputs, evaluate Theorem 1 and the observer condition, set the cap."""
         n = robot.nv
         eps1 = _validate.scalar("eps1", eps1, unit="rad", low=0.0)
@@ -315,11 +325,13 @@ class _Procedure:
         qs = sample_configurations(robot, samples, seed, extra)
         pairs = inertia_pairs(robot, box, nominal, qs)
         obs = observer_check_pairs(pairs, len(qs))
-        limit = sampled_loop_limit(obs.rho_max) if obs.rho_max > 0 else -1.0
+        limit = (min(boundary_over(obs.rho_min, obs.rho_max, h, srf.kp, srf.ki, delay)
+                     .slope_h_max for srf in surfaces)
+                 if obs.weighted_ok else -1.0)
         # Six significant digits keep the reported gains readable (520, not 519.9999999999966).
         cap = float(f"{SAFETY * limit / h:.6g}")
         return cls(robot=robot, theta0=start, qd=qd, surfaces=surfaces, eps1=eps1, h=h,
-                   corners=box.corners(), nominal=nominal, bound=bound,
+                   corners=box.corners(), nominal=nominal, bound=bound, delay=delay,
                    th1=[theorem1(s) for s in surfaces], obs=obs, pairs=pairs, limit=limit,
                    cap=cap, k1=k1, k2=k2, dl=dl, duration=duration)
 
@@ -402,10 +414,11 @@ class _Procedure:
             self.problems.append(
                 f"{self.robot.joint_names[i]}: max |q - q_s*| = {math.degrees(worst[i]):.4g} deg "
                 f"> eps1 = {math.degrees(self.eps1):.4g} deg at the sampled-loop cap "
-                f"(h (kx1 + kx2/delta) = {self.h * self.slope:.3g}, {SAFETY:g} of the limit "
-                f"{self.limit:.3g} = 4/rho_max - 2 with rho_max = {self.obs.rho_max:.3g}); a "
-                "smaller h raises the cap as 1/h, a nominal model closer to the truth raises the "
-                "limit, slower surface poles lower the disturbance")
+                f"(h (kx1 + kx2/delta) = {self.h * self.slope:.3g}, {SAFETY:g} of the sampled "
+                f"loop's limit {self.limit:.3g} for rho in [{self.obs.rho_min:.3g}, "
+                f"{self.obs.rho_max:.3g}]); a smaller h raises the cap about as 1/h, a nominal "
+                "model closer to the truth raises the limit, slower surface poles lower the "
+                "disturbance")
         if not stuck:
             self.problems.append(f"gave up after {rounds} rounds (max_rounds)")
 
@@ -420,11 +433,12 @@ class _Procedure:
             t1 = self.th1[i]
             factor = t1.eps1_over_gamma if self.bound == "paper" else t1.tight_eps1_over_gamma
             t2 = theorem2(k1[i], k2[i], dl[i], n_est[i])
-            cert = float(factor * t2.eta)
+            sampled = sampled_eta(k1[i], k2[i], dl[i], n_est[i], self.h)
+            cert = float(factor * sampled.eta)
             joints.append(JointDesign(
                 name=self.robot.joint_names[i], kx1=float(k1[i]), kx2=float(k2[i]),
                 delta=float(dl[i]), theorem1=t1, n_bound=float(n_est[i]), theorem2=t2,
-                certified_eps1=cert, certified=bool(cert <= self.eps1 and t2.condition_39),
+                sampled=sampled, certified_eps1=cert, certified=bool(cert <= self.eps1),
                 max_deviation=float(worst[i]),
                 worst_corner=max(devs, key=lambda lab, i=i: devs[lab][i])))  # type: ignore[misc]
         return tuple(joints)
@@ -432,8 +446,10 @@ class _Procedure:
     def report(self, ok: bool, joints: tuple[JointDesign, ...], devs: dict[str, list[float]],
                start: dict[str, list[float]], rounds: int) -> DesignReport:
         """The :class:`DesignReport`, with the sampled-loop check at the last gains."""
-        loop = sampled_loop_check(self.k1, self.k2, self.dl, self.h,
-                                  max(self.obs.rho_max, 1e-9), self.pairs)
+        loop = sampled_loop_check(self.surfaces, self.k1, self.k2, self.dl, self.h,
+                                  rho=(max(self.obs.rho_min, 1e-9),
+                                       max(self.obs.rho_max, 1e-9)),
+                                  delay=self.delay, pairs=self.pairs)
         gain = predicted = None
         if self.cap > 0 and self.obs.weighted_ok:
             gain = noise_gain(self.robot, np.asarray(self.qd.at(self.duration)[0], dtype=float),
@@ -453,6 +469,15 @@ class _Procedure:
                         "delta": self.dl.tolist()},
             noise=gain, predicted_torque_noise=predicted,
             torque_noise=None if self.torque_noise is None else self.torque_noise.tolist())
+
+
+def _delay(sensor: Sensor | None) -> int:
+    """The sensor's delay [samples], which the sampled-loop analysis models up to MAX_DELAY."""
+    delay = int(getattr(sensor, "delay_samples", 0))
+    if delay > MAX_DELAY:
+        raise ParameterError("sensor", f"delay_samples = {delay}", f"at most {MAX_DELAY} "
+                             "samples of delay (the sampled-loop analysis models no more)")
+    return delay
 
 
 def _parts(sensor: Sensor | None, observer: ObserverFactory | None

@@ -1,4 +1,4 @@
-"""Theorems 1 and 2, a tight bound beyond them, and the sampled-loop condition.
+"""Theorems 1 and 2, and a tight bound beyond them.
 
 These are the numbers that turn an accuracy wish into gains.
 
@@ -26,15 +26,10 @@ Theorem 2 (Eqs. 39-40, sign of errata 6). For ``|n1| <= N``,
 ``alpha1 = delta/2 + (kx2 - N)/(2 kx1)``, ``beta1 = delta N / kx1``: ``dV/dt < 0``
 while ``|s| > eta``, so a surface that starts at 0 stays within ``eta``.
 
-Sampled loop (beyond the paper). With ``J_N = rho J`` (``rho`` a generalized
-eigenvalue of ``(J_N, J)``), the time-delay estimate gives
-``a[k] = (1 - rho) a[k-1] + rho v[k]``, and near ``s = 0`` the switching term
-has slope ``k_s = kx1 + kx2/delta``. Linearizing, ``(s[k], u[k-1])`` with
-``u = qdd_eq - a`` evolves with characteristic polynomial
-``z^2 - (2 - rho - h rho k_s) z + (1 - rho)``; Jury's test gives stability iff
-``0 < rho < 2`` (the observer condition) and ``0 < h k_s < 4/rho - 2``, which
-is ``h k_s < 2`` for an exact nominal inertia. ``tests/test_theorems.py``
-checks the boundary by simulation.
+Sampled loop (beyond the paper). Both theorems are continuous-time. The
+sampled loop's stability boundary (``h (Kp + kx1 + kx2/delta) < 4/rho - 2``
+at the flip, with complex pairs first at small ``rho``) and Theorem 2's
+counterpart for the sampled surface are in :mod:`ivsrc.analysis.sampled_loop`.
 """
 
 from __future__ import annotations
@@ -57,7 +52,6 @@ __all__ = [
     "tight_bounds",
     "Theorem2",
     "theorem2",
-    "sampled_loop_limit",
 ]
 
 
@@ -292,12 +286,3 @@ def theorem2(kx1: float, kx2: float, delta: float, n_bound: float) -> Theorem2:
     eta = beta1 / (root + alpha1) if alpha1 > 0 else root - alpha1
     return Theorem2(alpha1=alpha1, beta1=beta1, eta=eta, condition_39=kx2 >= n - kx1 * delta)
 
-
-def sampled_loop_limit(rho_max: float = 1.0) -> float:
-    """Largest stable ``h (kx1 + kx2/delta)`` for inertia ratios up to ``rho_max``.
-
-    ``4 / rho_max - 2`` (2 for an exact nominal inertia); <= 0 means no gain
-    is stable, because the observer condition ``rho < 2`` fails.
-    """
-    rho = _validate.scalar("rho_max", rho_max, low=0.0)
-    return 4.0 / rho - 2.0
