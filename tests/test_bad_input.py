@@ -15,6 +15,7 @@ import pytest
 
 import ivsrc
 import ivsrc.model.robot
+from ivsrc.analysis import sampled_loop
 from ivsrc.cli import main
 from ivsrc.constants import PAPER_H, PAPER_TARGET
 
@@ -327,6 +328,21 @@ API = [
  (lambda: ivsrc.check_feasibility(R, [0, 0], PAPER_TARGET, surfaces=SURF, torque_limit=[1, 2, 3]), SH, "torque_limit must have shape"),
  (lambda: ivsrc.check_feasibility(R, [0, 0], PAPER_TARGET, surfaces=SURF, coulomb_velocity=0), P, "coulomb_velocity must be > 0"),
  (lambda: ivsrc.TorqueLimit([-1, 1]), P, "must be > 0"),
+ # sampled loop
+ (lambda: sampled_loop.boundary(-1.0, 0.001, 12, 36), P, "rho must be > 0"),
+ (lambda: sampled_loop.boundary(1.0, 0.0, 12, 36), P, "h must be > 0"),
+ (lambda: sampled_loop.boundary(1.0, 0.001, 12, 36, delay=1.5), P, "delay must be an integer in"),
+ (lambda: sampled_loop.boundary(1.0, 0.001, 12, 36, delay=9), P, "delay must be an integer in"),
+ (lambda: sampled_loop.boundary_over(1.2, 1.0, 0.001, 12, 36), P, "rho_max must be >= rho_min"),
+ (lambda: sampled_loop.loop_matrix([[1, 0]], 12, 36, 100, 0.001), P, "p must be rho"),
+ (lambda: sampled_loop.loop_matrix(1.0, [12, 1], 36, 100, 0.001), SH, "kp must have shape"),
+ (lambda: sampled_loop.loop_matrix(1.0, 12, 36, -1, 0.001), P, "ks must be >= 0"),
+ (lambda: sampled_loop.sampled_eta(20, 10, 0.05, -1, 0.001), P, "N must be >= 0"),
+ (lambda: sampled_loop.sampled_eta(20, 10, 0.05, 5, "1ms"), P, "h must be a real number"),
+ (lambda: sampled_loop.flip_amplitude(20, 10, 0.0, 1.0, 0.001, 12), P, "delta must be > 0"),
+ (lambda: ivsrc.sampled_loop_check(SURF, 20, 10, 0.05, PAPER_H, rho=(0.5, 0.0)), P, "rho must be > 0"),
+ (lambda: ivsrc.sampled_loop_check(SURF[0], 20, 10, 0.05, PAPER_H), T, "surfaces must be a list of IntegralSlidingSurface"),
+ (lambda: ivsrc.sampled_loop_check(SURF, [20, 1, 2], 10, 0.05, PAPER_H), SH, "kx1 must have shape"),
 ]
 
 

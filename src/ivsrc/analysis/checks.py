@@ -22,7 +22,7 @@ import scipy.linalg
 
 from .. import _validate
 from ..control.surface import IntegralSlidingSurface
-from ..errors import ParameterError
+from ..errors import ParameterError, PartError
 from ..model.parameters import ParameterSet, UncertaintySet, build_model
 from ..model.robot import Robot
 from ..sim.result import SimulationResult
@@ -224,10 +224,14 @@ def sampled_loop_check(surfaces: Sequence[IntegralSlidingSurface], kx1: _validat
             of the linearized arm loop at each, exact for any per-joint slopes.
     """
     h = _validate.scalar("h", h, unit="s", low=0.0)
+    if not isinstance(surfaces, (list, tuple)) or not surfaces or not all(
+            isinstance(x, IntegralSlidingSurface) for x in surfaces):
+        raise PartError("surfaces", surfaces, "a list of IntegralSlidingSurface, one per joint")
     n = len(surfaces)
     k1, k2, dl = (_validate.vector(name, x, n, broadcast=True, low=0.0)
                   for name, x in (("kx1", kx1), ("kx2", kx2), ("delta", delta)))
-    lo, hi = (rho, rho) if isinstance(rho, (int, float)) else rho
+    lo, hi = (rho, rho) if np.ndim(rho) == 0 else _validate.vector("rho", rho, 2, low=0.0)
+    lo, hi = (_validate.scalar("rho", x, low=0.0) for x in (lo, hi))
     slope = k1 + k2 / dl
     bounds = [boundary_over(lo, hi, h, srf.kp, srf.ki, delay) for srf in surfaces]
     limit = [b.slope_h_max for b in bounds]

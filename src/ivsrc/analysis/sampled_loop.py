@@ -83,9 +83,13 @@ def loop_matrix(p: float | np.ndarray, kp: _validate.ArrayLike, ki: _validate.Ar
         ``A``, of size ``(4 + delay) n``. State: ``theta, v, Y, w[k-1], ..., w[k-1-delay]``
         with ``Y = X0[k-1] + (h/2) X1[k-1]`` and ``w = J^-1 tau`` [rad/s^2].
     """
-    pm = np.atleast_2d(np.asarray(p, dtype=float))
+    pm = _ratio_matrix(p)
     n = pm.shape[0]
-    kp, ki, ks = (np.broadcast_to(np.asarray(x, dtype=float), (n,)) for x in (kp, ki, ks))
+    kp, ki = (_validate.vector(name, x, n, unit=unit, broadcast=True, low=0.0)
+              for name, x, unit in (("kp", kp, "1/s"), ("ki", ki, "1/s^2")))
+    ks = _validate.vector("ks", ks, n, unit="1/s", broadcast=True, low=0.0, low_open=False)
+    h = _validate.scalar("h", h, unit="s", low=0.0)
+    delay = _delay(delay)
     eye = np.eye(n)
     # s = -(Kp + KI h/2) theta - v + KI Y, and u = -KI theta - Kp v + ks s (X1 = -theta).
     s_row = np.hstack([np.diag(-(kp + ki * h / 2)), -eye, np.diag(ki)])
@@ -108,6 +112,26 @@ def loop_matrix(p: float | np.ndarray, kp: _validate.ArrayLike, ki: _validate.Ar
     for b in range(1, delay + 1):  # the older estimates shift down one block
         a[(3 + b) * n:(4 + b) * n, (2 + b) * n:(3 + b) * n] = eye
     return a
+
+
+def _ratio_matrix(p: float | np.ndarray) -> np.ndarray:
+    """``rho`` as a 1 x 1 matrix, or ``J^-1 J_N`` checked square and finite."""
+    try:
+        pm = np.atleast_2d(np.asarray(p, dtype=float))
+    except (TypeError, ValueError):
+        raise ParameterError("p", p, "rho (a real number) or J^-1 J_N (a square matrix)") \
+            from None
+    if pm.ndim != 2 or pm.shape[0] != pm.shape[1] or not np.isfinite(pm).all():
+        raise ParameterError("p", np.shape(pm), "rho (a real number) or J^-1 J_N (a finite "
+                             "square matrix)")
+    return pm
+
+
+def _delay(delay: object) -> int:
+    if isinstance(delay, bool) or not isinstance(delay, (int, np.integer)) or \
+            not 0 <= delay <= MAX_DELAY:
+        raise ParameterError("delay", delay, f"an integer in [0, {MAX_DELAY}] [samples]")
+    return int(delay)
 
 
 def spectral_radius(a: np.ndarray) -> np.ndarray:
@@ -172,9 +196,7 @@ def boundary(rho: float, h: float, kp: float, ki: float, delay: int = 0) -> Samp
     h = _validate.scalar("h", h, unit="s", low=0.0)
     kp = _validate.scalar("Kp", kp, unit="1/s", low=0.0)
     ki = _validate.scalar("KI", ki, unit="1/s^2", low=0.0)
-    if isinstance(delay, bool) or not isinstance(delay, int) or not 0 <= delay <= MAX_DELAY:
-        raise ParameterError("delay", delay, f"an integer in [0, {MAX_DELAY}] [samples]")
-    return _boundary(rho, h, kp, ki, int(delay))
+    return _boundary(rho, h, kp, ki, _delay(delay))
 
 
 @functools.lru_cache(maxsize=4096)
@@ -233,6 +255,9 @@ def flip_amplitude(kx1: float, kx2: float, delta: float, rho: float, h: float,
     loop is stable at ``s = 0`` (no cycle) or when ``kx1`` alone passes the
     boundary (then ``|s|`` grows without this bound).
     """
+    kx1, kx2, delta, rho, h, kp = (
+        _validate.scalar(name, x, low=0.0, low_open=name != "kx1") for name, x in
+        (("kx1", kx1), ("kx2", kx2), ("delta", delta), ("rho", rho), ("h", h), ("Kp", kp)))
     room = (4.0 / rho - 2.0) / h - kp - kx1
     if room <= 0:
         return None
