@@ -191,3 +191,15 @@ def test_design_rejects_bad_input(two_link, bad, match):
     kwargs.update(bad)
     with pytest.raises(ivsrc.ParameterError, match=match):
         design(two_link, [0, 0], TARGET, **kwargs)
+
+
+def test_no_stable_slope_is_said_as_such(two_link):
+    """One sample of delay and rho up to 1.11: no slope is stable, and the report says so.
+
+    It does not blame the observer condition, which holds.
+    """
+    rep = design(two_link, [0, 0], TARGET, surfaces=ivsrc.surfaces_from_poles(6, 2),
+                 eps1=math.radians(0.2), uncertainty=UncertaintySet(mass_error=0.1),
+                 samples=10, sensor=ivsrc.JointSensor(two_link, delay_samples=1))
+    assert not rep.ok and rep.observer.weighted_ok and rep.rounds == 0
+    assert any("unstable at every switching slope" in p for p in rep.problems), rep.problems

@@ -336,8 +336,17 @@ class _Procedure:
                    cap=cap, k1=k1, k2=k2, dl=dl, duration=duration)
 
     def observer_problem(self) -> None:
-        """Say why no gain can help when the observer condition fails."""
+        """Say why no gain can help: the observer condition, or no stable slope at all."""
         obs = self.obs
+        if obs.weighted_ok:
+            self.problems.append(
+                f"the sampled loop is unstable at every switching slope for rho in "
+                f"[{obs.rho_min:.3g}, {obs.rho_max:.3g}] at h = {self.h:g} s with a delay of "
+                f"{self.delay} sample(s) (the limit h (Kp + kx1 + kx2/delta) is at or under "
+                "h Kp, or a delayed estimate with rho >= 1); no gain can fix this: a smaller "
+                "h, slower surface poles, no delay, or a nominal model that does not "
+                "overestimate the inertia")
+            return
         bad = obs.rho_max if obs.rho_max >= 2 else obs.rho_min
         self.problems.append(
             f"observer condition fails: generalized eigenvalue {bad:.3g} of (J_N, J) is "
