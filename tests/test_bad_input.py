@@ -17,7 +17,7 @@ import ivsrc
 import ivsrc.model.robot
 from ivsrc.analysis import sampled_loop
 from ivsrc.cli import main
-from ivsrc.constants import PAPER_H, PAPER_TARGET
+from ivsrc.constants import PAPER_DELTA, PAPER_H, PAPER_KX1, PAPER_KX2, PAPER_TARGET
 
 S = ["simulate", "--duration", "0.2"]
 CLI = [
@@ -337,12 +337,12 @@ API = [
  (lambda: sampled_loop.loop_matrix([[1, 0]], 12, 36, 100, 0.001), P, "p must be rho"),
  (lambda: sampled_loop.loop_matrix(1.0, [12, 1], 36, 100, 0.001), SH, "kp must have shape"),
  (lambda: sampled_loop.loop_matrix(1.0, 12, 36, -1, 0.001), P, "ks must be >= 0"),
- (lambda: sampled_loop.sampled_eta(20, 10, 0.05, -1, 0.001), P, "N must be >= 0"),
- (lambda: sampled_loop.sampled_eta(20, 10, 0.05, 5, "1ms"), P, "h must be a real number"),
- (lambda: sampled_loop.flip_amplitude(20, 10, 0.0, 1.0, 0.001, 12), P, "delta must be > 0"),
- (lambda: ivsrc.sampled_loop_check(SURF, 20, 10, 0.05, PAPER_H, rho=(0.5, 0.0)), P, "rho must be > 0"),
- (lambda: ivsrc.sampled_loop_check(SURF[0], 20, 10, 0.05, PAPER_H), T, "surfaces must be a list of IntegralSlidingSurface"),
- (lambda: ivsrc.sampled_loop_check(SURF, [20, 1, 2], 10, 0.05, PAPER_H), SH, "kx1 must have shape"),
+ (lambda: sampled_loop.sampled_eta(PAPER_KX1, PAPER_KX2, PAPER_DELTA, -1, 0.001), P, "N must be >= 0"),
+ (lambda: sampled_loop.sampled_eta(PAPER_KX1, PAPER_KX2, PAPER_DELTA, 5, "1ms"), P, "h must be a real number"),
+ (lambda: sampled_loop.flip_amplitude(PAPER_KX1, PAPER_KX2, 0.0, 1.0, 0.001, 12), P, "delta must be > 0"),
+ (lambda: ivsrc.sampled_loop_check(SURF, PAPER_KX1, PAPER_KX2, PAPER_DELTA, PAPER_H, rho=(0.5, 0.0)), P, "rho must be > 0"),
+ (lambda: ivsrc.sampled_loop_check(SURF[0], PAPER_KX1, PAPER_KX2, PAPER_DELTA, PAPER_H), T, "surfaces must be a list of IntegralSlidingSurface"),
+ (lambda: ivsrc.sampled_loop_check(SURF, [20, 1, 2], PAPER_KX2, PAPER_DELTA, PAPER_H), SH, "kx1 must have shape"),
 ]
 
 

@@ -143,11 +143,12 @@ def test_record_flag_checks_path_before_simulating(tmp_path, capsys, monkeypatch
 def test_recording_opens_no_port(two_link, two_link_case3, tmp_path):
     """Recording starts no server: no new listening socket and no child process."""
     me = psutil.Process()
+    children = {c.pid for c in me.children()}  # e.g. multiprocessing's resource tracker
     before = {c.laddr for c in psutil.net_connections("inet") if c.status == "LISTEN"}
     record(two_link_case3, two_link, tmp_path / "r.html")
     after = {c.laddr for c in psutil.net_connections("inet") if c.status == "LISTEN"}
     assert after <= before
-    assert not me.children()
+    assert {c.pid for c in me.children()} <= children
 
 
 def test_unwritable_recording_is_an_error(two_link, two_link_case3, tmp_path):

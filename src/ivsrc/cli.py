@@ -17,6 +17,7 @@ import os
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, replace
+from pathlib import Path
 from typing import Any, NoReturn
 
 import numpy as np
@@ -28,6 +29,7 @@ from ._joint_order import JointOrder
 from ._progress import Progress
 from .analysis.checks import sampled_loop_check
 from .analysis.design import SAFETY, DesignReport, design
+from .analysis.executors import EXECUTORS, make_executor
 from .analysis.feasibility import (
     DEFAULT_MARGIN,
     FeasibilityReport,
@@ -38,6 +40,7 @@ from .analysis.feasibility import (
 )
 from .analysis.noise import ObserverFactory
 from .analysis.sampled_loop import MAX_DELAY, sampled_eta
+from .analysis.sweep import Dimension, SweepResult, SweepSpec, check_tables, sweep
 from .analysis.theorems import theorem1, theorem2
 from .constants import (
     PAPER_DELTA,
@@ -63,8 +66,15 @@ from .control.reference import (
     SumReference,
 )
 from .control.surface import IntegralSlidingSurface
-from .errors import DivergedError, InfeasibleError, IvsrcError, ParameterError, ShapeError
-from .model.parameters import ParameterSet, UncertaintySet
+from .errors import (
+    DivergedError,
+    ExecutorError,
+    InfeasibleError,
+    IvsrcError,
+    ParameterError,
+    ShapeError,
+)
+from .model.parameters import MAX_MASS_ERROR, MAX_PAYLOAD, ParameterSet, UncertaintySet
 from .model.robot import Robot, load_robot
 from .sim.actuator import Actuator, IdealActuator, TorqueLimit
 from .sim.joint_sensor import VELOCITY_SOURCES, JointSensor
@@ -87,7 +97,8 @@ FLAGS: dict[str, str] = {
     "counts": "--encoder-counts", "noise_q": "--noise-q", "noise_v": "--noise-v",
     "velocity": "--velocity", "delay_samples": "--delay-samples", "dropout": "--dropout",
     "seed": "--seed", "bandwidth": "--observer-bandwidth",
-    "disturbance_bandwidth": "--disturbance-bandwidth",
+    "disturbance_bandwidth": "--disturbance-bandwidth", "draws": "--draws", "grid": "--grid",
+    "workers": "--workers", "executor": "--executor", "dask": "--dask", "resume": "--resume",
 }
 #: What ``ivsrc --help`` says of the exit statuses.
 EXIT_STATUS = """exit status:
@@ -95,9 +106,12 @@ EXIT_STATUS = """exit status:
   1    design: no gains meet the accuracy; check: the motion is infeasible
   2    bad input (one line, naming the flag), or a motion simulate refuses as infeasible
   3    simulate: the run did not settle (--settle-tol) or the closed loop diverged
-  130  interrupted (Ctrl-C)"""
+  4    sweep: a worker or the cluster failed (the finished draws are kept; --resume)
+  130  interrupted (Ctrl-C; a sweep keeps its finished draws: --resume)"""
 #: Exit status of a run that did not settle or diverged.
 EXIT_NOT_SETTLED = 3
+#: Exit status of a sweep whose executor failed.
+EXIT_EXECUTOR = 4
 #: Exit status after Ctrl-C (128 + SIGINT, as a shell reports it).
 EXIT_INTERRUPTED = 130
 #: Velocity filter bandwidth of ``--observer filtered`` without ``--observer-bandwidth`` [Hz].
@@ -235,6 +249,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_simulate(sub)
     _add_design(sub)
     _add_check_and_reproduce(sub)
+    _add_sweep(sub)
     return parser
 
 
@@ -324,6 +339,197 @@ def _add_check_and_reproduce(sub: argparse._SubParsersAction[_Parser]) -> None:
     rep.add_argument("--no-design", action="store_true",
                      help="skip IVSRC with designed gains (the paper's gains only)")
     rep.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _add_sweep(sub: argparse._SubParsersAction[_Parser]) -> None:
+    sw = sub.add_parser(
+        "sweep", help="robustness sweep: many simulations over an uncertainty box",
+        description="Simulate IVSRC on every point of an uncertainty box (seeded random "
+                    "draws, a Latin hypercube or a grid), on a process pool or a Dask "
+                    "cluster, and write sweep.csv, sweep.parquet and summary.json into --out. "
+                    "Each finished draw is recorded at once; --resume continues an "
+                    "interrupted sweep. Ranges: LOW HIGH, or one value (e: [-e, e] for "
+                    "--mass-error, [0, v] otherwise).")
+    sw.add_argument("--robot", default=PAPER_ROBOT, help=f"robot name or URDF path "
+                    f"[{PAPER_ROBOT}]")
+    sw.add_argument("--joints", nargs="+", metavar="NAME", help="controlled joints, in any "
+                    "order (per-joint values and the table follow it)")
+    sw.add_argument("--q0-deg", nargs="+", type=float, metavar="DEG", help="start [deg]")
+    sw.add_argument("--target-deg", nargs="+", type=float, metavar="DEG", help="target [deg]")
+    sw.add_argument("--duration", type=float, default=PAPER_DURATION, help="simulated time "
+                    f"per draw [s] [{PAPER_DURATION:g}]")
+    sw.add_argument("--h", type=float, default=PAPER_H, help=f"sample time [s] [{PAPER_H:g}]")
+    for flag, default, unit in (("--pole", PAPER_POLE, "1/s"), ("--kx1", PAPER_KX1, "1/s"),
+                                ("--kx2", PAPER_KX2, "rad/s^2"),
+                                ("--delta", PAPER_DELTA, "rad/s")):
+        sw.add_argument(flag, nargs="+", type=float, default=[default],
+                        help=f"per joint or one for all [{unit}] [{default:g}]")
+    sw.add_argument("--payload-frame", help="frame carrying the payload [the tip frame]")
+    for flag, what in (("--mass-error", "relative mass error of every link"),
+                       ("--payload", "payload [kg]"), ("--viscous", "viscous friction "
+                       "[N m s/rad], every joint"), ("--coulomb", "Coulomb friction [N m], "
+                       "every joint"), ("--noise-q", "std of position noise [rad]"),
+                       ("--h-range", "sample time [s]")):
+        sw.add_argument(flag, nargs="+", type=float, metavar="X", help=f"sweep the {what}")
+    sw.add_argument("--link-mass-error", nargs=3, action="append", metavar=("LINK", "LOW",
+                    "HIGH"), help="sweep one link's relative mass error (repeatable)")
+    _add_sweep_run(sw)
+
+
+def _add_sweep_run(sw: argparse.ArgumentParser) -> None:
+    sw.add_argument("--draws", type=int, default=100, help="number of draws [100]")
+    sw.add_argument("--method", choices=("uniform", "lhs"), default="lhs",
+                    help="random points: plain uniform or a Latin hypercube [lhs]")
+    sw.add_argument("--grid", type=int, metavar="K", help="a grid of K points per swept "
+                    "parameter instead of random draws")
+    sw.add_argument("--seed", type=int, default=0, help="seed of the points and the noise [0]")
+    sw.add_argument("--epsilon1-deg", type=float, default=math.degrees(PAPER_EPS1),
+                    help=f"accuracy the summary counts against [deg] "
+                         f"[{math.degrees(PAPER_EPS1):g}]")
+    sw.add_argument("--executor", choices=EXECUTORS, default="process",
+                    help="where the draws run [process: one worker per core]")
+    sw.add_argument("--dask", default="local", metavar="local|ADDRESS",
+                    help="with --executor dask: start a LocalCluster, or join a scheduler "
+                         "(tcp://host:8786) [local]")
+    sw.add_argument("--workers", type=int, help="worker processes [one per core]")
+    sw.add_argument("--out", required=True, metavar="DIR", help="output folder (new or empty, "
+                    "or the sweep's own with --resume)")
+    sw.add_argument("--resume", action="store_true", help="continue the sweep recorded in "
+                    "--out: only the missing draws run")
+    sw.add_argument("--plot", action="store_true", help="also write the deviation's "
+                    "distribution per joint and its scatter against the swept parameters")
+    sw.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _range(flag: str, values: list[float], symmetric: bool) -> tuple[float, float]:
+    if len(values) == 1:
+        v = values[0]
+        return (-abs(v), abs(v)) if symmetric else (0.0, v)
+    if len(values) == 2:
+        return (values[0], values[1])
+    raise ShapeError(flag, (2,), (len(values),))
+
+
+def _dimensions(args: argparse.Namespace) -> tuple[Dimension, ...]:
+    dims = []
+    for flag, name in (("--mass-error", "mass_error"), ("--payload", "payload"),
+                       ("--viscous", "viscous"), ("--coulomb", "coulomb"),
+                       ("--noise-q", "noise_q"), ("--h-range", "h")):
+        values = getattr(args, flag[2:].replace("-", "_"))
+        if values is not None:
+            lo, hi = _range(flag, values, name == "mass_error")
+            dims.append(_dimension(flag, name, lo, hi))
+    for link, lo, hi in args.link_mass_error or []:
+        dims.append(_dimension("--link-mass-error", f"link:{link}",
+                               _number("--link-mass-error", lo), _number("--link-mass-error",
+                                                                         hi)))
+    if not dims:
+        raise ParameterError("--mass-error", "none", "given, or another swept parameter "
+                             "(--payload, --viscous, --coulomb, --noise-q, --h-range, "
+                             "--link-mass-error)")
+    return tuple(dims)
+
+
+def _number(flag: str, text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise ParameterError(flag, text, "a number") from None
+
+
+#: The range a swept parameter may take: (low, low excluded, high).
+_SWEEP_BOUNDS = {"mass_error": (-1.0, True, MAX_MASS_ERROR), "payload": (0.0, False, MAX_PAYLOAD),
+                 "viscous": (0.0, False, 1e6), "coulomb": (0.0, False, 1e6),
+                 "noise_q": (0.0, False, math.pi), "h": (0.0, True, 1.0)}
+
+
+def _dimension(flag: str, name: str, lo: float, hi: float) -> Dimension:
+    """One swept range, checked here so a bad range fails before any draw."""
+    low, excluded, high = _SWEEP_BOUNDS.get(name, _SWEEP_BOUNDS["mass_error"])
+    for x in (lo, hi):
+        _validate.scalar(flag, x, low=low, low_open=excluded, high=high)
+    if hi < lo:
+        raise ParameterError(flag, f"{lo:g} {hi:g}", "LOW HIGH with LOW <= HIGH")
+    return Dimension(name, lo, hi)
+
+
+def _sweep_spec(args: argparse.Namespace) -> tuple[SweepSpec, Robot]:
+    """The sweep the flags describe (per-joint values put into the model's order)."""
+    robot = load_robot(args.robot, joints=args.joints)
+    args.joint_order = JointOrder(args.joints or robot.joint_names, robot.joint_names)
+    args.joint_order.reorder_args(args)
+    n = robot.nv
+    paper = robot.name == PAPER_ROBOT and n == len(PAPER_TARGET)  # simulate's defaults
+    q0 = ((np.array(PAPER_Q0) if paper else robot.theta_ref) if args.q0_deg is None
+          else _coordinates("--q0-deg", args.q0_deg, robot))
+    target = ((np.array(PAPER_TARGET) if paper else q0) if args.target_deg is None
+              else _coordinates("--target-deg", args.target_deg, robot))
+    gains = {flag: tuple(_validate.vector(f"--{flag}", getattr(args, flag), n, broadcast=True,
+                                          low=0.0).tolist())
+             for flag in ("pole", "kx1", "kx2", "delta")}
+    _check_payload_frame(args, robot)
+    dims = _dimensions(args)
+    if args.grid is not None and args.grid < 1:
+        raise ParameterError("--grid", args.grid, "an integer >= 1")
+    check_run_size(args.duration, min([args.h] + [d.low for d in dims if d.name == "h"]), 1, n)
+    spec = SweepSpec(robot=str(args.robot), target=tuple(target.tolist()), dimensions=dims,
+                     joints=None if args.joints is None else tuple(args.joints),
+                     theta0=tuple(q0.tolist()), duration=args.duration, h=args.h,
+                     poles=gains["pole"], kx1=gains["kx1"], kx2=gains["kx2"],
+                     delta=gains["delta"], payload_frame=args.payload_frame,
+                     draws=args.draws, method="grid" if args.grid else args.method,
+                     grid=args.grid or 1, seed=args.seed,
+                     eps1=math.radians(_validate.scalar("--epsilon1-deg", args.epsilon1_deg,
+                                                        unit="deg", low=0.0)))
+    return spec, robot
+
+
+def run_sweep(args: argparse.Namespace) -> SweepResult:
+    """``ivsrc sweep``: check everything, then run the draws on the chosen executor."""
+    check_folder(args.out, "--out")
+    spec, _ = _sweep_spec(args)
+    check_tables()
+    executor, close = make_executor(args.executor, args.workers, args.dask)
+    progress, close_bar = _bar(args.no_progress)
+    try:
+        return sweep(spec, args.out, executor=executor, resume=args.resume, progress=progress)
+    finally:
+        close_bar()
+        close()
+
+
+def _report_sweep(result: SweepResult, order: JointOrder) -> str:
+    summary = result.summary()
+    names = order.to_given(result.joint_names)
+    width = max(5, max(len(j) for j in names))
+    eps = summary["eps1_deg"]
+    lines = [f"{result.spec.count} draws ({len(result.computed)} simulated now, "
+             f"{summary['errors']} failed); max|q-q_s*| [deg] over the draws:",
+             f"{'joint':<{width}}  {'median':>9} {'p90':>9} {'p99':>9} {'max':>9}  "
+             f"over eps1 = {eps:g} deg  not settled  worst draw"]
+    for name in names:
+        j = summary["joints"][name]
+        if j is None:
+            lines.append(f"{name:<{width}}  every draw failed")
+            continue
+        lines.append(f"{name:<{width}}  {j['median_deg']:9.4g} {j['p90_deg']:9.4g} "
+                     f"{j['p99_deg']:9.4g} {j['max_deg']:9.4g}  {j['over_eps1']:>20d}  "
+                     f"{j['not_settled']:>11d}  {j['worst_draw']}")
+    return "\n".join(lines)
+
+
+def _main_sweep(args: argparse.Namespace) -> int:
+    result = run_sweep(args)
+    print(_report_sweep(result, args.joint_order))
+    for path in ("sweep.csv", "sweep.parquet", "summary.json"):
+        print(f"wrote {Path(args.out) / path}")
+    if args.plot:
+        from .viz.plots import save_figure, sweep_figures
+
+        for name, fig in sweep_figures(result.columns(), args.joint_order.to_given(
+                result.joint_names), eps1_deg=result.summary()["eps1_deg"]).items():
+            print(f"wrote {save_figure(fig, Path(args.out) / f'{name}.png')}")
+    return 0
 
 
 def _robot_and_motion(args: argparse.Namespace) -> tuple[Robot, np.ndarray, Reference]:
@@ -1062,7 +1268,7 @@ def _main_reproduce(args: argparse.Namespace) -> int:
 
 
 _COMMANDS = {"simulate": _main_simulate, "design": _main_design, "check": _main_check,
-             "reproduce": _main_reproduce}
+             "reproduce": _main_reproduce, "sweep": _main_sweep}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -1071,7 +1277,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     Exit status: 0 done; 1 no design (``design``) or an infeasible motion
     (``check``); 2 bad input, or a motion ``simulate`` refuses as infeasible;
     3 a ``simulate`` run that did not settle (final error over ``--settle-tol``)
-    or diverged; 130 interrupted (Ctrl-C).
+    or diverged; 4 a sweep whose executor failed (``--resume`` continues it);
+    130 interrupted (Ctrl-C).
     """
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -1080,6 +1287,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except DivergedError as exc:
         print(_error_line(exc), file=sys.stderr)
         return EXIT_NOT_SETTLED
+    except ExecutorError as exc:
+        print(_error_line(exc), file=sys.stderr)
+        return EXIT_EXECUTOR
     except IvsrcError as exc:
         print(_error_line(exc), file=sys.stderr)
         return 2

@@ -25,6 +25,7 @@ __all__ = [
     "InfeasibleError",
     "MeasurementError",
     "StateError",
+    "ExecutorError",
     "DivergedError",
 ]
 
@@ -147,6 +148,14 @@ class DivergedError(ParameterError):
         self.value = "non-finite state"
         self.valid = "finite"
         self.joint, self.t = joint, t
+
+
+class ExecutorError(IvsrcError, RuntimeError):
+    """The machinery running a sweep's draws failed (a worker or the cluster died).
+
+    The draws finished before it are recorded; a sweep started again with
+    ``resume=True`` (``--resume``) computes only the missing ones. The CLI exits 4.
+    """
 
 
 class StateError(IvsrcError, RuntimeError):

@@ -27,7 +27,7 @@ from .._io import check_writable, publish
 from ..sim.result import SimulationResult
 
 __all__ = ["Run", "Styles", "save_figure", "errors_figure", "phase_figure", "torque_figure",
-           "deviation_grid_figure", "reaching_figure", "DEFAULT_DPI"]
+           "deviation_grid_figure", "reaching_figure", "sweep_figures", "DEFAULT_DPI"]
 
 DEG = 180.0 / math.pi
 #: Resolution of saved raster figures [dots per inch].
@@ -214,3 +214,46 @@ def _finish(fig: Figure, title: str | None) -> Figure:
         fig.suptitle(title)
     fig.tight_layout()
     return fig
+
+
+def sweep_figures(columns: Mapping[str, Sequence[object]], joints: Sequence[str], *,
+                  eps1_deg: float | None = None) -> dict[str, Figure]:
+    """A sweep's distribution of max |q - q_s*| per joint, and its scatter per swept parameter.
+
+    Args:
+        columns: The sweep's tidy table (``SweepResult.columns()``): ``draw``,
+            the swept parameters, ``joint``, ``max_deviation_deg``, ``error``, ...
+        joints: Joints to draw, in this order.
+        eps1_deg: The promised accuracy [deg], marked on both figures.
+
+    Returns:
+        ``{"sweep_cdf": ..., "sweep_scatter": ...}``.
+    """
+    joint = np.asarray(columns["joint"], dtype=object)
+    dev = np.asarray(columns["max_deviation_deg"], dtype=float)
+    ok = np.asarray([not e for e in columns["error"]])
+    fixed = {"draw", "joint", "max_deviation_deg", "overshoot_deg", "final_error_deg",
+             "peak_torque", "peak_torque_over_limit", "saturated_fraction", "settled", "error"}
+    params = [k for k in columns if k not in fixed]
+    cdf = Figure(figsize=(6.4, 4.0), layout="constrained")
+    ax = cdf.add_subplot()
+    for name in joints:
+        x = np.sort(np.maximum(dev[(joint == name) & ok], _FLOOR))
+        ax.step(x, np.arange(1, x.size + 1) / max(x.size, 1), where="post", label=name)
+    if eps1_deg is not None:
+        ax.axvline(eps1_deg, color="k", linestyle="--", label=f"eps1 = {eps1_deg:g} deg")
+    ax.set(xscale="log", xlabel="max |q - q_s*| [deg]", ylabel="fraction of draws",
+           title="Deviation from the predicted trajectory over the sweep")
+    ax.legend(fontsize="small")
+    scatter = Figure(figsize=(4.0 * max(len(params), 1), 3.6), layout="constrained")
+    axes = scatter.subplots(1, max(len(params), 1), squeeze=False)[0]
+    for a, param in zip(axes, params, strict=False):
+        values = np.asarray(columns[param], dtype=float)
+        for name in joints:
+            sel = (joint == name) & ok
+            a.scatter(values[sel], np.maximum(dev[sel], _FLOOR), s=8, label=name)
+        if eps1_deg is not None:
+            a.axhline(eps1_deg, color="k", linestyle="--")
+        a.set(yscale="log", xlabel=param, ylabel="max |q - q_s*| [deg]")
+    axes[0].legend(fontsize="small")
+    return {"sweep_cdf": cdf, "sweep_scatter": scatter}

@@ -1,0 +1,73 @@
+"""A 200-draw Panda sweep on every executor: identical tables, and the parallel efficiency.
+
+Panda, masses +-10 %, payload 0-1 kg at the tool frame, 3 s at 1 ms per draw, a Latin
+hypercube of 200 draws. Runs it serially, on a 2-process pool and on a Dask LocalCluster of 2
+single-threaded workers; checks that the three ``sweep.csv`` are byte-identical and reports
+wall times and the efficiency ``serial / (workers x parallel)``. Each executor's start-up
+(spawning workers, a cluster) is inside its time: that is what a user waits for.
+
+Run: ``python benchmarks/sweep.py`` (about 1 minute on 2 cores); writes sweep.md.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+import ivsrc
+from ivsrc.analysis.executors import make_executor
+from ivsrc.analysis.sweep import Dimension, SweepSpec, sweep
+
+HERE = Path(__file__).resolve().parent
+WORKERS = 2
+TARGET_OFFSET_DEG = (20, -20, 20, -20, 20, 20, 20)
+
+
+def panda_spec(draws: int = 200) -> SweepSpec:
+    """The issue's sweep: Panda, +-10 % masses, 0-1 kg at the tool frame, 3 s at 1 ms."""
+    robot = ivsrc.load_robot("panda")
+    target = robot.theta_ref + np.deg2rad(TARGET_OFFSET_DEG)
+    return SweepSpec(robot="panda", target=tuple(target.tolist()),
+                     theta0=tuple(robot.theta_ref.tolist()),
+                     dimensions=(Dimension("mass_error", -0.1, 0.1),
+                                 Dimension("payload", 0.0, 1.0)),
+                     payload_frame=robot.tip_frame, draws=draws, duration=3.0, h=0.001,
+                     eps1=math.radians(0.05))
+
+
+def run(kind: str, spec: SweepSpec, out: Path) -> float:
+    start = time.perf_counter()
+    executor, close = make_executor(kind, 1 if kind == "serial" else WORKERS)
+    try:
+        sweep(spec, out, executor=executor)
+    finally:
+        close()
+    return time.perf_counter() - start
+
+
+def main() -> int:
+    spec = panda_spec()
+    with tempfile.TemporaryDirectory() as tmp:
+        times = {kind: run(kind, spec, Path(tmp) / kind) for kind in ("serial", "process", "dask")}
+        texts = {kind: (Path(tmp) / kind / "sweep.csv").read_bytes() for kind in times}
+    same = texts["serial"] == texts["process"] == texts["dask"]
+    lines = ["# Sweep: Panda, 200 draws, on every executor", "",
+             f"Masses +-10 %, payload 0-1 kg at {spec.payload_frame}, 3 s at 1 ms per draw "
+             f"(`benchmarks/sweep.py`); {WORKERS} workers.", "",
+             "| executor | wall time [s] | efficiency against serial |", "|---|---|---|"]
+    for kind, t in times.items():
+        eff = times["serial"] / (t * (1 if kind == "serial" else WORKERS))
+        lines.append(f"| {kind} | {t:.2f} | {eff:.0%} |")
+    lines += ["", f"sweep.csv byte-identical on all three: {same}"]
+    (HERE / "sweep.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    return 0 if same else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,101 @@
+"""Where a sweep's draws run: in-process, on a process pool, or on a Dask cluster.
+
+Every choice is a :class:`concurrent.futures.Executor`, so a sweep submits
+the same picklable tasks to each and results do not depend on which ran
+them. Dask (``distributed``) is an optional extra: ``pip install ivsrc[sweep]``.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import signal
+from collections.abc import Callable
+from concurrent.futures import Executor, Future, ProcessPoolExecutor
+from typing import Any
+
+from ..errors import ParameterError
+
+__all__ = ["SerialExecutor", "make_executor", "EXECUTORS", "default_workers"]
+
+#: Executor kinds by name.
+EXECUTORS = ("serial", "process", "dask")
+
+
+class SerialExecutor(Executor):
+    """Runs each task at submission, in this process (the reference for the others)."""
+
+    def submit(self, fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> Future[Any]:
+        """Run ``fn(*args, **kwargs)`` now; its result or exception is in the future."""
+        future: Future[Any] = Future()
+        try:
+            future.set_result(fn(*args, **kwargs))
+        except BaseException as exc:  # the future carries it, as a pool's would
+            if isinstance(exc, KeyboardInterrupt):
+                raise
+            future.set_exception(exc)
+        return future
+
+
+def _quiet_worker() -> None:
+    """Leave Ctrl-C to the parent: it stops the sweep; a worker would print a traceback."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def default_workers() -> int:
+    """One worker per core this process may use."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
+
+
+def make_executor(kind: str, workers: int | None = None, dask: str = "local"
+                  ) -> tuple[Executor, Callable[[], None]]:
+    """An executor of ``kind`` and the function that shuts it (and any cluster) down.
+
+    Args:
+        kind: ``"serial"``, ``"process"`` (a pool of ``workers`` processes,
+            started by spawn so no thread state is forked) or ``"dask"``.
+        workers: Worker count (default: one per core).
+        dask: ``"local"`` starts a ``distributed.LocalCluster`` of ``workers``
+            single-threaded worker processes; else the scheduler address to join
+            (e.g. ``tcp://host:8786``).
+    """
+    if kind not in EXECUTORS:
+        raise ParameterError("executor", kind, f"one of {', '.join(EXECUTORS)}")
+    n = default_workers() if workers is None else workers
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise ParameterError("workers", workers, "an integer >= 1")
+    if kind == "serial":
+        return SerialExecutor(), lambda: None
+    if kind == "process":
+        pool = ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("spawn"),
+                                   initializer=_quiet_worker)
+        return pool, lambda: pool.shutdown(wait=True, cancel_futures=True)
+    return _dask_executor(n, dask)
+
+
+def _dask_executor(workers: int, address: str) -> tuple[Executor, Callable[[], None]]:
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise ParameterError("executor", "dask", "installed with its extra: pip install "
+                             "'ivsrc[sweep]' (distributed)") from None
+    if address == "local":
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               dashboard_address=None)
+        client = Client(cluster)
+
+        def close() -> None:
+            client.close()
+            cluster.close()
+    else:
+        try:
+            client = Client(address, timeout=10)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise ParameterError("dask", address, f"the address of a reachable Dask scheduler "
+                                 f"({type(exc).__name__}: {exc})") from None
+        close = client.close
+    executor: Executor = client.get_executor(pure=False)
+    return executor, close

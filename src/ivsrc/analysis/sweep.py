@@ -1,0 +1,474 @@
+"""Robustness sweeps: many full simulations over an uncertainty box, resumable, on any executor.
+
+The paper promises the same predicted motion for every plant inside a box.
+:func:`sweep` measures that promise: ``draws`` seeded points of the box
+(uniform or a Latin hypercube) or a grid, each a full closed-loop
+simulation, give a tidy table (one row per draw and joint) and a summary
+(quantiles of the deviation per joint, the worst draw, how many exceed
+``eps1``).
+
+- **Any executor.** Draws are picklable tasks run by a
+  :class:`concurrent.futures.Executor` (:mod:`ivsrc.analysis.executors`);
+  each draw is deterministic, so the table is bitwise the same whichever
+  runs it.
+- **Nothing lost.** Each finished draw is appended to ``draws.jsonl`` in the
+  output folder as one whole line; a sweep started again with
+  ``resume=True`` reads it back and computes only the missing draws. A draw
+  that raises is recorded with its error and does not stop the sweep.
+- **Tables** are written at the end, whole: ``sweep.csv``, ``sweep.parquet``
+  (pyarrow, the optional ``sweep`` extra) and ``summary.json``.
+"""
+
+from __future__ import annotations
+
+import functools
+import itertools
+import json
+import math
+import os
+from collections.abc import Callable, Sequence
+from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import _validate
+from .._io import check_folder, write_text_atomic
+from ..errors import ExecutorError, IvsrcError, ParameterError
+
+__all__ = ["Dimension", "SweepSpec", "SweepResult", "sweep", "points", "run_draw",
+           "DIMENSIONS", "COLUMNS", "METHODS", "MAX_DRAWS"]
+
+#: What a sweep can vary, with its unit. ``link:<name>`` scales one link's mass too.
+DIMENSIONS = {"mass_error": "", "payload": "kg", "viscous": "N m s/rad", "coulomb": "N m",
+              "h": "s", "noise_q": "rad"}
+#: How the points of the box are chosen.
+METHODS = ("uniform", "lhs", "grid")
+#: Most draws one sweep takes.
+MAX_DRAWS = 1_000_000
+#: Per-joint result columns of the table, after ``draw``, the parameters and ``joint``.
+COLUMNS = ("max_deviation_deg", "overshoot_deg", "final_error_deg", "peak_torque",
+           "peak_torque_over_limit", "saturated_fraction", "settled", "error")
+#: The record of finished draws, and the spec it belongs to, in the output folder.
+RECORD, SPEC = "draws.jsonl", "spec.json"
+
+
+@dataclass(frozen=True)
+class Dimension:
+    """One swept parameter and its range.
+
+    Attributes:
+        name: A key of :data:`DIMENSIONS`, or ``link:<link or joint name>``
+            (a relative mass error of that link alone).
+        low: Lower end.
+        high: Upper end (>= low).
+    """
+
+    name: str
+    low: float
+    high: float
+
+    def __post_init__(self) -> None:
+        if self.name not in DIMENSIONS and not (self.name.startswith("link:")
+                                                and len(self.name) > 5):
+            raise ParameterError("dimension", self.name, f"one of {', '.join(DIMENSIONS)} or "
+                                 "link:<name>")
+        lo = _validate.scalar(f"{self.name} low", self.low)
+        hi = _validate.scalar(f"{self.name} high", self.high)
+        if hi < lo:
+            raise ParameterError(f"{self.name} high", hi, f">= its low end {lo:g}")
+        object.__setattr__(self, "low", lo)
+        object.__setattr__(self, "high", hi)
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """Everything a sweep needs; picklable, and stored beside the results to resume.
+
+    Attributes:
+        robot: A robot name or URDF path.
+        target: Target joint coordinates [rad].
+        dimensions: The box.
+        joints: Controlled joints (None: the robot's default).
+        theta0: Start [rad] (None: the robot's reference).
+        duration: Simulated time per draw [s].
+        h: Sample time [s] (unless ``h`` is swept).
+        poles: Double pole per joint [1/s] (or one for all).
+        kx1, kx2, delta: Switching gains, per joint or one for all.
+        payload_frame: Frame carrying a swept payload (None: the tip frame).
+        draws: Number of points (``uniform``, ``lhs``); a grid has
+            ``grid ** len(dimensions)``.
+        method: ``"uniform"``, ``"lhs"`` (Latin hypercube) or ``"grid"``.
+        grid: Points per dimension of a grid.
+        seed: Seed of the points and of each draw's sensor noise.
+        eps1: Accuracy [rad] the summary counts against (None: not counted).
+    """
+
+    robot: str
+    target: tuple[float, ...]
+    dimensions: tuple[Dimension, ...]
+    joints: tuple[str, ...] | None = None
+    theta0: tuple[float, ...] | None = None
+    duration: float = 3.0
+    h: float = 0.001
+    poles: tuple[float, ...] = (6.0,)
+    kx1: tuple[float, ...] = (20.0,)
+    kx2: tuple[float, ...] = (10.0,)
+    delta: tuple[float, ...] = (0.05,)
+    payload_frame: str | None = None
+    draws: int = 100
+    method: str = "lhs"
+    grid: int = 3
+    seed: int = 0
+    eps1: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise ParameterError("method", self.method, f"one of {', '.join(METHODS)}")
+        for name, value, low in (("draws", self.draws, 1), ("grid", self.grid, 1),
+                                 ("seed", self.seed, 0)):
+            if isinstance(value, bool) or not isinstance(value, int) or value < low:
+                raise ParameterError(name, value, f"an integer >= {low}")
+        if not self.dimensions:
+            raise ParameterError("dimensions", "none", "at least one swept parameter")
+        count = self.grid ** len(self.dimensions) if self.method == "grid" else self.draws
+        if count > MAX_DRAWS:
+            raise ParameterError("draws", count, f"at most {MAX_DRAWS} simulations per sweep")
+        _validate.scalar("duration", self.duration, unit="s", low=0.0)
+        _validate.scalar("h", self.h, unit="s", low=0.0)
+
+    @property
+    def count(self) -> int:
+        """Number of simulations."""
+        return self.grid ** len(self.dimensions) if self.method == "grid" else self.draws
+
+    def to_json(self) -> str:
+        """The spec as JSON (what ``resume`` compares)."""
+        return json.dumps(asdict(self), sort_keys=True, allow_nan=False)
+
+
+def points(spec: SweepSpec) -> np.ndarray:
+    """The sweep's points, shape ``(count, len(dimensions))``, reproducible from ``seed``."""
+    lo = np.array([d.low for d in spec.dimensions])
+    hi = np.array([d.high for d in spec.dimensions])
+    if spec.method == "grid":
+        axes = [np.linspace(a, b, spec.grid) for a, b in zip(lo, hi, strict=True)]
+        return np.array(list(itertools.product(*axes)), dtype=float)
+    if spec.method == "lhs":
+        from scipy.stats import qmc
+
+        unit = qmc.LatinHypercube(d=len(spec.dimensions), seed=spec.seed).random(spec.draws)
+    else:
+        unit = np.random.default_rng(spec.seed).random((spec.draws, len(spec.dimensions)))
+    return lo + unit * (hi - lo)
+
+
+@functools.lru_cache(maxsize=8)
+def _robot(name: str, joints: tuple[str, ...] | None) -> Any:
+    from ..model.robot import load_robot
+
+    return load_robot(name, joints=joints)
+
+
+def run_draw(spec: SweepSpec, index: int, values: Sequence[float]) -> dict[str, Any]:
+    """Simulate one draw; its record: index, parameters, per-joint metrics (or the error).
+
+    Runs in a worker: everything it needs is in its arguments, and the robot is
+    loaded once per process.
+    """
+    params = {d.name: float(v) for d, v in zip(spec.dimensions, values, strict=True)}
+    robot = _robot(spec.robot, spec.joints)
+    try:
+        metrics = _simulate(spec, robot, params, index)
+    except IvsrcError as exc:
+        return {"draw": index, "params": params, "error": str(exc)}
+    except Exception as exc:  # a draw that fails does not stop the sweep: it is a row
+        return {"draw": index, "params": params, "error": f"{type(exc).__name__}: {exc}"}
+    return {"draw": index, "params": params, "error": "", **metrics}
+
+
+def _simulate(spec: SweepSpec, robot: Any, params: dict[str, float], index: int
+              ) -> dict[str, Any]:
+    from ..control.controller import IVSRC, surfaces_from_poles
+    from ..sim.actuator import IdealActuator, TorqueLimit
+    from ..sim.joint_sensor import JointSensor
+    from ..sim.plant import PinocchioPlant
+    from ..sim.simulate import simulate
+
+    n = robot.nv
+    h = params.get("h", spec.h)
+    truth = _truth(spec, params)
+    limit = robot.effort_limits
+    actuator = TorqueLimit(limit) if np.isfinite(limit).any() else IdealActuator()
+    sensor = (JointSensor(robot, noise_q=params["noise_q"], seed=spec.seed + index)
+              if params.get("noise_q", 0.0) > 0 else None)
+    ctrl = IVSRC(robot, np.asarray(spec.target), surfaces=surfaces_from_poles(spec.poles, n),
+                 kx1=spec.kx1, kx2=spec.kx2, delta=spec.delta, h=h)
+    start = robot.theta_ref if spec.theta0 is None else np.asarray(spec.theta0)
+    res = simulate(PinocchioPlant(robot, truth), ctrl, start, spec.duration,
+                   actuator=actuator, sensor=sensor)
+    m = res.metrics()
+    tol = np.array(m["settle_tolerance_deg"])
+    return {key: m[key] for key in COLUMNS[:-2] if key != "overshoot_deg"} | {
+        "overshoot_deg": m["overshoot_deg"] or [math.nan] * n,
+        "settled": (np.array(m["final_error_deg"]) <= tol).tolist(),
+        "joint_names": list(robot.joint_names)}
+
+
+def _truth(spec: SweepSpec, params: dict[str, float]) -> Any:
+    from ..model.parameters import ParameterSet, Payload
+
+    links = {k[5:]: 1.0 + v for k, v in params.items() if k.startswith("link:")}
+    mass = params.get("payload", 0.0)
+    return ParameterSet(
+        mass_scale=1.0 + params.get("mass_error", 0.0), link_scales=links,
+        payloads=(Payload(mass, spec.payload_frame),) if mass > 0 else (),
+        viscous=params.get("viscous"), coulomb=params.get("coulomb"))
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """A finished sweep: the tidy table, its summary, and what this call computed.
+
+    Attributes:
+        spec: The sweep.
+        records: One record per draw, sorted by draw (see :func:`run_draw`).
+        computed: Draws this call simulated (the others were read back by resume).
+        out: The output folder (None when not written).
+    """
+
+    spec: SweepSpec
+    records: tuple[dict[str, Any], ...]
+    computed: tuple[int, ...]
+    out: Path | None = None
+
+    @property
+    def joint_names(self) -> list[str]:
+        """Controlled joints, in the table's order."""
+        for rec in self.records:
+            if not rec["error"]:
+                return list(rec["joint_names"])
+        return list(_robot(self.spec.robot, self.spec.joints).joint_names)
+
+    def columns(self) -> dict[str, list[Any]]:
+        """The tidy table, column by column: one row per draw and joint."""
+        names = self.joint_names
+        dims = [d.name for d in self.spec.dimensions]
+        cols: dict[str, list[Any]] = {k: [] for k in ["draw", *dims, "joint", *COLUMNS]}
+        for rec in self.records:
+            for j, joint in enumerate(names):
+                cols["draw"].append(rec["draw"])
+                for d in dims:
+                    cols[d].append(rec["params"][d])
+                cols["joint"].append(joint)
+                for key in COLUMNS[:-2]:
+                    cols[key].append(math.nan if rec["error"] else rec[key][j])
+                cols["settled"].append(None if rec["error"] else rec["settled"][j])
+                cols["error"].append(rec["error"])
+        return cols
+
+    def summary(self) -> dict[str, Any]:
+        """Per joint: quantiles of max |q - q_s*|, the worst draw, counts over eps1 and failed."""
+        names, good = self.joint_names, [r for r in self.records if not r["error"]]
+        out: dict[str, Any] = {"draws": len(self.records), "errors": len(self.records)
+                               - len(good), "eps1_deg": None if self.spec.eps1 is None
+                               else math.degrees(self.spec.eps1), "joints": {}}
+        for j, joint in enumerate(names):
+            dev = np.array([r["max_deviation_deg"][j] for r in good])
+            if dev.size == 0:
+                out["joints"][joint] = None
+                continue
+            worst = good[int(np.argmax(dev))]
+            q = np.quantile(dev, [0.5, 0.9, 0.99])
+            out["joints"][joint] = {
+                "median_deg": float(q[0]), "p90_deg": float(q[1]), "p99_deg": float(q[2]),
+                "max_deg": float(dev.max()), "worst_draw": worst["draw"],
+                "worst_params": worst["params"],
+                "over_eps1": None if self.spec.eps1 is None
+                else int(np.sum(dev > math.degrees(self.spec.eps1))),
+                "not_settled": int(sum(not r["settled"][j] for r in good))}
+        return out
+
+    def write(self, out: str | os.PathLike[str]) -> list[Path]:
+        """Write ``sweep.csv``, ``sweep.parquet`` and ``summary.json`` into ``out``, each whole."""
+        folder = Path(out)
+        cols = self.columns()
+        paths = [folder / "sweep.csv", folder / "sweep.parquet", folder / "summary.json"]
+        write_text_atomic(paths[0], _csv(cols), name="out")
+        _write_parquet(paths[1], cols)
+        write_text_atomic(paths[2], json.dumps(self.summary(), indent=2, allow_nan=False) + "\n",
+                          name="out")
+        return paths
+
+
+def _csv(cols: dict[str, list[Any]]) -> str:
+    keys = list(cols)
+    lines = [",".join(keys)]
+    for row in zip(*cols.values(), strict=True):
+        lines.append(",".join(_cell(x) for x in row))
+    return "\n".join(lines) + "\n"
+
+
+def _cell(x: Any) -> str:
+    if x is None:
+        return ""
+    if isinstance(x, float):
+        return "" if math.isnan(x) else repr(x)  # repr: every bit, read back exactly
+    if isinstance(x, str):
+        return '"' + x.replace('"', '""') + '"' if ("," in x or '"' in x or "\n" in x) else x
+    return str(x)
+
+
+def _write_parquet(path: Path, cols: dict[str, list[Any]]) -> None:
+    import tempfile
+
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError:
+        raise ParameterError("out", str(path), "written with pyarrow installed: pip install "
+                             "'ivsrc[sweep]'") from None
+    from .._io import publish
+
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        pq.write_table(pa.table(cols), tmp)
+        publish(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def check_tables() -> None:
+    """Fail before any draw if the Parquet writer is missing."""
+    try:
+        import pyarrow  # noqa: F401
+    except ImportError:
+        raise ParameterError("out", "sweep.parquet", "written with pyarrow installed: pip "
+                             "install 'ivsrc[sweep]'") from None
+
+
+def _read_record(folder: Path, spec: SweepSpec) -> dict[int, dict[str, Any]]:
+    """The draws already finished in ``folder`` (whole lines only), after checking its spec."""
+    stored = folder / SPEC
+    if not stored.is_file():
+        raise ParameterError("resume", str(folder), f"a folder a sweep wrote (no {SPEC})")
+    if json.loads(stored.read_text()) != json.loads(spec.to_json()):
+        raise ParameterError("resume", str(folder), "a sweep of the same settings (its "
+                             f"{SPEC} differs: start a new --out instead)")
+    done: dict[int, dict[str, Any]] = {}
+    record = folder / RECORD
+    if record.is_file():
+        for line in record.read_text().splitlines(keepends=True):
+            if line.endswith("\n"):  # a line cut by a kill is not a result
+                rec = json.loads(line)
+                done[rec["draw"]] = rec
+    return done
+
+
+def _start_record(folder: Path, spec: SweepSpec, resume: bool) -> dict[int, dict[str, Any]]:
+    check_folder(folder, "out")
+    if resume:
+        done = _read_record(folder, spec)
+        # Rewrite whole lines only, so appends start on a fresh line.
+        write_text_atomic(folder / RECORD, "".join(json.dumps(r) + "\n"
+                                                   for r in done.values()), name="out")
+        return done
+    if folder.exists() and any(folder.iterdir()):
+        raise ParameterError("out", str(folder), "a new or empty folder (or --resume to "
+                             "continue the sweep in it)")
+    folder.mkdir(parents=True, exist_ok=True)
+    write_text_atomic(folder / SPEC, spec.to_json() + "\n", name="out")
+    return {}
+
+
+def _append(folder: Path, record: dict[str, Any]) -> None:
+    """Append one whole line and make it durable before the next."""
+    line = (json.dumps(record) + "\n").encode()
+    fd = os.open(folder / RECORD, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+    try:
+        os.write(fd, line)
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def _submit(pool: Executor, spec: SweepSpec, index: int, values: list[float], done: int
+            ) -> Future[Any]:
+    try:
+        return pool.submit(run_draw, spec, index, values)
+    except Exception as exc:  # a broken pool refuses new work
+        raise _executor_failed(exc, done, spec.count) from None
+
+
+def _executor_failed(exc: Exception, done: int, total: int) -> ExecutorError:
+    return ExecutorError(f"the sweep's executor failed ({type(exc).__name__}: {exc}) after "
+                         f"{done} of {total} draws, which are recorded; resume the sweep "
+                         "(--resume) to compute only the missing ones")
+
+
+def _record_of(fut: Future[Any], done: int, total: int) -> dict[str, Any]:
+    """A finished draw's record; a failure here is the executor's (run_draw catches its own)."""
+    try:
+        rec: dict[str, Any] = fut.result()
+    except Exception as exc:
+        raise _executor_failed(exc, done, total) from None
+    return rec
+
+
+def sweep(spec: SweepSpec, out: str | os.PathLike[str] | None = None, *,
+          executor: Executor | None = None, resume: bool = False,
+          progress: Callable[[int, int, str], None] | None = None,
+          window: int = 64) -> SweepResult:
+    """Run every draw of ``spec`` (on ``executor``), recording each as it finishes.
+
+    Args:
+        spec: The sweep.
+        out: Output folder: the record, then the tables (None: in memory only).
+        executor: Runs the draws (default: in this process).
+        resume: Continue the sweep recorded in ``out``: only missing draws run.
+        progress: Called as ``progress(done, total, label)`` after each draw.
+        window: Most draws in flight at once (bounds memory and lost work).
+
+    Returns:
+        The :class:`SweepResult` (tables written into ``out`` when given).
+    """
+    from .executors import SerialExecutor
+
+    folder = None if out is None else Path(out)
+    if folder is not None:
+        check_tables()
+    done = {} if folder is None else _start_record(folder, spec, resume)
+    pts = points(spec)
+    todo = [i for i in range(spec.count) if i not in done]
+    pool = executor or SerialExecutor()
+    computed: list[int] = []
+    pending: set[Future[Any]] = set()
+    it = iter(todo)
+    try:
+        while True:
+            while len(pending) < window and (i := next(it, None)) is not None:
+                pending.add(_submit(pool, spec, i, pts[i].tolist(), len(done)))
+            if not pending:
+                break
+            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                rec = _record_of(fut, len(done), spec.count)
+                done[rec["draw"]] = rec
+                computed.append(rec["draw"])
+                if folder is not None:
+                    _append(folder, rec)
+                if progress is not None:
+                    progress(len(done), spec.count, "draws")
+    finally:
+        for fut in pending:
+            fut.cancel()
+    result = SweepResult(spec, tuple(done[i] for i in sorted(done)), tuple(sorted(computed)),
+                         folder)
+    if folder is not None:
+        result.write(folder)
+    return result

@@ -1,0 +1,230 @@
+"""``ivsrc.analysis.sweep``: points, executors, resume, errors as rows, tables, the CLI."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import signal
+import subprocess
+import sys
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from ivsrc.analysis.executors import make_executor
+from ivsrc.analysis.sweep import Dimension, SweepSpec, points, sweep
+from ivsrc.cli import main
+from ivsrc.constants import PAPER_H, PAPER_TARGET
+
+BOX = (Dimension("mass_error", -0.1, 0.1), Dimension("payload", 0.0, 1.0))
+
+
+def spec(**kw) -> SweepSpec:
+    """A small two_link sweep of case 3's box: short runs, so the suite stays fast."""
+    args = dict(robot="two_link", target=tuple(PAPER_TARGET), theta0=(0.0, 0.0),
+                dimensions=BOX, draws=6, duration=0.4, h=PAPER_H, eps1=math.radians(0.2))
+    args.update(kw)
+    return SweepSpec(**args)
+
+
+@pytest.mark.parametrize("method", ["uniform", "lhs"])
+def test_points_are_reproducible_and_in_the_box(method):
+    """The same seed gives the same points, another seed others; all inside the box."""
+    a, b = points(spec(method=method, draws=50)), points(spec(method=method, draws=50))
+    c = points(spec(method=method, draws=50, seed=1))
+    assert np.array_equal(a, b) and not np.array_equal(a, c)
+    assert np.all((a >= [-0.1, 0.0]) & (a <= [0.1, 1.0]))
+
+
+def test_latin_hypercube_fills_every_stratum():
+    """A Latin hypercube of N draws has exactly one point in each of the N bins per parameter."""
+    pts = points(spec(method="lhs", draws=40))
+    for k, d in enumerate(BOX):
+        bins = np.floor((pts[:, k] - d.low) / (d.high - d.low) * 40).astype(int)
+        assert sorted(bins.tolist()) == list(range(40))
+
+
+def test_grid_has_every_combination():
+    """A grid of 3 points per parameter: 9 points, the box's corners among them."""
+    pts = points(spec(method="grid", grid=3))
+    assert pts.shape == (9, 2)
+    assert {(-0.1, 0.0), (0.1, 1.0), (-0.1, 1.0), (0.1, 0.0)} <= set(map(tuple, pts.tolist()))
+
+
+def test_tables_are_bitwise_identical_on_every_executor(tmp_path):
+    """Serial, a 2-process pool and a real Dask LocalCluster of 2 workers: the same CSV."""
+    texts = {}
+    for kind in ("serial", "process", "dask"):
+        executor, close = make_executor(kind, 2)
+        try:
+            sweep(spec(), tmp_path / kind, executor=executor)
+        finally:
+            close()
+        texts[kind] = (tmp_path / kind / "sweep.csv").read_text()
+    assert texts["serial"] == texts["process"] == texts["dask"]
+    assert texts["serial"].count("\n") == 1 + 6 * 2
+
+
+def test_parquet_holds_the_csv_table(tmp_path):
+    """sweep.parquet has the CSV's columns and values, bit for bit."""
+    result = sweep(spec(), tmp_path / "out")
+    table = pq.read_table(tmp_path / "out" / "sweep.parquet").to_pydict()
+    cols = result.columns()
+    assert list(table) == list(cols)
+    assert table["max_deviation_deg"] == cols["max_deviation_deg"]
+    header = (tmp_path / "out" / "sweep.csv").read_text().splitlines()[0]
+    assert header.split(",") == list(cols)
+
+
+class _Stop(Exception):
+    pass
+
+
+def test_an_interrupted_sweep_resumes_with_only_the_missing_draws(tmp_path):
+    """Stopped after 3 of 6 draws: resume computes the other 3 only; the table is the full one."""
+    def stop_after_three(done, total, label):
+        if done == 3:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        sweep(spec(), tmp_path / "cut", progress=stop_after_three)
+    lines = (tmp_path / "cut" / "draws.jsonl").read_text().splitlines()
+    assert len(lines) == 3 and not (tmp_path / "cut" / "sweep.csv").exists()
+    kept = {json.loads(line)["draw"] for line in lines}
+    resumed = sweep(spec(), tmp_path / "cut", resume=True)
+    assert set(resumed.computed) == set(range(6)) - kept and len(resumed.computed) == 3
+    sweep(spec(), tmp_path / "whole")
+    assert ((tmp_path / "cut" / "sweep.csv").read_text()
+            == (tmp_path / "whole" / "sweep.csv").read_text())
+
+
+def test_a_line_cut_by_a_kill_is_recomputed(tmp_path):
+    """A record whose last line was cut mid-write: that draw is computed again, nothing else."""
+    sweep(spec(), tmp_path / "out")
+    record = tmp_path / "out" / "draws.jsonl"
+    text = record.read_text()
+    cut = text.rindex("\n", 0, len(text) - 1) + 1
+    last = json.loads(text[cut:])["draw"]
+    record.write_text(text[: cut + 40])  # the last line, cut in the middle
+    assert sweep(spec(), tmp_path / "out", resume=True).computed == (last,)
+
+
+def test_a_killed_worker_stops_the_sweep_and_resume_finishes_it(tmp_path):
+    """SIGKILL to a pool worker mid-sweep: an ExecutorError; the recorded draws are kept."""
+    from ivsrc.errors import ExecutorError
+
+    executor, close = make_executor("process", 2)
+    killed = []
+
+    def kill_one(done, total, label):
+        if not killed:
+            pid = next(iter(executor._processes))  # a real worker of the pool
+            os.kill(pid, signal.SIGKILL)
+            killed.append(pid)
+
+    try:
+        with pytest.raises(ExecutorError, match="resume the sweep"):
+            sweep(spec(draws=12), tmp_path / "out", executor=executor, progress=kill_one,
+                  window=2)
+    finally:
+        close()
+    kept = len((tmp_path / "out" / "draws.jsonl").read_text().splitlines())
+    assert 1 <= kept < 12
+    resumed = sweep(spec(draws=12), tmp_path / "out", resume=True)
+    assert len(resumed.computed) == 12 - kept and len(resumed.records) == 12
+
+
+def test_a_draw_that_raises_is_a_row_with_its_error(tmp_path):
+    """A sample time at which the loop diverges: that draw's rows carry the error, the rest run."""
+    s = spec(dimensions=(Dimension("h", PAPER_H, 0.05),), method="grid", grid=2,
+             kx1=(2000.0,))
+    result = sweep(s, tmp_path / "out")
+    errors = result.columns()["error"]
+    assert errors[:2] == ["", ""] and all("diverged" in e for e in errors[2:])
+    assert math.isnan(result.columns()["max_deviation_deg"][2])
+    assert json.loads((tmp_path / "out" / "summary.json").read_text())["errors"] == 1
+
+
+def test_resume_refuses_another_sweep(tmp_path):
+    """--resume into a folder of different settings is refused, naming the parameter."""
+    from ivsrc.errors import ParameterError
+
+    sweep(spec(), tmp_path / "out")
+    with pytest.raises(ParameterError, match="resume must be a sweep of the same settings"):
+        sweep(spec(seed=3), tmp_path / "out", resume=True)
+    with pytest.raises(ParameterError, match="out must be a new or empty folder"):
+        sweep(spec(), tmp_path / "out")
+
+
+def test_summary_counts_against_eps1(tmp_path):
+    """The summary's over-eps1 count is the number of draws whose deviation exceeds it."""
+    result = sweep(spec(duration=1.0), tmp_path / "out")
+    cols = result.columns()
+    dev = np.array(cols["max_deviation_deg"])[1::2]  # joint2
+    assert result.summary()["joints"]["joint2"]["over_eps1"] == int(np.sum(dev > 0.2))
+    assert result.summary()["joints"]["joint2"]["max_deg"] == dev.max()
+
+
+def test_cli_sweep_writes_tables_and_plots(tmp_path, capsys):
+    """ivsrc sweep: exit 0, a summary row per joint, the tables and both figures."""
+    out = tmp_path / "s"
+    code = main(["sweep", "--mass-error", "0.1", "--payload", "0", "1", "--draws", "4",
+                 "--duration", "0.4", "--executor", "serial", "--out", str(out), "--plot",
+                 "--no-progress"])
+    text = capsys.readouterr().out
+    assert code == 0 and re.search(r"^joint2\s+[\d.e-]+", text, re.M)
+    for name in ("sweep.csv", "sweep.parquet", "summary.json", "sweep_cdf.png",
+                 "sweep_scatter.png"):
+        assert (out / name).stat().st_size > 0
+
+
+BAD = [
+    (["--mass-error", "0.2", "0.1"], "--mass-error must be LOW HIGH with LOW <= HIGH"),
+    (["--mass-error", "0", "11"], "--mass-error must be <= 10"),
+    (["--payload", "-1", "1"], "--payload must be >= 0"),
+    (["--h-range", "0", "0.01"], "--h-range must be > 0"),
+    (["--link-mass-error", "link1", "0", "x"], "--link-mass-error must be a number"),
+    (["--mass-error", "0.1", "--draws", "0"], "--draws must be an integer >= 1"),
+    (["--mass-error", "0.1", "--grid", "0"], "--grid must be an integer >= 1"),
+    (["--mass-error", "0.1", "--workers", "0"], "--workers must be an integer >= 1"),
+    (["--draws", "3"], "--mass-error must be given, or another swept parameter"),
+    (["--mass-error", "0.1", "--resume"], "--resume must be a folder a sweep wrote"),
+    (["--mass-error", "0.1", "--executor", "dask", "--dask", "tcp://127.0.0.1:9"],
+     "--dask must be the address of a reachable Dask scheduler"),
+]
+
+
+@pytest.mark.parametrize("extra,message", BAD)
+def test_cli_sweep_bad_input_exits_2(tmp_path, capsys, extra, message):
+    """Bad sweep flags: exit 2 and one line naming the flag, before any draw."""
+    out = tmp_path / "s"
+    serial = [] if "--executor" in extra else ["--executor", "serial"]
+    code = main(["sweep", *extra, "--out", str(out), "--no-progress", *serial])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and message in err[0], err
+    assert not (out / "draws.jsonl").exists()
+
+
+def test_cli_sweep_ctrl_c_exits_130_and_resumes(tmp_path):
+    """SIGINT mid-sweep: exit 130, one line; --resume then finishes it."""
+    import time
+
+    out = tmp_path / "s"
+    cmd = [sys.executable, "-m", "ivsrc", "sweep", "--mass-error", "0.1", "--draws", "40",
+           "--duration", "1", "--executor", "serial", "--out", str(out), "--no-progress"]
+    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
+    record = out / "draws.jsonl"
+    for _ in range(600):
+        if record.exists() and record.read_text().count("\n") >= 2:
+            break
+        time.sleep(0.1)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and err.strip().splitlines() == ["ivsrc: interrupted"]
+    kept = record.read_text().count("\n")
+    done = subprocess.run([*cmd, "--resume"], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert f"40 draws ({40 - kept} simulated now" in done.stdout
