@@ -12,16 +12,19 @@ Run: ``python benchmarks/sweep.py`` (about 1 minute on 2 cores); writes sweep.md
 from __future__ import annotations
 
 import math
+import multiprocessing
 import sys
 import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 import ivsrc
 from ivsrc.analysis.executors import make_executor
-from ivsrc.analysis.sweep import Dimension, SweepSpec, sweep
+from ivsrc.analysis.sweep import Dimension, SweepSpec, run_draw, sweep
 
 HERE = Path(__file__).resolve().parent
 WORKERS = 2
@@ -40,30 +43,62 @@ def panda_spec(draws: int = 200) -> SweepSpec:
                      eps1=math.radians(0.05))
 
 
-def run(kind: str, spec: SweepSpec, out: Path) -> float:
+def run(kind: str, spec: SweepSpec, out: Path) -> tuple[float, float]:
+    """(start-up, sweep) wall times [s]: start-up is the executor's, and one tiny draw per worker
+    (imports, the robot, compiled kernels), which a longer sweep pays once."""
     start = time.perf_counter()
     executor, close = make_executor(kind, 1 if kind == "serial" else WORKERS)
     try:
+        warm = replace(spec, draws=2 * WORKERS, duration=0.01)
+        for fut in [executor.submit(run_draw, warm, i, [0.0, 0.0]) for i in range(2 * WORKERS)]:
+            fut.result()
+        ready = time.perf_counter()
         sweep(spec, out, executor=executor)
     finally:
         close()
-    return time.perf_counter() - start
+    return ready - start, time.perf_counter() - ready
+
+
+def _spin(n: int) -> int:
+    total = 0
+    for i in range(n):
+        total += i * i
+    return total
+
+
+def machine_ceiling(n: int = 20_000_000) -> float:
+    """The machine's own efficiency for 2 CPU-bound processes right now (pure Python)."""
+    start = time.perf_counter()
+    for _ in range(WORKERS):
+        _spin(n)
+    serial = time.perf_counter() - start
+    with ProcessPoolExecutor(WORKERS, mp_context=multiprocessing.get_context("spawn")) as pool:
+        list(pool.map(_spin, [1000] * WORKERS))  # started
+        start = time.perf_counter()
+        list(pool.map(_spin, [n] * WORKERS))
+        parallel = time.perf_counter() - start
+    return serial / (WORKERS * parallel)
 
 
 def main() -> int:
     spec = panda_spec()
+    ceiling = machine_ceiling()
     with tempfile.TemporaryDirectory() as tmp:
         times = {kind: run(kind, spec, Path(tmp) / kind) for kind in ("serial", "process", "dask")}
         texts = {kind: (Path(tmp) / kind / "sweep.csv").read_bytes() for kind in times}
     same = texts["serial"] == texts["process"] == texts["dask"]
     lines = ["# Sweep: Panda, 200 draws, on every executor", "",
              f"Masses +-10 %, payload 0-1 kg at {spec.payload_frame}, 3 s at 1 ms per draw "
-             f"(`benchmarks/sweep.py`); {WORKERS} workers.", "",
-             "| executor | wall time [s] | efficiency against serial |", "|---|---|---|"]
-    for kind, t in times.items():
-        eff = times["serial"] / (t * (1 if kind == "serial" else WORKERS))
-        lines.append(f"| {kind} | {t:.2f} | {eff:.0%} |")
-    lines += ["", f"sweep.csv byte-identical on all three: {same}"]
+             f"(`benchmarks/sweep.py`); {WORKERS} workers. Efficiency: serial sweep time / "
+             f"({WORKERS} x parallel sweep time), after start-up.", "",
+             "| executor | start-up [s] | sweep [s] | efficiency against serial |",
+             "|---|---|---|---|"]
+    for kind, (up, t) in times.items():
+        eff = times["serial"][1] / (t * (1 if kind == "serial" else WORKERS))
+        lines.append(f"| {kind} | {up:.2f} | {t:.2f} | {eff:.0%} |")
+    lines += ["", f"The machine's own ceiling in the same run (two CPU-bound pure-Python "
+              f"processes against one): {ceiling:.0%}.", "",
+              f"sweep.csv byte-identical on all three: {same}"]
     (HERE / "sweep.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0 if same else 1

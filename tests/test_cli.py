@@ -598,3 +598,41 @@ def test_gains_near_the_limit_warn(capsys):
     main(["simulate", "--duration", "0.3", "--kx1", f"{ks - 200.0:.6f}", "--allow-infeasible"])
     err = capsys.readouterr().err
     assert "ivsrc: warning: the sampled loop is within 10% of its stability limit" in err
+
+
+def test_no_stable_slope_still_writes_valid_json(tmp_path, capsys):
+    """One sample of delay at rho = 1 (no stable slope): a warning, exit 3, valid JSON."""
+    out = tmp_path / "d.json"
+    assert main(["simulate", "--delay-samples", "1", "--duration", "0.5", "--json",
+                 str(out)]) == 3
+    assert "unstable at every switching slope" in capsys.readouterr().err
+    loop = json.loads(out.read_text())["settings"]["sampled_loop"]
+    assert loop["limit"] == [0.0, 0.0] and not loop["ok"] and loop["radius"] > 1.0
+
+
+@pytest.mark.parametrize("mass_error,code", [("-0.3", 2), ("0.3", 0)])
+def test_warning_uses_the_simulated_arms_inertia(capsys, mass_error, code):
+    """h = 5 / 9 ms: rho = 1/0.7 flips (refused under --strict), rho = 1/1.3 is stable."""
+    h = "0.005" if mass_error == "-0.3" else "0.009"
+    assert main(["simulate", "--h", h, "--mass-error", mass_error, "--strict",
+                 "--duration", "2"]) == code
+    err = capsys.readouterr().err
+    assert ("rho in [1.43, 1.43]" in err) == (code == 2)
+
+
+def test_differenced_velocity_is_not_analysed(tmp_path):
+    """--velocity difference adds a lag the check does not model: the JSON says so."""
+    out = tmp_path / "v.json"
+    main(["simulate", "--velocity", "difference", "--duration", "0.3", "--json", str(out)])
+    loop = json.loads(out.read_text())["settings"]["sampled_loop"]
+    assert loop == {"analysed": False, "why": "--velocity difference adds a lag the check "
+                    "does not model", "warning": None}
+
+
+def test_theorems_without_an_invariant_interval_certify_nothing(tmp_path):
+    """design --h 0.2 (h kx1 = 4): no invariant interval; exit 0, certified false, no bound."""
+    out = tmp_path / "t.json"
+    assert main(["design", "--h", "0.2", "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert data["certified"] is False and data["certified_eps1_deg"] is None
+    assert data["sampled_eta"] is None and data["sampled_loop_ok"] is False

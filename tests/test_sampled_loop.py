@@ -210,3 +210,33 @@ def test_a_folding_map_needs_a_larger_eta():
     """h ks = 1.44 (gains a design reaches): the map folds and eta exceeds Eq. 40's."""
     got = sampled_eta(520.0, PAPER_KX2, PAPER_DELTA, 54.0, PAPER_H)
     assert not got.monotone and got.eta > 1.2 * got.continuous_eta
+
+
+def test_eta_far_above_eq40_is_found():
+    """kx2 h = 2000: the invariant interval lies 1e9 times above Eq. 40's eta, and is found."""
+    got = sampled_eta(20.0, 2e5, PAPER_DELTA, 10.0, 0.01)
+    assert got.exists and 1900 < got.eta < 2000
+    s = 0.0
+    for _ in range(2000):  # the worst push, always outward
+        g = s - 0.01 * (20.0 * s + 2e5 * s / (abs(s) + PAPER_DELTA))
+        s = g + 0.01 * 10.0 * (1 if g >= 0 else -1)
+        assert abs(s) <= got.eta * (1 + 1e-12)
+
+
+def test_a_tiny_disturbance_still_needs_the_fold():
+    """h ks = 2.2 (s = 0 repels): any N > 0 ends on the fold, about 0.0056, however small."""
+    a, b = (sampled_eta(PAPER_KX1, PAPER_KX2, PAPER_DELTA, n, 0.01) for n in (1e-249, 1e-300))
+    assert a.eta == pytest.approx(b.eta, rel=1e-9) and a.eta > 5e-3
+
+
+def test_a_slow_surface_is_not_flagged_by_rounding():
+    """A pole of 1e-6 1/s (three roots at z = 1): the boundary is the flip's, not a rounding."""
+    b = boundary(1.0, PAPER_H, 2e-6, 1e-12)
+    assert b.kind == "flip" and b.slope_h_max == pytest.approx(2.0, rel=1e-6)
+
+
+def test_rho_as_a_zero_dimensional_array():
+    """rho = np.array(1.0) is a ratio like 1.0."""
+    surf = ivsrc.surfaces_from_poles(6.0, 1)
+    assert sampled_loop_check(surf, PAPER_KX1, PAPER_KX2, PAPER_DELTA, PAPER_H,
+                              rho=np.array(1.0)).ok

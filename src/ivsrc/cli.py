@@ -21,13 +21,15 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 import numpy as np
+import pinocchio as pin
+import scipy.linalg
 from scipy.optimize import brentq
 
 from . import _validate
 from ._io import check_distinct, check_folder, check_writable, write_text_atomic
 from ._joint_order import JointOrder
 from ._progress import Progress
-from .analysis.checks import sampled_loop_check
+from .analysis.checks import InertiaPair, SampledLoopCheck, sampled_loop_check
 from .analysis.design import SAFETY, DesignReport, design
 from .analysis.executors import EXECUTORS, make_executor
 from .analysis.feasibility import (
@@ -74,7 +76,13 @@ from .errors import (
     ParameterError,
     ShapeError,
 )
-from .model.parameters import MAX_MASS_ERROR, MAX_PAYLOAD, ParameterSet, UncertaintySet
+from .model.parameters import (
+    MAX_MASS_ERROR,
+    MAX_PAYLOAD,
+    ParameterSet,
+    UncertaintySet,
+    build_model,
+)
 from .model.robot import Robot, load_robot
 from .sim.actuator import Actuator, IdealActuator, TorqueLimit
 from .sim.joint_sensor import VELOCITY_SOURCES, JointSensor
@@ -808,7 +816,9 @@ def run_simulate(args: argparse.Namespace) -> tuple[SimulationResult, Robot]:
             raise InfeasibleError(f"infeasible motion: {check.describe()}; --allow-infeasible "
                                   "runs it anyway, ivsrc design --fit-limits finds a feasible "
                                   "surface", check)
-    loop_settings = _sampled_loop_warning(args, robot, surfaces)
+    loop_settings = _sampled_loop_warning(
+        args, robot, surfaces, truths,
+        [q0, *np.asarray(target.sample(np.linspace(0.0, args.duration, 5))[0])])
     settings = _settings(args, robot, q0, target)
     settings["sampled_loop"] = loop_settings
     settings.update(frozen_inertia=bool(args.frozen_inertia),
@@ -826,39 +836,88 @@ def run_simulate(args: argparse.Namespace) -> tuple[SimulationResult, Robot]:
 
 
 def _sampled_loop_warning(args: argparse.Namespace, robot: Robot,
-                          surfaces: Sequence[IntegralSlidingSurface]) -> dict[str, Any]:
-    """The sampled-loop check at the nominal rho = 1; warn (or, --strict, refuse) near its edge.
+                          surfaces: Sequence[IntegralSlidingSurface],
+                          truths: list[tuple[str, ParameterSet]],
+                          configurations: list[np.ndarray]) -> dict[str, Any]:
+    """The sampled-loop check for the simulated arm; warn (or, --strict, refuse) near its edge.
 
-    Modelled for the paper's observer and up to MAX_DELAY samples of delay; the JSON says so.
+    The inertia ratios are those of the arm about to be simulated (mass error, payload,
+    rotor inertia) against the nominal model, at the start and along the reference. Modelled
+    for the paper's observer on a measured velocity, up to MAX_DELAY samples of delay.
     """
-    if args.observer != "tde" or args.delay_samples > MAX_DELAY:
-        why = ("--observer filtered adds a lag the check does not model"
-               if args.observer != "tde" else f"--delay-samples over {MAX_DELAY}")
+    why = _not_modelled(args)
+    if why:
         return {"analysed": False, "why": why, "warning": None}
     n = len(surfaces)
     k1, k2, dl = (_validate.vector(flag, getattr(args, flag[2:]), n, broadcast=True, low=0.0)
                   for flag in ("--kx1", "--kx2", "--delta"))
-    check = sampled_loop_check(surfaces, k1, k2, dl, args.h, delay=args.delay_samples)
-    worst = max(range(n), key=lambda i: check.slope_h[i] / max(check.limit[i], 1e-300))
-    share = check.slope_h[worst] / check.limit[worst] if check.limit[worst] > 0 else math.inf
-    warning = None
-    slope = f"h (kx1 + kx2/delta) = {check.slope_h[worst]:.3g} on joint {robot.joint_names[worst]}"
-    if share >= 1.0:
-        cycle = check.limit_cycle[worst]
-        warning = (f"the sampled loop is unstable: {slope} is over its limit "
-                   f"{check.limit[worst]:.3g} (h = {args.h:g} s, Kp included, rho = 1); expect "
-                   + (f"a period-2 oscillation of |s| about {cycle:.3g} rad/s" if cycle
-                      else "divergence") + "; a smaller --h or smaller gains fix it")
-    elif share >= SAFETY:
-        warning = (f"the sampled loop is within {1 - SAFETY:.0%} of its stability limit: "
-                   f"{slope} against {check.limit[worst]:.3g} (rho = 1); a model error can "
-                   "tip it over")
+    pairs = _truth_pairs(robot, truths, configurations)
+    rho = [float(x) for _, _, jn, j in pairs for x in scipy.linalg.eigh(jn, j, eigvals_only=True)]
+    check = sampled_loop_check(surfaces, k1, k2, dl, args.h, delay=args.delay_samples,
+                               rho=(min(rho), max(rho)), pairs=pairs)
+    warning = _loop_warning(check, robot, args.h)
     if warning is not None and args.strict:
         raise ParameterError("--h", args.h, f"a sample time the gains are stable at (--strict): "
                              f"{warning}")
     if warning is not None:
         print(f"ivsrc: warning: {warning}", file=sys.stderr)
-    return {"analysed": True, **asdict(check), "share_of_limit": share, "warning": warning}
+    return {"analysed": True, **asdict(check), "warning": warning}
+
+
+def _not_modelled(args: argparse.Namespace) -> str:
+    """Why the sampled-loop check does not model this run's loop ('' when it does)."""
+    if args.observer != "tde":
+        return "--observer filtered adds a lag the check does not model"
+    if args.velocity != "measured":
+        return "--velocity difference adds a lag the check does not model"
+    if args.delay_samples > MAX_DELAY:
+        return f"--delay-samples over {MAX_DELAY}"
+    return ""
+
+
+def _truth_pairs(robot: Robot, truths: list[tuple[str, ParameterSet]],
+                 configurations: list[np.ndarray]) -> list[InertiaPair]:
+    """(label, q, J_N, J) of the simulated arm's parameter sets at the given coordinates."""
+    nominal = build_model(robot, ParameterSet())
+    nd = nominal.createData()
+    out = []
+    for label, params in truths:
+        true = build_model(robot, params)
+        td = true.createData()
+        for theta in configurations:
+            q = robot.configuration(theta)
+            out.append((label, theta, pin.crba(nominal, nd, q).copy(),
+                        pin.crba(true, td, q).copy()))
+    return [(lab, q, np.triu(a) + np.triu(a, 1).T, np.triu(b) + np.triu(b, 1).T)
+            for lab, q, a, b in out]
+
+
+def _loop_warning(check: SampledLoopCheck, robot: Robot, h: float) -> str | None:
+    """The warning line for a check that fails or passes within SAFETY of a joint's limit."""
+    share = [x / y if y > 0 else math.inf for x, y in zip(check.slope_h, check.limit,
+                                                          strict=True)]
+    worst = int(np.argmax(share))
+    slope = f"h (kx1 + kx2/delta) = {check.slope_h[worst]:.3g} on joint {robot.joint_names[worst]}"
+    where = (f"h = {h:g} s, Kp included, rho in [{check.rho_min:.3g}, {check.rho_max:.3g}], "
+             f"delay {check.delay}")
+    if check.limit[worst] == 0.0:
+        cause = ("with a delay the estimate itself needs rho well under 1" if check.delay
+                 else "h Kp must stay under 4/rho - 2")
+        return (f"the sampled loop is unstable at every switching slope ({where}): {cause}; "
+                "a smaller --h, a slower --pole"
+                + (", no delay or a lighter nominal model" if check.delay else "") + " fix it")
+    if not check.ok:
+        cycle = check.limit_cycle[worst]
+        return (f"the sampled loop is unstable: {slope} against its limit "
+                f"{check.limit[worst]:.3g} ({where}"
+                + (f", spectral radius {check.radius:.4g}" if check.radius is not None else "")
+                + "); expect " + (f"a period-2 oscillation of |s| about {cycle:.3g} rad/s"
+                                  if cycle else "divergence or a sustained oscillation")
+                + "; a smaller --h or smaller gains fix it")
+    if share[worst] >= SAFETY:
+        return (f"the sampled loop is within {1 - SAFETY:.0%} of its stability limit: {slope} "
+                f"against {check.limit[worst]:.3g} ({where}); a model error can tip it over")
+    return None
 
 
 def _physics_settings(args: argparse.Namespace, plant: Plant) -> dict[str, Any]:
@@ -960,12 +1019,16 @@ def _design_theorems(args: argparse.Namespace, eps1: float) -> dict[str, Any]:
         "tight_eps2_over_gamma": t1.tight_eps2_over_gamma, "tight_gamma": tight_gamma,
         "kx1": args.kx1[0], "kx2": args.kx2[0], "delta": args.delta[0], "N": args.n_bound,
         "eta": t2.eta, "alpha1": t2.alpha1, "beta1": t2.beta1,
-        "condition_39": t2.condition_39, "sampled_eta": sampled.eta,
+        "condition_39": t2.condition_39,
+        "sampled_eta": sampled.eta if sampled.exists else None,
         "sampled_map_monotone": sampled.monotone,
-        "certified": bool(loop.ok and sampled.eta <= gamma),
-        "certified_tight": bool(loop.ok and sampled.eta <= tight_gamma),
-        "certified_eps1_deg": math.degrees(t1.eps1_for(sampled.eta)),
-        "tight_certified_eps1_deg": math.degrees(t1.eps1_for(sampled.eta, tight=True)),
+        "certified": bool(loop.ok and sampled.exists and sampled.eta <= gamma),
+        "certified_tight": bool(loop.ok and sampled.exists and sampled.eta <= tight_gamma),
+        # No invariant interval (e.g. h kx1 >= 2): nothing to certify.
+        "certified_eps1_deg": math.degrees(t1.eps1_for(sampled.eta)) if sampled.exists
+        else None,
+        "tight_certified_eps1_deg": math.degrees(t1.eps1_for(sampled.eta, tight=True))
+        if sampled.exists else None,
         "h": args.h, "sampled_loop_slope_h": loop.slope_h[0],
         "sampled_loop_limit": loop.limit[0], "sampled_loop_kind": loop.kind[0],
         "sampled_loop_ok": loop.ok, "sampled_loop_limit_cycle": loop.limit_cycle[0],

@@ -166,7 +166,8 @@ class SampledLoopCheck:
             given inertia pairs (``None`` without them): exact for any surfaces
             and slopes, inertia coupling included.
         ok: ``radius < 1`` where evaluated, else ``slope_h < limit`` on every joint.
-        margin: ``1 - radius``, else ``1 - max(slope_h / limit)``.
+        margin: ``1 - radius``, else ``1 - max(slope_h / limit)``; None where a
+            joint has no stable slope at all (``limit`` 0).
         limit_cycle: Per joint, the predicted amplitude [rad/s] of the period-2
             cycle of ``s`` where the flip boundary is passed (else None).
         delay: Computation delay modelled [samples].
@@ -181,7 +182,7 @@ class SampledLoopCheck:
     kind: list[str]
     radius: float | None
     ok: bool
-    margin: float
+    margin: float | None
     limit_cycle: list[float | None]
     delay: int = 0
     rho_min: float = 1.0
@@ -230,7 +231,8 @@ def sampled_loop_check(surfaces: Sequence[IntegralSlidingSurface], kx1: _validat
     n = len(surfaces)
     k1, k2, dl = (_validate.vector(name, x, n, broadcast=True, low=0.0)
                   for name, x in (("kx1", kx1), ("kx2", kx2), ("delta", delta)))
-    lo, hi = (rho, rho) if np.ndim(rho) == 0 else _validate.vector("rho", rho, 2, low=0.0)
+    lo, hi = ((float(np.asarray(rho)), float(np.asarray(rho))) if np.ndim(rho) == 0
+              else _validate.vector("rho", rho, 2, low=0.0))
     lo, hi = (_validate.scalar("rho", x, low=0.0) for x in (lo, hi))
     slope = k1 + k2 / dl
     bounds = [boundary_over(lo, hi, h, srf.kp, srf.ki, delay) for srf in surfaces]
@@ -245,8 +247,8 @@ def sampled_loop_check(surfaces: Sequence[IntegralSlidingSurface], kx1: _validat
               "kind": [b.kind for b in bounds], "limit_cycle": cycles, "delay": delay,
               "rho_min": float(lo), "rho_max": float(hi)}
     if pairs is None:
-        return SampledLoopCheck(radius=None, ok=bool(ratio < 1.0), margin=1.0 - ratio,
-                                **common)
+        return SampledLoopCheck(radius=None, ok=bool(ratio < 1.0),
+                                margin=1.0 - ratio if math.isfinite(ratio) else None, **common)
     kp = [srf.kp for srf in surfaces]
     ki = [srf.ki for srf in surfaces]
     stack = np.stack([loop_matrix(np.linalg.solve(j, j_n), kp, ki, slope, h, delay)

@@ -187,7 +187,7 @@ class DesignReport:
             d = asdict(j)
             d["max_deviation_deg"] = j.max_deviation * deg
             d["certified_eps1_deg"] = j.certified_eps1 * deg
-            joints.append(d)
+            joints.append(_finite_or_none(d))
         return {
             "ok": self.ok, "certified": self.certified, "joint_names": list(self.joint_names),
             "kx1": self.kx1, "kx2": self.kx2, "delta": self.delta,
@@ -455,6 +455,11 @@ class _Procedure:
     def report(self, ok: bool, joints: tuple[JointDesign, ...], devs: dict[str, list[float]],
                start: dict[str, list[float]], rounds: int) -> DesignReport:
         """The :class:`DesignReport`, with the sampled-loop check at the last gains."""
+        if self.observer is not None or getattr(self.sensor, "velocity", "") == "difference":
+            self.choices.append("the sampled-loop check models the paper's observer on a "
+                                "measured velocity; this loop's extra lag (a filtered observer "
+                                "or a differenced velocity) lowers its real limit, so the "
+                                "simulated corners decide")
         loop = sampled_loop_check(self.surfaces, self.k1, self.k2, self.dl, self.h,
                                   rho=(max(self.obs.rho_min, 1e-9),
                                        max(self.obs.rho_max, 1e-9)),
@@ -478,6 +483,13 @@ class _Procedure:
                         "delta": self.dl.tolist()},
             noise=gain, predicted_torque_noise=predicted,
             torque_noise=None if self.torque_noise is None else self.torque_noise.tolist())
+
+
+def _finite_or_none(d: dict[str, Any]) -> dict[str, Any]:
+    """JSON has no infinity: an eta with no invariant interval (inf) is written as null."""
+    return {k: _finite_or_none(v) if isinstance(v, dict)
+            else None if isinstance(v, float) and not math.isfinite(v) else v
+            for k, v in d.items()}
 
 
 def _delay(sensor: Sensor | None) -> int:

@@ -61,8 +61,15 @@ MAX_DELAY = 4
 _SCAN = np.geomspace(1e-4, 1e3, 281)
 #: Bisection steps of :func:`sampled_eta` (log space: 2^-200 of a 1e6 bracket).
 _BISECTIONS = 200
-#: A disturbance bound below this [rad/s^2] counts as 0.
-_TINY = 1e-250
+#: Largest gain, disturbance bound or boundary layer :func:`sampled_eta` takes.
+_LARGEST = 1e12
+#: Where :func:`sampled_eta`'s search starts when Eq. 40's eta underflows [rad/s].
+_TINY = 1e-300
+#: Spectral radius the scan counts as unstable. Eigenvalues clustered at z = 1 (a surface
+#: pole p with p h << 1, three roots there at ks = 0) carry rounding errors up to eps^(1/3).
+_UNSTABLE = 1.0 + 1e-7
+#: Longest sample time analysed [s].
+MAX_H = 10.0
 #: Angle [rad] within which a critical eigenvalue counts as at z = -1 (flip) or z = 1.
 _ON_AXIS = 1e-3
 
@@ -193,7 +200,7 @@ def boundary(rho: float, h: float, kp: float, ki: float, delay: int = 0) -> Samp
         delay: Computation delay [samples], 0 to :data:`MAX_DELAY`.
     """
     rho = _validate.scalar("rho", rho, low=0.0)
-    h = _validate.scalar("h", h, unit="s", low=0.0)
+    h = _validate.scalar("h", h, unit="s", low=0.0, high=MAX_H)
     kp = _validate.scalar("Kp", kp, unit="1/s", low=0.0)
     ki = _validate.scalar("KI", ki, unit="1/s^2", low=0.0)
     return _boundary(rho, h, kp, ki, _delay(delay))
@@ -202,7 +209,7 @@ def boundary(rho: float, h: float, kp: float, ki: float, delay: int = 0) -> Samp
 @functools.lru_cache(maxsize=4096)
 def _boundary(rho: float, h: float, kp: float, ki: float, delay: int) -> SampledBoundary:
     radius = _radius_at(rho, kp, ki, h, delay, _SCAN)
-    unstable = np.flatnonzero(radius >= 1.0)
+    unstable = np.flatnonzero(radius >= _UNSTABLE)
     flip = (4.0 / rho - 2.0) / h - kp if delay == 0 else None
     if unstable.size == 0:
         x = float(_SCAN[-1])
@@ -210,8 +217,10 @@ def _boundary(rho: float, h: float, kp: float, ki: float, delay: int) -> Sampled
         x = 0.0
     else:
         lo, hi = float(_SCAN[unstable[0] - 1]), float(_SCAN[unstable[0]])
+        # The exact crossing of 1, unless rounding already lifts the stable end above it.
+        level = 1.0 if radius[unstable[0] - 1] < 1.0 else _UNSTABLE
         x = float(brentq(lambda y: float(_radius_at(rho, kp, ki, h, delay,
-                                                    np.array([y]))[0]) - 1.0,
+                                                    np.array([y]))[0]) - level,
                          lo, hi, xtol=1e-14, rtol=1e-10))
     kind, freq = _critical(rho, kp, ki, h, delay, max(x, float(_SCAN[0])))
     return SampledBoundary(rho=rho, h=h, kp=kp, ki=ki, delay=delay, ks_max=x / h,
@@ -313,17 +322,25 @@ def sampled_eta(kx1: float, kx2: float, delta: float, n_bound: float, h: float) 
         h: Sample time [s].
     """
     t2 = theorem2(kx1, kx2, delta, n_bound)
+    for name, x in (("kx1", kx1), ("kx2", kx2), ("N", n_bound), ("delta", delta)):
+        _validate.scalar(name, x, high=_LARGEST)  # beyond, the products overflow
     kx1, kx2, delta, n_bound = (float(x) for x in (kx1, kx2, delta, n_bound))
     h = _validate.scalar("h", h, unit="s", low=0.0)
     slope_h = h * (kx1 + kx2 / delta)
-    if slope_h <= 1.0 or n_bound < _TINY:  # monotone, or s stays at 0 (to 1e-250)
+    if slope_h <= 1.0 or n_bound == 0.0:  # monotone, or s stays at 0
         return SampledEta(t2.eta, t2.eta, slope_h, slope_h <= 1.0, True)
 
     def excess(eta: float) -> float:
         return _fold(kx1, kx2, delta, h, eta) + h * n_bound - eta
 
-    # eta >= Eq. 40's always (where f(eta) < N the map pushes past eta), so search above it.
-    grid = np.geomspace(t2.eta, t2.eta * 1e6 + 1e3, 2000)
+    # eta >= Eq. 40's always (where f(eta) < N the map pushes past eta), so search above it,
+    # up to where the linear part alone would hold (none when h kx1 >= 2: it flips outward).
+    if h * kx1 >= 2.0:
+        return SampledEta(math.inf, t2.eta, slope_h, False, False)
+    contraction = max(min(h * kx1, 2.0 - h * kx1), 1e-12)
+    top = 10.0 * (h * (n_bound + kx2) + delta) / contraction
+    start = max(t2.eta, _TINY)  # Eq. 40's eta can underflow
+    grid = np.geomspace(start, max(top, start * 10.0), 4000)
     ok = [e for e in grid if excess(float(e)) <= 0.0]
     if not ok:
         return SampledEta(math.inf, t2.eta, slope_h, False, False)
