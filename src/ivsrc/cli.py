@@ -21,15 +21,18 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 import numpy as np
-import pinocchio as pin
-import scipy.linalg
 from scipy.optimize import brentq
 
 from . import _validate
 from ._io import check_distinct, check_folder, check_writable, write_text_atomic
 from ._joint_order import JointOrder
 from ._progress import Progress
-from .analysis.checks import InertiaPair, SampledLoopCheck, sampled_loop_check
+from .analysis.checks import (
+    SampledLoopCheck,
+    inertia_pairs,
+    observer_check_pairs,
+    sampled_loop_check,
+)
 from .analysis.design import SAFETY, DesignReport, design
 from .analysis.executors import EXECUTORS, make_executor
 from .analysis.feasibility import (
@@ -81,7 +84,6 @@ from .model.parameters import (
     MAX_PAYLOAD,
     ParameterSet,
     UncertaintySet,
-    build_model,
 )
 from .model.robot import Robot, load_robot
 from .sim.actuator import Actuator, IdealActuator, TorqueLimit
@@ -467,11 +469,7 @@ def _sweep_spec(args: argparse.Namespace) -> tuple[SweepSpec, Robot]:
     args.joint_order = JointOrder(args.joints or robot.joint_names, robot.joint_names)
     args.joint_order.reorder_args(args)
     n = robot.nv
-    paper = robot.name == PAPER_ROBOT and n == len(PAPER_TARGET)  # simulate's defaults
-    q0 = ((np.array(PAPER_Q0) if paper else robot.theta_ref) if args.q0_deg is None
-          else _coordinates("--q0-deg", args.q0_deg, robot))
-    target = ((np.array(PAPER_TARGET) if paper else q0) if args.target_deg is None
-              else _coordinates("--target-deg", args.target_deg, robot))
+    q0, target = _start_and_target(args, robot)
     gains = {flag: tuple(_validate.vector(f"--{flag}", getattr(args, flag), n, broadcast=True,
                                           low=0.0).tolist())
              for flag in ("pole", "kx1", "kx2", "delta")}
@@ -540,6 +538,16 @@ def _main_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def _start_and_target(args: argparse.Namespace, robot: Robot) -> tuple[np.ndarray, np.ndarray]:
+    """--q0-deg and --target-deg in SI, or the defaults: the paper's on two_link, else rest."""
+    paper = robot.name == PAPER_ROBOT and robot.nv == len(PAPER_TARGET)
+    q0 = ((np.array(PAPER_Q0) if paper else robot.theta_ref) if args.q0_deg is None
+          else _coordinates("--q0-deg", args.q0_deg, robot))
+    if args.target_deg is not None:
+        return q0, _coordinates("--target-deg", args.target_deg, robot)
+    return q0, np.array(PAPER_TARGET) if paper and not getattr(args, "via_deg", None) else q0
+
+
 def _robot_and_motion(args: argparse.Namespace) -> tuple[Robot, np.ndarray, Reference]:
     robot = load_robot(args.robot, joints=args.joints, package_dirs=args.package_dir,
                        gravity=args.gravity)
@@ -548,14 +556,7 @@ def _robot_and_motion(args: argparse.Namespace) -> tuple[Robot, np.ndarray, Refe
     args.joint_order = JointOrder(args.joints or robot.joint_names, robot.joint_names)
     args.joint_order.reorder_args(args)
     n = robot.nv
-    paper = robot.name == PAPER_ROBOT and n == len(PAPER_TARGET)
-    default_q0 = np.array(PAPER_Q0) if paper else robot.theta_ref
-    q0 = (default_q0 if args.q0_deg is None
-          else _coordinates("--q0-deg", args.q0_deg, robot))
-    if args.target_deg is None:
-        target = np.array(PAPER_TARGET) if paper and not args.via_deg else q0
-    else:
-        target = _coordinates("--target-deg", args.target_deg, robot)
+    q0, target = _start_and_target(args, robot)
     for flag, values in (("--pole", args.pole), ("--kx1", args.kx1), ("--kx2", args.kx2),
                          ("--delta", args.delta)):
         if len(values) not in (1, n):
@@ -851,10 +852,10 @@ def _sampled_loop_warning(args: argparse.Namespace, robot: Robot,
     n = len(surfaces)
     k1, k2, dl = (_validate.vector(flag, getattr(args, flag[2:]), n, broadcast=True, low=0.0)
                   for flag in ("--kx1", "--kx2", "--delta"))
-    pairs = _truth_pairs(robot, truths, configurations)
-    rho = [float(x) for _, _, jn, j in pairs for x in scipy.linalg.eigh(jn, j, eigvals_only=True)]
+    pairs = inertia_pairs(robot, truths, None, configurations)
+    ratios = observer_check_pairs(pairs, len(configurations))
     check = sampled_loop_check(surfaces, k1, k2, dl, args.h, delay=args.delay_samples,
-                               rho=(min(rho), max(rho)), pairs=pairs)
+                               rho=(ratios.rho_min, ratios.rho_max), pairs=pairs)
     warning = _loop_warning(check, robot, args.h)
     if warning is not None and args.strict:
         raise ParameterError("--h", args.h, f"a sample time the gains are stable at (--strict): "
@@ -873,23 +874,6 @@ def _not_modelled(args: argparse.Namespace) -> str:
     if args.delay_samples > MAX_DELAY:
         return f"--delay-samples over {MAX_DELAY}"
     return ""
-
-
-def _truth_pairs(robot: Robot, truths: list[tuple[str, ParameterSet]],
-                 configurations: list[np.ndarray]) -> list[InertiaPair]:
-    """(label, q, J_N, J) of the simulated arm's parameter sets at the given coordinates."""
-    nominal = build_model(robot, ParameterSet())
-    nd = nominal.createData()
-    out = []
-    for label, params in truths:
-        true = build_model(robot, params)
-        td = true.createData()
-        for theta in configurations:
-            q = robot.configuration(theta)
-            out.append((label, theta, pin.crba(nominal, nd, q).copy(),
-                        pin.crba(true, td, q).copy()))
-    return [(lab, q, np.triu(a) + np.triu(a, 1).T, np.triu(b) + np.triu(b, 1).T)
-            for lab, q, a, b in out]
 
 
 def _loop_warning(check: SampledLoopCheck, robot: Robot, h: float) -> str | None:

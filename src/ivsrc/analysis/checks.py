@@ -93,14 +93,17 @@ def sample_configurations(robot: Robot, samples: int, seed: int,
     return qs + list(rng.uniform(lo, hi, size=(samples, robot.nv)))
 
 
-def inertia_pairs(robot: Robot, box: UncertaintySet, nominal: ParameterSet | None,
-                  qs: list[np.ndarray]) -> list[InertiaPair]:
-    """``(corner, theta, J_N(theta), J(theta))`` for every corner and configuration."""
+def inertia_pairs(robot: Robot, box: UncertaintySet | Sequence[tuple[str, ParameterSet]],
+                  nominal: ParameterSet | None, qs: list[np.ndarray]) -> list[InertiaPair]:
+    """``(corner, theta, J_N(theta), J(theta))`` for every corner and configuration.
+
+    ``box`` is an :class:`UncertaintySet` (its corners) or labelled parameter sets.
+    """
     nom = build_model(robot, nominal)
     nom_data = nom.createData()
     jn = [pin.crba(nom, nom_data, robot.configuration(q)).copy() for q in qs]
     out = []
-    for label, params in box.corners():
+    for label, params in (box.corners() if isinstance(box, UncertaintySet) else box):
         true = build_model(robot, params)
         data = true.createData()
         for q, j_n in zip(qs, jn, strict=True):
