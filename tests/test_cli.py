@@ -538,6 +538,32 @@ def test_ctrl_c_exits_130_with_one_line_and_no_partial_file(tmp_path):
     assert not out.exists() and not list(tmp_path.iterdir())
 
 
+def test_ctrl_c_during_the_imports_is_one_line_too(tmp_path):
+    """SIGINT while the command is still importing: exit 130 and the same one line."""
+    import signal
+    import time
+
+    import psutil
+
+    proc = subprocess.Popen([sys.executable, "-X", "importtime", "-m", "ivsrc", "simulate"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    child = psutil.Process(proc.pid)
+    while child.cpu_times().user < 0.3 and proc.poll() is None:
+        time.sleep(0.01)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    lines = [ln for ln in err.splitlines() if not ln.startswith("import time:")]
+    assert proc.returncode == 130 and lines == ["ivsrc: interrupted"], err[-2000:]
+
+
+def test_entry_point_exit_status_is_the_clis():
+    """The entry point's Ctrl-C status is the CLI's."""
+    from ivsrc.__main__ import INTERRUPTED
+    from ivsrc.cli import EXIT_INTERRUPTED
+
+    assert INTERRUPTED == EXIT_INTERRUPTED
+
+
 SLIDER = """<robot name="slider">
   <link name="base"/>
   <link name="carriage"><inertial><mass value="2.0"/><origin xyz="0 0 0"/>

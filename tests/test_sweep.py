@@ -213,8 +213,10 @@ def test_cli_sweep_ctrl_c_exits_130_and_resumes(tmp_path):
     import time
 
     out = tmp_path / "s"
+    # 40 draws of about 0.2 s each: long enough that the signal lands mid-sweep.
     cmd = [sys.executable, "-m", "ivsrc", "sweep", "--mass-error", "0.1", "--draws", "40",
-           "--duration", "1", "--executor", "serial", "--out", str(out), "--no-progress"]
+           "--duration", "2", "--h", "0.0005", "--executor", "serial", "--out", str(out),
+           "--no-progress"]
     proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
     record = out / "draws.jsonl"
     for _ in range(600):
