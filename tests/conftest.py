@@ -100,3 +100,14 @@ def _is_viewer_or_browser(proc) -> bool:
     except Exception:  # noqa: BLE001 - a process that vanished is not left over
         return False
     return "meshcat" in cmd or "chrom" in cmd
+
+
+def interruptible() -> None:
+    """``preexec_fn`` for a child that a test interrupts: SIGINT back to its default.
+
+    A test suite started as a background job of a shell without job control inherits an
+    ignored SIGINT, and so would the child; Python then installs no KeyboardInterrupt.
+    """
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)

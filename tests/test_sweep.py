@@ -13,6 +13,7 @@ import sys
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
+from conftest import interruptible
 
 from ivsrc.analysis.executors import make_executor
 from ivsrc.analysis.sweep import Dimension, SweepSpec, points, sweep
@@ -189,8 +190,20 @@ BAD = [
     (["--link-mass-error", "link1", "0", "x"], "--link-mass-error must be a number"),
     (["--mass-error", "0.1", "--draws", "0"], "--draws must be an integer >= 1"),
     (["--mass-error", "0.1", "--grid", "0"], "--grid must be an integer >= 1"),
-    (["--mass-error", "0.1", "--workers", "0"], "--workers must be an integer >= 1"),
+    (["--mass-error", "0.1", "--workers", "0", "--executor", "process"],
+     "--workers must be an integer >= 1"),
     (["--draws", "3"], "--mass-error must be given, or another swept parameter"),
+    (["--mass-error", "1.5"], "--mass-error must be under 1 in size as one value"),
+    (["--link-mass-error", "link1", "0", "0.1", "--link-mass-error", "link1", "0", "0.2"],
+     "--link-mass-error must be a link named once"),
+    (["--link-mass-error", "nolink", "0", "0.1"], "--link-mass-error must be a link or joint"),
+    (["--h-range", "0.001", "0.9", "--duration", "0.5"], "--h-range must be < --duration"),
+    (["--mass-error", "0.1", "--target-deg", "1000", "0"], "--target-deg must be inside joint"),
+    (["--mass-error", "0.1", "--grid", "2", "--draws", "5"],
+     "--draws must be left out with --grid"),
+    (["--mass-error", "0.1", "--workers", "2"], "--workers must be given with --executor process"),
+    (["--mass-error", "0.1", "--dask", "local"], "--dask must be given with --executor dask"),
+    (["--mass-error", "0.1", "--joints", "nope"], "--joints must name 1-DOF joints"),
     (["--mass-error", "0.1", "--resume"], "--resume must be a folder a sweep wrote"),
     (["--mass-error", "0.1", "--executor", "dask", "--dask", "tcp://127.0.0.1:9"],
      "--dask must be the address of a reachable Dask scheduler"),
@@ -217,7 +230,7 @@ def test_cli_sweep_ctrl_c_exits_130_and_resumes(tmp_path):
     cmd = [sys.executable, "-m", "ivsrc", "sweep", "--mass-error", "0.1", "--draws", "40",
            "--duration", "2", "--h", "0.0005", "--executor", "serial", "--out", str(out),
            "--no-progress"]
-    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True, preexec_fn=interruptible)
     record = out / "draws.jsonl"
     for _ in range(600):
         if record.exists() and record.read_text().count("\n") >= 2:
@@ -230,3 +243,71 @@ def test_cli_sweep_ctrl_c_exits_130_and_resumes(tmp_path):
     done = subprocess.run([*cmd, "--resume"], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     assert f"40 draws ({40 - kept} simulated now" in done.stdout
+
+
+def test_damaged_record_lines_are_recomputed(tmp_path):
+    """Damaged record lines (garbage, no params, a draw out of range) are recomputed.
+
+    The table afterwards is the undamaged sweep's.
+    """
+    sweep(spec(), tmp_path / "out")
+    whole = (tmp_path / "out" / "sweep.csv").read_text()
+    record = tmp_path / "out" / "draws.jsonl"
+    lines = record.read_text().splitlines(keepends=True)
+    lost = {json.loads(lines[0])["draw"], json.loads(lines[1])["draw"]}
+    record.write_text("garbage\n" + json.dumps({"draw": min(lost)}) + "\n" + "".join(lines[2:])
+                      + '{"draw": 99, "params": {}, "error": ""}\n')
+    assert set(sweep(spec(), tmp_path / "out", resume=True).computed) == lost
+    assert (tmp_path / "out" / "sweep.csv").read_text() == whole
+
+
+def test_a_damaged_spec_is_refused(tmp_path, capsys):
+    """A spec.json that is not JSON: exit 2 naming --resume, nothing run."""
+    out = tmp_path / "s"
+    args = ["sweep", "--mass-error", "0.1", "--draws", "2", "--duration", "0.3", "--out",
+            str(out), "--no-progress", "--executor", "serial"]
+    assert main(args) == 0
+    (out / "spec.json").write_text("{not json")
+    assert main([*args, "--resume"]) == 2
+    assert "--resume must be a folder a sweep wrote (its spec.json is not JSON)" in \
+        capsys.readouterr().err
+
+
+def test_outputs_are_checked_before_the_draws(tmp_path, capsys):
+    """A FIFO where a table goes, in a folder being resumed: exit 2 before any draw runs."""
+    out = tmp_path / "s"
+    args = ["sweep", "--mass-error", "0.1", "--draws", "3", "--duration", "0.3", "--out",
+            str(out), "--no-progress", "--executor", "serial"]
+    assert main(args) == 0
+    record = out / "draws.jsonl"
+    record.write_text(record.read_text().splitlines(keepends=True)[0])
+    (out / "sweep.parquet").unlink()
+    os.mkfifo(out / "sweep.parquet")
+    assert main([*args, "--resume"]) == 2
+    assert "--out must be a writable file path" in capsys.readouterr().err
+    assert record.read_text().count("\n") == 1
+
+
+def test_tables_follow_the_joints_as_given(tmp_path):
+    """--joints out of URDF order: the CSV, Parquet and summary list them in the given order."""
+    out = tmp_path / "u"
+    assert main(["sweep", "--robot", "ur5", "--joints", "elbow_joint", "shoulder_pan_joint",
+                 "--target-deg", "30", "-10", "--mass-error", "0.1", "--draws", "2",
+                 "--duration", "0.3", "--out", str(out), "--no-progress",
+                 "--executor", "serial"]) == 0
+    lines = (out / "sweep.csv").read_text().splitlines()
+    col = lines[0].split(",").index("joint")
+    rows = [ln.split(",")[col] for ln in lines[1:3]]
+    assert rows == ["elbow_joint", "shoulder_pan_joint"]
+    assert list(json.loads((out / "summary.json").read_text())["joints"]) == rows
+    assert pq.read_table(out / "sweep.parquet").to_pydict()["joint"][:2] == rows
+
+
+def test_parquet_types_hold_when_every_draw_fails(tmp_path):
+    """Every draw failing: settled is still a boolean column (all null), error a string."""
+    result = sweep(spec(dimensions=(Dimension("h", 0.05, 0.06),), kx1=(2000.0,), draws=2),
+                   tmp_path / "out")
+    assert all(result.columns()["error"])
+    schema = pq.read_table(tmp_path / "out" / "sweep.parquet").schema
+    assert str(schema.field("settled").type) == "bool"
+    assert str(schema.field("error").type) == "string"

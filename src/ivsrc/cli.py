@@ -45,7 +45,16 @@ from .analysis.feasibility import (
 )
 from .analysis.noise import ObserverFactory
 from .analysis.sampled_loop import MAX_DELAY, sampled_eta
-from .analysis.sweep import Dimension, SweepResult, SweepSpec, check_tables, sweep
+from .analysis.sweep import (
+    DEFAULT_DRAWS,
+    FIGURES,
+    TABLES,
+    Dimension,
+    SweepResult,
+    SweepSpec,
+    check_tables,
+    sweep,
+)
 from .analysis.theorems import theorem1, theorem2
 from .constants import (
     PAPER_DELTA,
@@ -84,6 +93,7 @@ from .model.parameters import (
     MAX_PAYLOAD,
     ParameterSet,
     UncertaintySet,
+    build_model,
 )
 from .model.robot import Robot, load_robot
 from .sim.actuator import Actuator, IdealActuator, TorqueLimit
@@ -387,8 +397,8 @@ def _add_sweep(sub: argparse._SubParsersAction[_Parser]) -> None:
 
 
 def _add_sweep_run(sw: argparse.ArgumentParser) -> None:
-    sw.add_argument("--draws", type=int, default=100, help="number of draws [100]")
-    sw.add_argument("--method", choices=("uniform", "lhs"), default="lhs",
+    sw.add_argument("--draws", type=int, help="number of draws [100]")
+    sw.add_argument("--method", choices=("uniform", "lhs"),
                     help="random points: plain uniform or a Latin hypercube [lhs]")
     sw.add_argument("--grid", type=int, metavar="K", help="a grid of K points per swept "
                     "parameter instead of random draws")
@@ -398,7 +408,7 @@ def _add_sweep_run(sw: argparse.ArgumentParser) -> None:
                          f"[{math.degrees(PAPER_EPS1):g}]")
     sw.add_argument("--executor", choices=EXECUTORS, default="process",
                     help="where the draws run [process: one worker per core]")
-    sw.add_argument("--dask", default="local", metavar="local|ADDRESS",
+    sw.add_argument("--dask", metavar="local|ADDRESS",
                     help="with --executor dask: start a LocalCluster, or join a scheduler "
                          "(tcp://host:8786) [local]")
     sw.add_argument("--workers", type=int, help="worker processes [one per core]")
@@ -408,12 +418,17 @@ def _add_sweep_run(sw: argparse.ArgumentParser) -> None:
                     "--out: only the missing draws run")
     sw.add_argument("--plot", action="store_true", help="also write the deviation's "
                     "distribution per joint and its scatter against the swept parameters")
+    sw.add_argument("--allow-outside-limits", action="store_true",
+                    help="accept a start or target outside the URDF's position limits")
     sw.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def _range(flag: str, values: list[float], symmetric: bool) -> tuple[float, float]:
     if len(values) == 1:
         v = values[0]
+        if symmetric and not abs(v) < 1.0:
+            raise ParameterError(flag, v, "under 1 in size as one value e (it sweeps [-e, e]); "
+                                 "LOW HIGH for a wider, one-sided range")
         return (-abs(v), abs(v)) if symmetric else (0.0, v)
     if len(values) == 2:
         return (values[0], values[1])
@@ -430,6 +445,8 @@ def _dimensions(args: argparse.Namespace) -> tuple[Dimension, ...]:
             lo, hi = _range(flag, values, name == "mass_error")
             dims.append(_dimension(flag, name, lo, hi))
     for link, lo, hi in args.link_mass_error or []:
+        if f"link:{link}" in [d.name for d in dims] or not link:
+            raise ParameterError("--link-mass-error", link or "''", "a link named once")
         dims.append(_dimension("--link-mass-error", f"link:{link}",
                                _number("--link-mass-error", lo), _number("--link-mass-error",
                                                                          hi)))
@@ -474,20 +491,56 @@ def _sweep_spec(args: argparse.Namespace) -> tuple[SweepSpec, Robot]:
                                           low=0.0).tolist())
              for flag in ("pole", "kx1", "kx2", "delta")}
     _check_payload_frame(args, robot)
+    _check_sweep_flags(args)
     dims = _dimensions(args)
-    if args.grid is not None and args.grid < 1:
-        raise ParameterError("--grid", args.grid, "an integer >= 1")
+    _check_dimensions(args, robot, dims)
     check_run_size(args.duration, min([args.h] + [d.low for d in dims if d.name == "h"]), 1, n)
+    if not args.allow_outside_limits:
+        _check_inside(robot, q0, ConstantReference(target, n), args.duration,
+                      "--q0-deg" if args.q0_deg is not None else "the start (the robot's "
+                      "reference configuration; --q0-deg sets it)")
     spec = SweepSpec(robot=str(args.robot), target=tuple(target.tolist()), dimensions=dims,
                      joints=None if args.joints is None else tuple(args.joints),
                      theta0=tuple(q0.tolist()), duration=args.duration, h=args.h,
                      poles=gains["pole"], kx1=gains["kx1"], kx2=gains["kx2"],
                      delta=gains["delta"], payload_frame=args.payload_frame,
-                     draws=args.draws, method="grid" if args.grid else args.method,
+                     draws=DEFAULT_DRAWS if args.draws is None else args.draws,
                      grid=args.grid or 1, seed=args.seed,
+                     method="grid" if args.grid is not None else args.method or "lhs",
                      eps1=math.radians(_validate.scalar("--epsilon1-deg", args.epsilon1_deg,
                                                         unit="deg", low=0.0)))
     return spec, robot
+
+
+def _check_sweep_flags(args: argparse.Namespace) -> None:
+    """Refuse flags the chosen points or executor would ignore."""
+    if args.grid is not None:
+        if args.grid < 1:
+            raise ParameterError("--grid", args.grid, "an integer >= 1")
+        for flag, value in (("--draws", args.draws), ("--method", args.method)):
+            if value is not None:
+                raise ParameterError(flag, value, "left out with --grid (a grid has K points "
+                                     "per swept parameter)")
+    if args.executor == "serial" and args.workers is not None:
+        raise ParameterError("--workers", args.workers, "given with --executor process or dask")
+    if args.executor != "dask" and args.dask is not None:
+        raise ParameterError("--dask", args.dask, "given with --executor dask")
+    args.dask = args.dask or "local"
+
+
+def _check_dimensions(args: argparse.Namespace, robot: Robot, dims: tuple[Dimension, ...]
+                      ) -> None:
+    """Sample times under --duration, and links the model has, before any draw."""
+    for d in dims:
+        if d.name == "h" and d.high >= args.duration:
+            raise ParameterError("--h-range", d.high, f"< --duration = {args.duration:g} s")
+        if d.name.startswith("link:"):
+            try:
+                build_model(robot, ParameterSet(link_scales={d.name[5:]: 1.0}))
+            except IvsrcError:
+                raise ParameterError("--link-mass-error", d.name[5:], "a link or joint the "
+                                     f"controlled joints move (e.g. {robot.joint_names[-1]})"
+                                     ) from None
 
 
 def run_sweep(args: argparse.Namespace) -> SweepResult:
@@ -495,13 +548,22 @@ def run_sweep(args: argparse.Namespace) -> SweepResult:
     check_folder(args.out, "--out")
     spec, _ = _sweep_spec(args)
     check_tables()
+    outputs = list(TABLES) + (list(FIGURES) if args.plot else [])
+    for name in outputs:  # a folder being resumed: every output must be ours to replace
+        if Path(args.out).is_dir():
+            check_writable(Path(args.out) / name, "--out")
     executor, close = make_executor(args.executor, args.workers, args.dask)
     progress, close_bar = _bar(args.no_progress)
     try:
-        return sweep(spec, args.out, executor=executor, resume=args.resume, progress=progress)
-    finally:
+        result = sweep(spec, args.out, executor=executor, resume=args.resume,
+                       progress=progress)
+    except BaseException:
         close_bar()
-        close()
+        close(True)  # Ctrl-C or a failure: stop the workers now, not after their draws
+        raise
+    close_bar()
+    close(False)
+    return result
 
 
 def _report_sweep(result: SweepResult, order: JointOrder) -> str:
@@ -527,7 +589,7 @@ def _report_sweep(result: SweepResult, order: JointOrder) -> str:
 def _main_sweep(args: argparse.Namespace) -> int:
     result = run_sweep(args)
     print(_report_sweep(result, args.joint_order))
-    for path in ("sweep.csv", "sweep.parquet", "summary.json"):
+    for path in TABLES:
         print(f"wrote {Path(args.out) / path}")
     if args.plot:
         from .viz.plots import save_figure, sweep_figures
@@ -1233,7 +1295,9 @@ def _error_line(exc: IvsrcError) -> str:
     """The one line for ``exc``, naming the flag where a library parameter is one."""
     text = str(exc)
     name = getattr(exc, "name", None)
-    if isinstance(name, str) and name in FLAGS and text.startswith(name + " "):
+    if not isinstance(name, str):  # errors without a parameter name still start with it
+        name = text.split(" ", 1)[0]
+    if name in FLAGS and text.startswith(name + " "):
         text = FLAGS[name] + text[len(name):]
     return f"ivsrc: error: {text}"
 

@@ -51,8 +51,11 @@ def default_workers() -> int:
 
 
 def make_executor(kind: str, workers: int | None = None, dask: str = "local"
-                  ) -> tuple[Executor, Callable[[], None]]:
+                  ) -> tuple[Executor, Callable[..., None]]:
     """An executor of ``kind`` and the function that shuts it (and any cluster) down.
+
+    ``close(now=False)`` waits for running tasks; ``close(True)`` (after Ctrl-C or a
+    failure) stops the worker processes at once.
 
     Args:
         kind: ``"serial"``, ``"process"`` (a pool of ``workers`` processes,
@@ -68,15 +71,22 @@ def make_executor(kind: str, workers: int | None = None, dask: str = "local"
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
         raise ParameterError("workers", workers, "an integer >= 1")
     if kind == "serial":
-        return SerialExecutor(), lambda: None
+        return SerialExecutor(), lambda now=False: None
     if kind == "process":
         pool = ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("spawn"),
                                    initializer=_quiet_worker)
-        return pool, lambda: pool.shutdown(wait=True, cancel_futures=True)
+
+        def close(now: bool = False) -> None:
+            if now:  # the running draws are lost either way: do not wait for them
+                for proc in list(getattr(pool, "_processes", {}).values()):
+                    proc.terminate()
+            pool.shutdown(wait=True, cancel_futures=True)
+
+        return pool, close
     return _dask_executor(n, dask)
 
 
-def _dask_executor(workers: int, address: str) -> tuple[Executor, Callable[[], None]]:
+def _dask_executor(workers: int, address: str) -> tuple[Executor, Callable[..., None]]:
     try:
         from distributed import Client, LocalCluster
     except ImportError:
@@ -87,7 +97,7 @@ def _dask_executor(workers: int, address: str) -> tuple[Executor, Callable[[], N
                                dashboard_address=None)
         client = Client(cluster)
 
-        def close() -> None:
+        def close(now: bool = False) -> None:
             client.close()
             cluster.close()
     else:
@@ -96,6 +106,7 @@ def _dask_executor(workers: int, address: str) -> tuple[Executor, Callable[[], N
         except (OSError, TimeoutError, ValueError) as exc:
             raise ParameterError("dask", address, f"the address of a reachable Dask scheduler "
                                  f"({type(exc).__name__}: {exc})") from None
-        close = client.close
+        def close(now: bool = False) -> None:
+            client.close()
     executor: Executor = client.get_executor(pure=False)
     return executor, close

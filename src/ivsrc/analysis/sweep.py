@@ -39,7 +39,7 @@ from .._io import check_folder, write_text_atomic
 from ..errors import ExecutorError, IvsrcError, ParameterError
 
 __all__ = ["Dimension", "SweepSpec", "SweepResult", "sweep", "points", "run_draw",
-           "DIMENSIONS", "COLUMNS", "METHODS", "MAX_DRAWS"]
+           "DIMENSIONS", "COLUMNS", "METHODS", "MAX_DRAWS", "TABLES", "FIGURES", "DEFAULT_DRAWS"]
 
 #: What a sweep can vary, with its unit. ``link:<name>`` scales one link's mass too.
 DIMENSIONS = {"mass_error": "", "payload": "kg", "viscous": "N m s/rad", "coulomb": "N m",
@@ -53,6 +53,11 @@ COLUMNS = ("max_deviation_deg", "overshoot_deg", "final_error_deg", "peak_torque
            "peak_torque_over_limit", "saturated_fraction", "settled", "error")
 #: The record of finished draws, and the spec it belongs to, in the output folder.
 RECORD, SPEC = "draws.jsonl", "spec.json"
+#: The tables written at the end, and the figures of ``ivsrc sweep --plot``.
+TABLES = ("sweep.csv", "sweep.parquet", "summary.json")
+FIGURES = ("sweep_cdf.png", "sweep_scatter.png")
+#: Draws when none are asked for.
+DEFAULT_DRAWS = 100
 
 
 @dataclass(frozen=True)
@@ -118,7 +123,7 @@ class SweepSpec:
     kx2: tuple[float, ...] = (10.0,)
     delta: tuple[float, ...] = (0.05,)
     payload_frame: str | None = None
-    draws: int = 100
+    draws: int = DEFAULT_DRAWS
     method: str = "lhs"
     grid: int = 3
     seed: int = 0
@@ -133,6 +138,9 @@ class SweepSpec:
                 raise ParameterError(name, value, f"an integer >= {low}")
         if not self.dimensions:
             raise ParameterError("dimensions", "none", "at least one swept parameter")
+        names = [d.name for d in self.dimensions]
+        if len(set(names)) != len(names):
+            raise ParameterError("dimensions", names, "each parameter swept once")
         count = self.grid ** len(self.dimensions) if self.method == "grid" else self.draws
         if count > MAX_DRAWS:
             raise ParameterError("draws", count, f"at most {MAX_DRAWS} simulations per sweep")
@@ -246,19 +254,24 @@ class SweepResult:
 
     @property
     def joint_names(self) -> list[str]:
-        """Controlled joints, in the table's order."""
+        """Controlled joints in the model's order (the records' order)."""
         for rec in self.records:
             if not rec["error"]:
                 return list(rec["joint_names"])
         return list(_robot(self.spec.robot, self.spec.joints).joint_names)
 
+    def _shown(self) -> list[tuple[int, str]]:
+        """(record index, name) of each joint in the table's order: ``spec.joints`` as given."""
+        names = self.joint_names
+        order = list(self.spec.joints) if self.spec.joints else names
+        return [(names.index(name), name) for name in order]
+
     def columns(self) -> dict[str, list[Any]]:
         """The tidy table, column by column: one row per draw and joint."""
-        names = self.joint_names
         dims = [d.name for d in self.spec.dimensions]
         cols: dict[str, list[Any]] = {k: [] for k in ["draw", *dims, "joint", *COLUMNS]}
         for rec in self.records:
-            for j, joint in enumerate(names):
+            for j, joint in self._shown():
                 cols["draw"].append(rec["draw"])
                 for d in dims:
                     cols[d].append(rec["params"][d])
@@ -271,11 +284,11 @@ class SweepResult:
 
     def summary(self) -> dict[str, Any]:
         """Per joint: quantiles of max |q - q_s*|, the worst draw, counts over eps1 and failed."""
-        names, good = self.joint_names, [r for r in self.records if not r["error"]]
+        good = [r for r in self.records if not r["error"]]
         out: dict[str, Any] = {"draws": len(self.records), "errors": len(self.records)
                                - len(good), "eps1_deg": None if self.spec.eps1 is None
                                else math.degrees(self.spec.eps1), "joints": {}}
-        for j, joint in enumerate(names):
+        for j, joint in self._shown():
             dev = np.array([r["max_deviation_deg"][j] for r in good])
             if dev.size == 0:
                 out["joints"][joint] = None
@@ -334,8 +347,11 @@ def _write_parquet(path: Path, cols: dict[str, list[Any]]) -> None:
 
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
+    types = {"draw": pa.int64(), "joint": pa.string(), "settled": pa.bool_(),
+             "error": pa.string()}
+    schema = pa.schema([(k, types.get(k, pa.float64())) for k in cols])
     try:
-        pq.write_table(pa.table(cols), tmp)
+        pq.write_table(pa.table(cols, schema=schema), tmp)
         publish(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -357,17 +373,38 @@ def _read_record(folder: Path, spec: SweepSpec) -> dict[int, dict[str, Any]]:
     stored = folder / SPEC
     if not stored.is_file():
         raise ParameterError("resume", str(folder), f"a folder a sweep wrote (no {SPEC})")
-    if json.loads(stored.read_text()) != json.loads(spec.to_json()):
+    try:
+        same = json.loads(stored.read_text()) == json.loads(spec.to_json())
+    except (ValueError, UnicodeDecodeError):
+        raise ParameterError("resume", str(folder), f"a folder a sweep wrote (its {SPEC} is "
+                             "not JSON)") from None
+    if not same:
         raise ParameterError("resume", str(folder), "a sweep of the same settings (its "
                              f"{SPEC} differs: start a new --out instead)")
     done: dict[int, dict[str, Any]] = {}
     record = folder / RECORD
     if record.is_file():
-        for line in record.read_text().splitlines(keepends=True):
-            if line.endswith("\n"):  # a line cut by a kill is not a result
-                rec = json.loads(line)
+        for line in record.read_text(errors="replace").splitlines(keepends=True):
+            rec = _parse_record(line, spec)
+            if rec is not None:
                 done[rec["draw"]] = rec
     return done
+
+
+def _parse_record(line: str, spec: SweepSpec) -> dict[str, Any] | None:
+    """A whole, well-formed record of this sweep, or None (recomputed: a cut or damaged line)."""
+    if not line.endswith("\n"):
+        return None
+    try:
+        rec = json.loads(line)
+    except ValueError:
+        return None
+    dims = {d.name for d in spec.dimensions}
+    ok = (isinstance(rec, dict) and isinstance(rec.get("draw"), int)
+          and 0 <= rec["draw"] < spec.count and isinstance(rec.get("params"), dict)
+          and set(rec["params"]) == dims and isinstance(rec.get("error"), str)
+          and (rec["error"] != "" or all(k in rec for k in (*COLUMNS[:-1], "joint_names"))))
+    return rec if ok else None
 
 
 def _start_record(folder: Path, spec: SweepSpec, resume: bool) -> dict[int, dict[str, Any]]:
