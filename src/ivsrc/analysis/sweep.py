@@ -337,12 +337,10 @@ def _cell(x: Any) -> str:
 def _write_parquet(path: Path, cols: dict[str, list[Any]]) -> None:
     import tempfile
 
-    try:
-        import pyarrow as pa
-        import pyarrow.parquet as pq
-    except ImportError:
-        raise ParameterError("out", str(path), "written with pyarrow installed: pip install "
-                             "'ivsrc[sweep]'") from None
+    check_tables()
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
     from .._io import publish
 
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
