@@ -20,3 +20,12 @@ def test_quick_benchmark_run_writes_its_tables(tmp_path):
     for row in data["step"].values():
         assert all(v["median"] > 0 for v in row.values())
     assert "Controller step" in (tmp_path / "results.md").read_text()
+
+
+def test_quick_batch_benchmark_runs_and_compares_against_the_single_loop():
+    """`benchmarks/batch.py --quick` runs the floor, the batch and the single loops it checks."""
+    out = subprocess.run([sys.executable, str(BENCH.parent / "batch.py"), "--quick"],
+                         check=True, capture_output=True, text=True, timeout=600).stdout
+    assert "simulate_batch runs at" in out
+    theta = float(out.split("theta ")[1].split(" rad")[0])
+    assert theta <= 1e-12

@@ -178,3 +178,26 @@ def test_the_loop_keeps_the_surface_objects_it_was_given(two_link):
     s1, s2 = ivsrc.IntegralSlidingSurface(12, 36), ivsrc.IntegralSlidingSurface(16, 64, False)
     ctrl = ivsrc.IVSRC(two_link, [0.0, 0.0], surfaces=[s1, s2])
     assert ctrl.surfaces[0] is s1 and ctrl.surfaces[1] is s2
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(st.sampled_from([(2.0, 3.0), (6.0, 6.0)]), st.floats(-1.0, 1.0),
+                          st.sampled_from([3, 40]), st.sampled_from([1.0, 2.0])),
+                min_size=2, max_size=6))
+def test_kept_basis_never_answers_a_different_question(calls):
+    """Error responses are the same numbers whether the last basis is reused or recomputed.
+
+    Calls with other poles, other times or the same ones interleave; each answer equals a
+    fresh computation (the basis kept from the previous call is only reused for that call's
+    exact times and poles).
+    """
+    from ivsrc.control import surface as surface_module
+
+    for (p1, p2), e0, size, end in calls:
+        kp, ki = np.array([p1 + p2]), np.array([p1 * p2])
+        t = np.linspace(0.0, end, size)
+        kept = surface_module.error_responses(t, kp, ki, np.array([e0]), np.array([0.3]))
+        surface_module._LAST_BASIS.clear()
+        fresh = surface_module.error_responses(t, kp, ki, np.array([e0]), np.array([0.3]))
+        for a, b in zip(kept, fresh, strict=True):
+            np.testing.assert_array_equal(a, b)

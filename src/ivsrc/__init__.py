@@ -10,9 +10,9 @@ way only (``docs/architecture.md``)::
               baselines
     sim       plant, switched, actuator,     the loop around it, and its record
               sensor, joint_sensor,
-              simulate, result
+              simulate, batch, result
     analysis  theorems, checks, design,      what can be guaranteed, and gains for it
-              feasibility, noise
+              feasibility, noise, sweep
     viz       viewer, plots                  what a person looks at
     paper     reproduce, figures             the paper's Section 3
 
@@ -53,6 +53,9 @@ _EXPORTS: dict[str, str] = {
     "Actuator": "sim.actuator", "IdealActuator": "sim.actuator",
     "Sensor": "sim.sensor", "PerfectSensor": "sim.sensor",
     "SimulationResult": "sim.result", "simulate": "sim.simulate",
+    "simulate_batch": "sim.batch",
+    "sweep": "analysis.sweep", "SweepSpec": "analysis.sweep", "Dimension": "analysis.sweep",
+    "SweepResult": "analysis.sweep",
     "Theorem1": "analysis.theorems", "Theorem2": "analysis.theorems",
     "theorem1": "analysis.theorems", "theorem2": "analysis.theorems",
     "tight_bounds": "analysis.theorems",
@@ -69,20 +72,23 @@ _EXPORTS: dict[str, str] = {
 }
 
 __all__ = [
-    "Actuator", "ConstantReference", "Controller", "DesignReport", "FeasibilityReport",
+    "Actuator", "ConstantReference", "Controller", "DesignReport", "Dimension",
+    "FeasibilityReport",
     "FilteredTimeDelayObserver", "FitReport", "IVSRC", "IdealActuator", "InfeasibleError",
     "IntegralSlidingSurface", "IvsrcError", "JointDesign", "JointLoop", "JointSensor",
     "MeasurementError",
     "NoiseGain", "NotHurwitzError", "Observer", "OutputPathError",
     "ParameterError", "ParameterSet", "PartError", "Payload", "PerfectSensor", "PinocchioPlant",
     "Plant", "PredictedTrajectory", "Prediction", "Reference", "Robot", "RobotError", "Segment",
-    "Sensor", "ShapeError", "SimulationResult", "StateError", "SwitchedPlant", "Theorem1",
+    "Sensor", "ShapeError", "SimulationResult", "StateError", "SweepResult", "SweepSpec",
+    "SwitchedPlant", "Theorem1",
     "Theorem2",
     "TimeDelayObserver",
     "TorqueLimit", "URDFError", "UncertaintySet", "UnknownJointError", "UnknownRobotError",
     "build_model", "check_feasibility", "design", "fit_surfaces", "load_robot", "noise_gain",
     "observer_check",
-    "predict_trajectory", "robot_names", "sampled_loop_check", "simulate", "surfaces_from_poles",
+    "predict_trajectory", "robot_names", "sampled_loop_check", "simulate", "simulate_batch",
+    "surfaces_from_poles", "sweep",
     "theorem1", "theorem2", "tight_bounds",
 ]
 
@@ -96,6 +102,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
         fit_surfaces,
     )
     from .analysis.noise import NoiseGain, noise_gain
+    from .analysis.sweep import Dimension, SweepResult, SweepSpec, sweep
     from .analysis.theorems import Theorem1, Theorem2, theorem1, theorem2, tight_bounds
     from .control.controller import IVSRC, Controller, surfaces_from_poles
     from .control.filtered_observer import FilteredTimeDelayObserver
@@ -122,6 +129,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from .model.parameters import ParameterSet, Payload, UncertaintySet, build_model
     from .model.robot import Robot, load_robot, robot_names
     from .sim.actuator import Actuator, IdealActuator, TorqueLimit
+    from .sim.batch import simulate_batch
     from .sim.joint_sensor import JointSensor
     from .sim.plant import PinocchioPlant, Plant
     from .sim.result import SimulationResult

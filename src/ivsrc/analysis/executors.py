@@ -8,12 +8,12 @@ them. Dask (``distributed``) is an optional extra: ``pip install ivsrc[sweep]``.
 from __future__ import annotations
 
 import multiprocessing
-import os
 import signal
 from collections.abc import Callable
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from typing import Any
 
+from .._cores import default_workers
 from ..errors import ParameterError
 
 __all__ = ["SerialExecutor", "make_executor", "EXECUTORS", "default_workers"]
@@ -40,14 +40,6 @@ class SerialExecutor(Executor):
 def _quiet_worker() -> None:
     """Leave Ctrl-C to the parent: it stops the sweep; a worker would print a traceback."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-def default_workers() -> int:
-    """One worker per core this process may use."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - not Linux
-        return os.cpu_count() or 1
 
 
 def make_executor(kind: str, workers: int | None = None, dask: str = "local"

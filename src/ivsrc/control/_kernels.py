@@ -64,6 +64,35 @@ def _joint(e: float, x2: float, acc_d: float, gains: np.ndarray, half_h: float,
 
 
 @numba.njit(cache=True)
+def batch_command(ref: np.ndarray, theta: np.ndarray, v: np.ndarray, gains: np.ndarray,
+                  half_h: float, state: np.ndarray, v_prev: np.ndarray, inv_h: float,
+                  out: np.ndarray, ok: np.ndarray) -> None:  # pragma: no cover - compiled
+    """:func:`loop_command_flat` then :func:`acceleration_error` for a batch of arms.
+
+    Row ``b`` of every array is arm ``b``, as one arm's arrays are in the single
+    loop: ``ref`` ``(B, 3, n)``, ``gains`` ``(B, 5, n)``, ``state`` ``(B, 3, n)``;
+    ``theta``, ``v``, ``v_prev``, ``out`` ``(B, n)``. ``out`` receives
+    ``v - (dq - dq_prev) / h`` (the observer's acceleration error). An arm whose
+    ``theta`` or ``v`` is not finite is left untouched and ``ok[b]`` becomes False.
+    """
+    arms, n = theta.shape
+    for b in range(arms):
+        finite = ok[b]
+        for i in range(n):
+            if not (np.isfinite(theta[b, i]) and np.isfinite(v[b, i])):
+                finite = False
+        ok[b] = finite
+        if not finite:
+            continue
+        g, st = gains[b], state[b]
+        for i in range(n):
+            cmd = _joint(ref[b, 0, i] - theta[b, i], ref[b, 1, i] - v[b, i], ref[b, 2, i],
+                         g, half_h, st, i)
+            out[b, i] = cmd - (v[b, i] - v_prev[b, i]) * inv_h
+            v_prev[b, i] = v[b, i]
+
+
+@numba.njit(cache=True)
 def acceleration_error(accel: np.ndarray, dq: np.ndarray, dq_prev: np.ndarray, inv_h: float,
                        out: np.ndarray) -> None:  # pragma: no cover - compiled
     """``out = accel - (dq - dq_prev) / h``, then ``dq_prev = dq`` (Eqs. 26-27)."""
@@ -78,6 +107,15 @@ def accumulate(tau: np.ndarray, tau_prev: np.ndarray) -> None:  # pragma: no cov
     for i in range(tau.shape[0]):
         tau[i] += tau_prev[i]
         tau_prev[i] = tau[i]
+
+
+@numba.njit(cache=True)
+def batch_accumulate(tau: np.ndarray, tau_prev: np.ndarray) -> None:  # pragma: no cover
+    """:func:`accumulate` on 2-D arrays (one arm per row)."""
+    for i in range(tau.shape[0]):
+        for b in range(tau.shape[1]):
+            tau[i, b] += tau_prev[i, b]
+            tau_prev[i, b] = tau[i, b]
 
 
 @numba.njit(cache=True)

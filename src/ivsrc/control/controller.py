@@ -27,7 +27,8 @@ from .prediction import PredictedTrajectory, Prediction, Segment
 from .reference import ConstantReference, Reference
 from .surface import IntegralSlidingSurface, per_joint_surfaces
 
-__all__ = ["Controller", "IVSRC", "surfaces_from_poles", "as_reference", "BAD_SAMPLE_POLICIES"]
+__all__ = ["Controller", "IVSRC", "Lookahead", "surfaces_from_poles", "as_reference",
+           "BAD_SAMPLE_POLICIES"]
 
 #: What ``IVSRC(on_bad_sample=...)`` accepts.
 BAD_SAMPLE_POLICIES = ("raise", "hold")
@@ -109,7 +110,7 @@ def surfaces_from_poles(poles: _validate.ArrayLike, n: int, *,
             for x in p]
 
 
-class _Lookahead:
+class Lookahead:
     """The reference sampled ahead on the controller's grid ``t = k h``, as ``(3, n)`` blocks.
 
     The step runs every sample; a block lookup costs one list index where
@@ -132,6 +133,11 @@ class _Lookahead:
         self.rows: list[np.ndarray] = []
         self.next = self.count = self.first = 0
 
+    def rows_from(self, k: int, count: int) -> tuple[np.ndarray, np.ndarray]:
+        """Times ``(k + j) h`` [s] and the blocks there, shape ``(count, 3, n)``, ``j < count``."""
+        times = (k + np.arange(count)) * self.h
+        return times, np.stack(self.reference.sample(times), axis=1)
+
     def block(self, t: float) -> np.ndarray:
         """``[theta_d, dtheta_d, ddtheta_d]`` at ``t`` [s] (a view; do not change it).
 
@@ -143,9 +149,9 @@ class _Lookahead:
             return np.array(self.reference.at(t))
         i = k - self.first
         if not 0 <= i < self.count:  # outside the table: sample the next chunk from here
-            times = (k + np.arange(self.CHUNK)) * self.h
+            times, rows = self.rows_from(k, self.CHUNK)
             self.times, self.first, self.count, i = times.tolist(), k, self.CHUNK, 0
-            self.rows = list(np.stack(self.reference.sample(times), axis=1))
+            self.rows = list(rows)
         self.times[i] = t  # the grid time as the caller computed it
         self.next = i + 1
         return self.rows[i]
@@ -203,7 +209,7 @@ class IVSRC(Controller):
         self._estimates = type(self.observer).estimate is not Observer.estimate
         self._prediction = Prediction(surfaces, self.reference)
         self._seeded = False
-        self._lookahead = _Lookahead(self.reference, self.h)
+        self._lookahead = Lookahead(self.reference, self.h)
         self._flat = robot.model.nq == robot.model.nv
         self._continuous = robot.continuous
         self._x1 = np.empty(n)
@@ -237,6 +243,11 @@ class IVSRC(Controller):
             frozen_q = self.robot.configuration(_validate.vector(
                 "frozen_inertia_at", frozen_inertia_at, self.robot.nv, unit="rad"))
         return TimeDelayObserver(self.nominal_model, self.h, frozen_q)
+
+    @property
+    def bank(self) -> LoopBank:
+        """The joints' loops as arrays (gains and integral states; a batch steps them)."""
+        return self._bank
 
     @property
     def target(self) -> np.ndarray:
@@ -279,7 +290,7 @@ class IVSRC(Controller):
         self._bank.reset()
         if self._lookahead.reference is not self.reference:  # a new reference: sample it anew
             self.reference = as_reference(self.reference, self.robot.nv)
-            self._lookahead = _Lookahead(self.reference, self.h)
+            self._lookahead = Lookahead(self.reference, self.h)
             self._prediction = Prediction(self.surfaces, self.reference)
         self._prediction.clear()
         self._seeded = False

@@ -104,6 +104,11 @@ class TimeDelayObserver(Observer):
         self._last: np.ndarray | None = None
 
     @property
+    def inertial_model(self) -> pin.Model:
+        """The nominal model with gravity off: ``rnea(q, 0, x) = J_N(q) x`` on it."""
+        return self._inertial
+
+    @property
     def frozen(self) -> bool:
         """Whether ``J_N`` is frozen at one configuration."""
         return self._frozen is not None

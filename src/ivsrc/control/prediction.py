@@ -142,6 +142,16 @@ class Prediction:
         t = _times(t, min(seg[0].t0 for seg in self._segments))
         e = np.empty((t.size, self.n))
         de, dde, shift = np.empty_like(e), np.empty_like(e), np.zeros(self.n)
+        firsts = [segments[0] for segments in self._segments]
+        if all(len(seg) == 1 and seg[0].t0 == firsts[0].t0 for seg in self._segments):
+            # One segment per joint, from one instant (regulation, a start): all joints
+            # in one element-wise call, the same numbers as joint by joint.
+            e, de, dde = error_responses(np.maximum(t - firsts[0].t0, 0.0), self._kp, self._ki,
+                                         np.array([s.e0 for s in firsts]),
+                                         np.array([s.de0 for s in firsts]))
+            e, de, dde = (x.reshape(t.size, self.n) for x in (e, de, dde))
+            shift[:] = [s.shift for s in firsts]
+            return self._trajectory(t, e, de, dde, shift)
         for i, segments in enumerate(self._segments):
             for k, seg in enumerate(segments):
                 end = segments[k + 1].t0 if k + 1 < len(segments) else math.inf
@@ -151,6 +161,11 @@ class Prediction:
                                       np.array([seg.e0]), np.array([seg.de0]))
                 e[rows, i], de[rows, i], dde[rows, i] = (x.reshape(-1) for x in out)
             shift[i] = segments[-1].shift
+        return self._trajectory(t, e, de, dde, shift)
+
+    def _trajectory(self, t: np.ndarray, e: np.ndarray, de: np.ndarray, dde: np.ndarray,
+                    shift: np.ndarray) -> PredictedTrajectory:
+        """``q_s* = theta_d - e`` (and its derivatives) from the error responses."""
         theta_d, dtheta_d, ddtheta_d = self.reference.sample(t)
         theta = theta_d - e
         theta += _row_shifts(self._segments, t)

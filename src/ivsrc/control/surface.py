@@ -147,6 +147,34 @@ def homogeneous_response(t: np.ndarray, kp: np.ndarray, ki: np.ndarray,
     ``shift`` returns ``y(t) exp(shift t)`` instead, computed inside the
     exponentials so that neither factor under- or overflows on its own.
     """
+    return _combine(_basis(t, kp, ki, shift), y0, dy0)
+
+
+#: The last basis computed, and what it was computed for: a batch, a sweep or a
+#: design asks for the same times and poles again and again, one arm after another.
+_LAST_BASIS: list[tuple[tuple[object, ...], np.ndarray, tuple[np.ndarray, ...]]] = []
+
+
+def _basis(t: np.ndarray, kp: np.ndarray, ki: np.ndarray, shift: float
+           ) -> tuple[np.ndarray, ...]:
+    """``(C, S, m0, t)``: every solution is ``y0 C + (dy0 - m0 y0) t S`` (read-only arrays).
+
+    The costly part (five transcendental arrays), shared by every initial
+    condition, and kept for the next call with the same times and poles.
+    """
+    key = (t.shape, kp.tobytes(), ki.tobytes(), float(shift))
+    last = _LAST_BASIS[0] if _LAST_BASIS else None
+    if last is not None and last[0] == key and np.array_equal(last[1], t):
+        return last[2]
+    basis = _compute_basis(t, kp, ki, shift)
+    for arr in basis:
+        arr.flags.writeable = False
+    _LAST_BASIS[:] = [(key, np.array(t), basis)]
+    return basis
+
+
+def _compute_basis(t: np.ndarray, kp: np.ndarray, ki: np.ndarray, shift: float
+                   ) -> tuple[np.ndarray, ...]:
     t = t.reshape(-1, 1)
     m0 = -0.5 * kp
     m = m0 + shift
@@ -167,6 +195,11 @@ def homogeneous_response(t: np.ndarray, kp: np.ndarray, ki: np.ndarray,
     # Series of cosh/cos and sinh(x)/x, sin(x)/x near 0: exact to round-off there.
     c = np.where(small, emt * (1.0 + x2 / 2.0 + x2 * x2 / 24.0), c)
     s = np.where(small, emt * (1.0 + x2 / 6.0 + x2 * x2 / 120.0), s)
+    return c, s, np.array(m0, dtype=float), t.copy()
+
+
+def _combine(basis: tuple[np.ndarray, ...], y0: np.ndarray, dy0: np.ndarray) -> np.ndarray:
+    c, s, m0, t = basis
     return y0 * c + (dy0 - m0 * y0) * t * s
 
 
@@ -177,9 +210,10 @@ def error_responses(t: np.ndarray, kp: np.ndarray, ki: np.ndarray, e0: np.ndarra
     dde0 = -kp * de0 - ki * e0
     ddde0 = -kp * dde0 - ki * de0
     shape = t.shape + kp.shape if kp.size > 1 or t.ndim == 0 else t.shape
-    e = homogeneous_response(t, kp, ki, e0, de0).reshape(shape)
-    de = homogeneous_response(t, kp, ki, de0, dde0).reshape(shape)
-    dde = homogeneous_response(t, kp, ki, dde0, ddde0).reshape(shape)
+    basis = _basis(t, kp, ki, 0.0)
+    e = _combine(basis, e0, de0).reshape(shape)
+    de = _combine(basis, de0, dde0).reshape(shape)
+    dde = _combine(basis, dde0, ddde0).reshape(shape)
     return e, de, dde
 
 

@@ -46,12 +46,25 @@ def exceeds(tau: np.ndarray, limit: np.ndarray) -> bool:  # pragma: no cover - c
 
 
 
+@numba.njit(cache=True, inline="always")
+def _joint_friction(tau: float, w: float, law: np.ndarray, i: int) -> float:  # pragma: no cover
+    """``tau - b w - c tanh(w / v_c)`` of joint ``i``, skipping ``tanh`` where ``c = 0``.
+
+    The same number (subtracting ``0 tanh`` changes nothing), and the common case:
+    Panda's URDF friction is viscous only.
+    """
+    out = tau - law[0, i] * w
+    if law[1, i] != 0.0:
+        out = out - law[1, i] * np.tanh(w * law[2, i])
+    return out
+
+
 @numba.njit(cache=True)
 def friction_into(tau: np.ndarray, v: np.ndarray, law: np.ndarray,
                   out: np.ndarray) -> None:  # pragma: no cover - compiled
     """``out = tau - b v - c tanh(v / v_c)`` with ``law = [b, c, 1/v_c]`` (rows, per joint)."""
     for i in range(tau.shape[0]):
-        out[i] = tau[i] - law[0, i] * v[i] - law[1, i] * np.tanh(v[i] * law[2, i])
+        out[i] = _joint_friction(tau[i], v[i], law, i)
 
 
 @numba.njit(cache=True)
@@ -66,4 +79,47 @@ def rk4_stage_friction_into(q: np.ndarray, v: np.ndarray, dq: np.ndarray, a: np.
         w = v[i] + c * a[i]
         out[0, i] = q[i] + c * dq[i]
         out[1, i] = w
-        out[2, i] = tau[i] - law[0, i] * w - law[1, i] * np.tanh(w * law[2, i])
+        out[2, i] = _joint_friction(tau[i], w, law, i)
+
+
+@numba.njit(cache=True)
+def batch_friction(tau: np.ndarray, v: np.ndarray, law: np.ndarray,
+                   out: np.ndarray) -> None:  # pragma: no cover - compiled
+    """:func:`friction_into` for a batch: ``(B, n)`` arrays, one arm per row."""
+    for b in range(tau.shape[0]):
+        for i in range(tau.shape[1]):
+            out[b, i] = _joint_friction(tau[b, i], v[b, i], law, i)
+
+
+@numba.njit(cache=True)
+def batch_stage(q: np.ndarray, v: np.ndarray, dq: np.ndarray, a: np.ndarray, c: float,
+                q_out: np.ndarray, v_out: np.ndarray) -> None:  # pragma: no cover - compiled
+    """:func:`rk4_stage_into` for a batch: 2-D arrays, one arm per row."""
+    for i in range(q.shape[0]):
+        for b in range(q.shape[1]):
+            q_out[i, b] = q[i, b] + c * dq[i, b]
+            v_out[i, b] = v[i, b] + c * a[i, b]
+
+
+@numba.njit(cache=True)
+def batch_stage_friction(q: np.ndarray, v: np.ndarray, dq: np.ndarray, a: np.ndarray,
+                         c: float, tau: np.ndarray, law: np.ndarray, q_out: np.ndarray,
+                         v_out: np.ndarray, t_out: np.ndarray) -> None:  # pragma: no cover
+    """:func:`rk4_stage_friction_into` for a batch (2-D arrays, one arm per row)."""
+    for b in range(q.shape[0]):
+        for i in range(q.shape[1]):
+            w = v[b, i] + c * a[b, i]
+            q_out[b, i] = q[b, i] + c * dq[b, i]
+            v_out[b, i] = w
+            t_out[b, i] = _joint_friction(tau[b, i], w, law, i)
+
+
+@numba.njit(cache=True)
+def batch_finish(q: np.ndarray, v: np.ndarray, v2: np.ndarray, v3: np.ndarray,
+                 v4: np.ndarray, a1: np.ndarray, a2: np.ndarray, a3: np.ndarray,
+                 a4: np.ndarray, sixth: float) -> None:  # pragma: no cover - compiled
+    """:func:`rk4_finish` for a batch, written into ``q`` and ``v`` (2-D, one arm per row)."""
+    for i in range(q.shape[0]):
+        for b in range(q.shape[1]):
+            q[i, b] = q[i, b] + sixth * (v[i, b] + 2.0 * (v2[i, b] + v3[i, b]) + v4[i, b])
+            v[i, b] = v[i, b] + sixth * (a1[i, b] + 2.0 * (a2[i, b] + a3[i, b]) + a4[i, b])

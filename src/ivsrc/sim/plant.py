@@ -156,6 +156,11 @@ class PinocchioPlant(Plant):
         """Whether any joint has viscous or Coulomb friction."""
         return self._has_friction
 
+    @property
+    def friction_law(self) -> np.ndarray | None:
+        """Rows ``[b, c, 1/v_c]`` per joint of the friction law, or None without friction."""
+        return self._law if self._has_friction else None
+
     def friction_torque(self, v: np.ndarray) -> np.ndarray:
         """Friction torque ``b v + c tanh(v / v_c)`` [N m] at velocity ``v`` [rad/s] (opposes v)."""
         return friction_torque(self.viscous, self.coulomb, v, self.coulomb_velocity)

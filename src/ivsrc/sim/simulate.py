@@ -31,7 +31,8 @@ from .plant import Plant
 from .result import SimulationResult
 from .sensor import PerfectSensor, Sensor
 
-__all__ = ["simulate", "check_run_size", "MAX_SAMPLES", "MAX_STEPS"]
+__all__ = ["simulate", "check_run_size", "make_result", "check_finite", "Record", "MAX_SAMPLES",
+           "MAX_STEPS"]
 
 #: Samples between two calls of ``progress``.
 PROGRESS_EVERY = 100
@@ -46,8 +47,8 @@ _MEMORY_SHARE = 0.5
 
 
 @dataclass
-class _Record:
-    """The arrays a run fills, one row per sample."""
+class Record:
+    """The arrays a run fills, one row per sample (also what a batch hands each arm's result)."""
 
     theta: np.ndarray
     v: np.ndarray
@@ -56,7 +57,8 @@ class _Record:
     saturated: np.ndarray
 
     @classmethod
-    def empty(cls, rows: int, n: int) -> _Record:
+    def empty(cls, rows: int, n: int) -> Record:
+        """Arrays for ``rows`` samples of ``n`` joints (``s`` NaN until written)."""
         return cls(np.empty((rows, n)), np.empty((rows, n)), np.empty((rows, n)),
                    np.full((rows, n), np.nan), np.zeros((rows, n), dtype=bool))
 
@@ -110,16 +112,16 @@ def simulate(plant: Plant, controller: Controller, theta0: _validate.ArrayLike,
     h = controller.h
     samples = check_run_size(duration, h, substeps * plant.substeps(h / substeps), n)
     t = np.arange(samples + 1) * h
-    rec = _Record.empty(samples + 1, n)
+    rec = Record.empty(samples + 1, n)
     try:
         _run(plant, controller, sensor, actuator, robot.configuration(start), vel0.copy(), t,
              substeps, rec, progress)
     except MeasurementError as exc:
         # A perfect sensor hands a diverged plant's NaN to the controller: say "diverged".
-        _check_finite(robot, rec, t, int(round(exc.t / h)) + 1, sensor)
+        check_finite(robot, rec, t, int(round(exc.t / h)) + 1, sensor)
         raise
-    _check_finite(robot, rec, t, t.size, sensor)
-    return _result(robot, controller, actuator, t, rec, substeps, start, settings)
+    check_finite(robot, rec, t, t.size, sensor)
+    return make_result(robot, controller, actuator, t, rec, substeps, start, settings)
 
 
 def check_run_size(duration: float, h: float, substeps: int, n: int) -> int:
@@ -163,8 +165,8 @@ def _available_memory() -> int | None:
         return None
 
 
-def _check_finite(robot: Robot, rec: _Record, t: np.ndarray, rows: int,
-                  sensor: Sensor | None) -> None:
+def check_finite(robot: Robot, rec: Record, t: np.ndarray, rows: int,
+                 sensor: Sensor | None) -> None:
     """Raise :class:`DivergedError` if the true state of the first ``rows`` samples is infinite."""
     bad = ~(np.isfinite(rec.theta[:rows]) & np.isfinite(rec.v[:rows]))
     if bad.any():
@@ -176,7 +178,7 @@ def _check_finite(robot: Robot, rec: _Record, t: np.ndarray, rows: int,
 
 
 def _run(plant: Plant, controller: Controller, sensor: Sensor, actuator: Actuator,
-         q: np.ndarray, v: np.ndarray, t: np.ndarray, substeps: int, rec: _Record,
+         q: np.ndarray, v: np.ndarray, t: np.ndarray, substeps: int, rec: Record,
          progress: Callable[[int, int], None] | None) -> None:
     """The loop itself (the hot path): fills ``rec`` sample by sample."""
     robot = plant.robot
@@ -239,9 +241,10 @@ def _reference(controller: Controller, t: np.ndarray, theta_pred: np.ndarray,
     return theta_d
 
 
-def _result(robot: Robot, controller: Controller, actuator: Actuator, t: np.ndarray,
-            rec: _Record, substeps: int, start: np.ndarray,
-            settings: dict[str, Any] | None) -> SimulationResult:
+def make_result(robot: Robot, controller: Controller, actuator: Actuator, t: np.ndarray,
+                rec: Record, substeps: int, start: np.ndarray,
+                settings: dict[str, Any] | None) -> SimulationResult:
+    """The :class:`SimulationResult` of a run: its record and the controller's prediction."""
     pred = controller.prediction(t)
     if pred is None:
         theta_pred, v_pred = rec.theta.copy(), rec.v.copy()

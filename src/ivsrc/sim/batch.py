@@ -1,0 +1,278 @@
+"""Many closed loops on one true model, stepped together: a batch.
+
+Draws that differ only in the controller (gains, targets, starts, references)
+share the plant's model, so every sample of all of them is four
+``pin.abaInParallel`` calls (the RK4 stages) and one ``pin.rneaInParallel``
+(the observer's ``J_N x``) on a :class:`pinocchio.ModelPool`, plus compiled
+kernels that run every arm's joint loops at once (row ``b`` of each
+``(B, n)`` array is arm ``b``). Per arm and sample that costs about what the
+five Pinocchio calls cost alone (``benchmarks/batch.py``), instead of a
+Python loop per arm.
+
+The arithmetic is the single loop's (:func:`~ivsrc.sim.simulate.simulate`),
+operation for operation, with one exception outside ivsrc: Pinocchio's
+parallel ABA uses its WORLD convention and ``pin.aba`` its LOCAL one, so
+accelerations differ in the last bits (about 1e-14 relative) and
+trajectories agree to 1e-12, not bit for bit (``tests/test_batch.py``).
+
+Only what the fast path covers is batched: a :class:`PinocchioPlant` with
+``nq == nv``, :class:`~ivsrc.control.controller.IVSRC` controllers with the
+paper's observer (``J_N`` at the measured configuration, one nominal model
+for all), the exact state and the whole command applied. Anything else runs
+arm by arm through :func:`simulate`, with the same results.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Literal
+
+import numpy as np
+import pinocchio as pin
+
+from .. import _validate
+from .._cores import default_workers
+from ..control import _kernels as _ckernels
+from ..control.controller import IVSRC, Controller, Lookahead
+from ..control.observer import TimeDelayObserver
+from ..errors import IvsrcError, ParameterError
+from . import _kernels
+from .actuator import IdealActuator
+from .plant import PinocchioPlant, Plant
+from .result import SimulationResult
+from .simulate import PROGRESS_EVERY, Record, check_run_size, make_result, simulate
+
+__all__ = ["simulate_batch", "batchable", "BATCH_ERRORS", "REFERENCE_CHUNK"]
+
+#: What ``simulate_batch(errors=...)`` accepts.
+BATCH_ERRORS = ("raise", "keep")
+#: Samples of a moving reference sampled at a time, for every arm (a table of
+#: ``REFERENCE_CHUNK x B x 3 x n`` numbers).
+REFERENCE_CHUNK = 256
+
+
+def batchable(plant: Plant, controllers: Sequence[Controller]) -> bool:
+    """Whether :func:`simulate_batch` steps these loops together (else one by one)."""
+    if type(plant) is not PinocchioPlant or plant.model.nq != plant.model.nv:
+        return False
+    if len(controllers) < 2 or not all(type(c) is IVSRC for c in controllers):
+        return False
+    first = controllers[0]
+    assert isinstance(first, IVSRC)
+    for c in controllers:
+        assert isinstance(c, IVSRC)
+        obs = c.observer
+        if (type(obs) is not TimeDelayObserver or obs.frozen or c.on_bad_sample != "raise"
+                or c.h != first.h or c.robot.nv != plant.robot.nv):
+            return False
+    model = first.observer.inertial_model  # type: ignore[attr-defined]
+    return all(c.observer.inertial_model == model for c in controllers)  # type: ignore[attr-defined]
+
+
+def simulate_batch(plant: Plant, controllers: Sequence[Controller],
+                   theta0: _validate.ArrayLike, duration: float, *,
+                   v0: _validate.ArrayLike | None = None, substeps: int = 1,
+                   threads: int | None = None, errors: Literal["raise", "keep"] = "raise",
+                   progress: Callable[[int, int], None] | None = None
+                   ) -> list[SimulationResult | IvsrcError]:
+    """Run one closed loop per controller on copies of ``plant``, stepped together.
+
+    Args:
+        plant: The true arm every loop drives (its own copy of the state).
+        controllers: One controller per loop (each is reset and stepped).
+        theta0: Start [rad]: one for all, shape ``(n,)``, or one per loop ``(B, n)``.
+        duration: Simulated time [s], > 0.
+        v0: Initial velocities [rad/s], shaped as ``theta0`` (default zero).
+        substeps: Plant steps per sample, >= 1.
+        threads: Threads of the parallel Pinocchio calls (default: one per core).
+        errors: ``"raise"`` the first loop's error, or ``"keep"`` it in the list.
+        progress: Called as ``progress(k, K)`` every ``PROGRESS_EVERY`` samples.
+
+    Returns:
+        One :class:`SimulationResult` per controller, in order; with
+        ``errors="keep"``, the :class:`~ivsrc.errors.IvsrcError` a loop raised
+        sits in its place. Each equals :func:`simulate` on its own to 1e-12.
+    """
+    _validate.instance("plant", plant, Plant, "an ivsrc.Plant (e.g. PinocchioPlant)")
+    if not isinstance(controllers, Sequence) or not controllers:
+        raise ParameterError("controllers", controllers, "a non-empty list of ivsrc.Controller")
+    for c in controllers:
+        _validate.instance("controllers", c, Controller, "a list of ivsrc.Controller")
+    if errors not in BATCH_ERRORS:
+        raise ParameterError("errors", errors, "'raise' or 'keep'")
+    n, arms = plant.robot.nv, len(controllers)
+    starts = _per_arm("theta0", theta0, arms, n, "rad")
+    vels = np.zeros((arms, n)) if v0 is None else _per_arm("v0", v0, arms, n, "rad/s")
+    workers = default_workers() if threads is None else threads
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ParameterError("threads", threads, "an integer >= 1")
+    if not batchable(plant, controllers):
+        return [_alone(plant, c, starts[b], vels[b], duration, substeps, errors)
+                for b, c in enumerate(controllers)]
+    if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
+        raise ParameterError("substeps", substeps, "an integer >= 1")
+    ctrls = [c for c in controllers if isinstance(c, IVSRC)]
+    h = ctrls[0].h
+    duration = _validate.scalar("duration", duration, unit="s", low=0.0)
+    samples = check_run_size(duration, h, substeps * plant.substeps(h / substeps), n * arms)
+    assert isinstance(plant, PinocchioPlant)
+    t = np.arange(samples + 1) * h
+    batch = _Batch(plant, ctrls, workers)
+    recs, ok = batch.run(starts, vels, t, substeps, progress)
+    out: list[SimulationResult | IvsrcError] = []
+    for b, c in enumerate(ctrls):
+        if ok[b]:  # every sample's state was checked finite by the batched loops
+            out.append(make_result(plant.robot, c, IdealActuator(), t, recs[b], substeps,
+                                   starts[b], None))
+        else:  # it diverged: alone, it raises what simulate says about it
+            out.append(_alone(plant, c, starts[b], vels[b], duration, substeps, errors))
+    return out
+
+
+def _per_arm(name: str, value: _validate.ArrayLike, arms: int, n: int, unit: str) -> np.ndarray:
+    """``(arms, n)`` from one vector for all or one row per arm."""
+    arr = np.asarray(value, dtype=float) if not isinstance(value, str) else None
+    if arr is not None and arr.ndim == 2:
+        if arr.shape != (arms, n):
+            raise ParameterError(name, f"an array of shape {arr.shape}",
+                                 f"shape ({n},) or ({arms}, {n}) (one row per controller)")
+        return np.array([_validate.vector(name, row, n, unit=unit) for row in arr])
+    return np.tile(_validate.vector(name, value, n, unit=unit), (arms, 1))
+
+
+def _alone(plant: Plant, controller: Controller, theta0: np.ndarray, v0: np.ndarray,
+           duration: float, substeps: int, errors: str) -> SimulationResult | IvsrcError:
+    try:
+        return simulate(plant, controller, theta0, duration, v0=v0, substeps=substeps)
+    except IvsrcError as exc:
+        if errors == "raise":
+            raise
+        return exc
+
+
+class _Batch:
+    """The arrays of one batch: every arm's state, loops and observer, one arm per row.
+
+    Rows make each arm's numbers the single loop's own layout (``state[b]`` is
+    arm ``b``'s ``(3, n)`` loop state); Pinocchio gets the transposes, which are
+    its column-major ``(n, B)`` matrices without a copy.
+    """
+
+    def __init__(self, plant: PinocchioPlant, ctrls: list[IVSRC], threads: int) -> None:
+        self.plant, self.ctrls, self.threads = plant, ctrls, threads
+        arms, n = len(ctrls), plant.robot.nv
+        self.pool = pin.ModelPool(plant.model, threads)
+        self.inertial = pin.ModelPool(ctrls[0].observer.inertial_model,  # type: ignore[attr-defined]
+                                      threads)
+        self.zero = np.zeros((arms, n))
+        self.q, self.v, self.tau, self.acc, self.t1 = (np.empty((arms, n)) for _ in range(5))
+        # RK4 stage states, their torques and accelerations, reused every step.
+        self.stage = [tuple(np.empty((arms, n)) for _ in range(3)) for _ in range(3)]
+        self.a = [np.empty((arms, n)) for _ in range(4)]
+        # Pinocchio's view of each buffer, made once: (n, B), column-major.
+        self.cols = {id(x): x.T for x in (self.q, self.v, self.tau, self.t1, *self.a,
+                                          *(x for st in self.stage for x in st))}
+        self.lookahead = [Lookahead(c.reference, c.h) for c in ctrls]
+        self.fixed = all(look.fixed is not None for look in self.lookahead)
+        self.ref = np.full((1 if self.fixed else REFERENCE_CHUNK, arms, 3, n), np.nan)
+        if self.fixed:
+            self.ref[0] = [look.fixed for look in self.lookahead]
+        # Where the table starts (a moving reference's is empty: the first look fills it).
+        self.ref_first = -self.ref.shape[0]
+
+    def run(self, starts: np.ndarray, vels: np.ndarray, t: np.ndarray, substeps: int,
+            progress: Callable[[int, int], None] | None) -> tuple[list[Record], np.ndarray]:
+        """Every arm's record (views of one array per quantity), and whether each stayed finite."""
+        arms, n = self.q.shape
+        rows, samples = t.size, t.size - 1
+        th, vr, tq, sr = (np.empty((rows, arms, n)) for _ in range(4))
+        self.first_sample(starts, vels, float(t[0]))
+        th[0], vr[0], tq[0] = self.q, self.v, self.tau
+        gains = np.stack([c.bank.gains for c in self.ctrls])
+        state = np.stack([c.bank.state for c in self.ctrls])
+        v_prev = np.stack([c.observer.v_prev for c in self.ctrls])  # type: ignore[attr-defined]
+        tau_prev = np.stack([c.observer.tau_prev for c in self.ctrls])  # type: ignore[attr-defined]
+        s_now = state[:, 2]
+        sr[0] = s_now
+        ok = np.ones(arms, dtype=bool)
+        h = float(t[1] - t[0])
+        dt, half_h, inv_h = h / substeps, 0.5 * h, 1.0 / h
+        split = self.plant.substeps(dt)
+        q_t, zero_t, acc_t, tau_t = self.cols[id(self.q)], self.zero.T, self.acc.T, \
+            self.cols[id(self.tau)]
+        rnea, threads, inertial = pin.rneaInParallel, self.threads, self.inertial
+        command, accumulate = _ckernels.batch_command, _ckernels.batch_accumulate
+        for k in range(1, rows):
+            for _ in range(substeps):
+                self.step(dt, split)
+            th[k], vr[k] = self.q, self.v
+            command(self.reference(k), self.q, self.v, gains, half_h, state, v_prev, inv_h,
+                    self.acc, ok)
+            rnea(threads, inertial, q_t, zero_t, acc_t, tau_t)
+            accumulate(self.tau, tau_prev)
+            tq[k], sr[k] = self.tau, s_now
+            if progress is not None and (k - 1) % PROGRESS_EVERY == 0:
+                progress(k - 1, samples)
+        self.hand_back(state, v_prev, tau_prev)
+        return [Record(th[:, b], vr[:, b], tq[:, b], sr[:, b], np.zeros((rows, n), dtype=bool))
+                for b in range(arms)], ok
+
+    def first_sample(self, starts: np.ndarray, vels: np.ndarray, t0: float) -> None:
+        """Sample 0 of every arm through its controller (it seeds ``s(0) = 0``, the prediction)."""
+        robot = self.plant.robot
+        for b, c in enumerate(self.ctrls):
+            q, v = robot.configuration(starts[b]), vels[b].copy()
+            c.reset(q, v)
+            self.tau[b] = c.step(t0, q, v)
+            self.q[b], self.v[b] = q, v
+
+    def reference(self, k: int) -> np.ndarray:
+        """Every arm's ``[theta_d, dtheta_d, ddtheta_d]`` at sample ``k``, shape ``(B, 3, n)``."""
+        if self.fixed:
+            return self.ref[0]
+        i = k - self.ref_first
+        if not 0 <= i < self.ref.shape[0]:
+            for b, look in enumerate(self.lookahead):
+                self.ref[:, b] = look.rows_from(k, REFERENCE_CHUNK)[1]
+            self.ref_first, i = k, 0
+        return self.ref[i]
+
+    def step(self, dt: float, split: int) -> None:
+        """Every arm's plant over ``dt`` [s]: ``split`` RK4 steps, friction at every stage."""
+        pool, threads, aba = self.pool, self.threads, pin.abaInParallel
+        small = dt / split
+        half, sixth = 0.5 * small, small / 6.0
+        q, v, tau = self.q, self.v, self.tau
+        (q2, v2, t2), (q3, v3, t3), (q4, v4, t4) = self.stage
+        a1, a2, a3, a4 = self.a
+        law = self.plant.friction_law
+        if law is None:
+            t1 = t2 = t3 = t4 = tau
+        else:
+            t1 = self.t1
+        c = self.cols
+        cq, cv, c1, ca1 = c[id(q)], c[id(v)], c[id(t1)], c[id(a1)]
+        s2 = c[id(q2)], c[id(v2)], c[id(t2)], c[id(a2)]
+        s3 = c[id(q3)], c[id(v3)], c[id(t3)], c[id(a3)]
+        s4 = c[id(q4)], c[id(v4)], c[id(t4)], c[id(a4)]
+        plain, rubbed = _kernels.batch_stage, _kernels.batch_stage_friction
+        for _ in range(split):
+            if law is not None:
+                _kernels.batch_friction(tau, v, law, t1)
+            aba(threads, pool, cq, cv, c1, ca1)
+            for (dq, a, coef, out), cols in (((v, a1, half, (q2, v2, t2)), s2),
+                                             ((v2, a2, half, (q3, v3, t3)), s3),
+                                             ((v3, a3, small, (q4, v4, t4)), s4)):
+                if law is None:
+                    plain(q, v, dq, a, coef, out[0], out[1])
+                else:
+                    rubbed(q, v, dq, a, coef, tau, law, *out)
+                aba(threads, pool, *cols)
+            _kernels.batch_finish(q, v, v2, v3, v4, a1, a2, a3, a4, sixth)
+
+    def hand_back(self, state: np.ndarray, v_prev: np.ndarray, tau_prev: np.ndarray) -> None:
+        """Leave each controller's loops and observer as the last sample left them."""
+        for b, c in enumerate(self.ctrls):
+            c.bank.state[:] = state[b]
+            c.observer.v_prev[:] = v_prev[b]  # type: ignore[attr-defined]
+            c.observer.tau_prev[:] = tau_prev[b]  # type: ignore[attr-defined]

@@ -1,0 +1,146 @@
+"""simulate_batch: many loops on one model stepped together, equal to the single loop."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import ivsrc
+from ivsrc.constants import PAPER_H
+from ivsrc.control.reference import QuinticReference, SineReference, SumReference
+from ivsrc.sim import batch as batch_module
+from ivsrc.sim.batch import batchable, simulate_batch
+
+#: Pinocchio's parallel ABA uses its WORLD convention, pin.aba its LOCAL one: the
+#: trajectories agree to this [rad, rad/s], torques to this relative to their size.
+TRAJECTORY_TOL, TORQUE_RTOL = 1e-12, 1e-12
+
+
+def _loops(robot: ivsrc.Robot, arms: int, reference=None, **kwargs) -> list[ivsrc.IVSRC]:
+    rng = np.random.default_rng(3)
+    return [ivsrc.IVSRC(robot, reference if reference is not None else
+                        robot.theta_ref + rng.uniform(0.2, 0.6, robot.nv),
+                        surfaces=ivsrc.surfaces_from_poles(6.0, robot.nv), h=PAPER_H,
+                        kx1=float(k), **kwargs) for k in np.linspace(10.0, 40.0, arms)]
+
+
+def _assert_equal_runs(batch, alone) -> None:
+    for r, s in zip(batch, alone, strict=True):
+        assert np.max(np.abs(r.theta - s.theta)) <= TRAJECTORY_TOL
+        assert np.max(np.abs(r.v - s.v)) <= TRAJECTORY_TOL
+        scale = max(1.0, float(np.max(np.abs(s.tau))))
+        assert np.max(np.abs(r.tau - s.tau)) <= TORQUE_RTOL * scale
+        np.testing.assert_array_equal(r.theta_pred, s.theta_pred)
+        np.testing.assert_allclose(r.s, s.s, rtol=0, atol=1e-9)
+
+
+def _alone(plant, ctrls, theta0, duration):
+    return [ivsrc.simulate(plant, c, theta0, duration) for c in ctrls]
+
+
+@pytest.mark.parametrize("name", ["two_link", "ur5", "panda"])
+def test_a_batch_equals_the_single_loop_on_every_robot(name, request):
+    """Each arm of a batch (gains, targets differ) follows the single loop's trajectory to 1e-12."""
+    robot = request.getfixturevalue(name)
+    plant = ivsrc.PinocchioPlant(robot, ivsrc.ParameterSet(mass_scale=1.1))
+    assert batchable(plant, _loops(robot, 3))
+    res = simulate_batch(plant, _loops(robot, 3), robot.theta_ref, 0.6)
+    _assert_equal_runs(res, _alone(plant, _loops(robot, 3), robot.theta_ref, 0.6))
+
+
+def test_a_batch_with_sub_stepped_coulomb_friction_equals_the_single_loop(two_link):
+    """Friction at every RK4 stage and the plant's own sub-steps are the single loop's."""
+    plant = ivsrc.PinocchioPlant(two_link, ivsrc.ParameterSet(viscous=0.5, coulomb=1.0))
+    assert plant.substeps(PAPER_H) > 1
+    res = simulate_batch(plant, _loops(two_link, 2), two_link.theta_ref, 0.4, substeps=2)
+    alone = [ivsrc.simulate(plant, c, two_link.theta_ref, 0.4, substeps=2)
+             for c in _loops(two_link, 2)]
+    _assert_equal_runs(res, alone)
+
+
+def test_a_moving_reference_is_sampled_across_table_chunks_as_the_single_loop_does(two_link):
+    """A reference longer than one table chunk gives the single loop's reference and motion."""
+    samples = 2 * batch_module.REFERENCE_CHUNK + 40
+    duration = samples * PAPER_H
+    start = two_link.theta_ref
+    ref = SumReference(QuinticReference([0.0, duration], [start, start + 0.4]),
+                       SineReference([0.05, 0.02], 2.0))
+    plant = ivsrc.PinocchioPlant(two_link)
+    res = simulate_batch(plant, _loops(two_link, 3, ref), start, duration)
+    alone = _alone(plant, _loops(two_link, 3, ref), start, duration)
+    _assert_equal_runs(res, alone)
+    for r, s in zip(res, alone, strict=True):
+        np.testing.assert_array_equal(r.theta_d, s.theta_d)
+
+
+def test_one_start_per_arm_is_each_arms_own(two_link):
+    """theta0 of shape (B, n) starts each arm where its row says."""
+    starts = two_link.theta_ref + np.array([[0.0, 0.0], [0.1, -0.2]])
+    plant = ivsrc.PinocchioPlant(two_link)
+    res = simulate_batch(plant, _loops(two_link, 2), starts, 0.2)
+    alone = [ivsrc.simulate(plant, c, s, 0.2) for c, s in zip(_loops(two_link, 2), starts,
+                                                              strict=True)]
+    _assert_equal_runs(res, alone)
+    np.testing.assert_array_equal(res[1].theta[0], starts[1])
+
+
+def test_controllers_are_left_as_their_single_runs_leave_them(two_link):
+    """After a batch, each controller's loop states and observer equal a single run's."""
+    plant = ivsrc.PinocchioPlant(two_link)
+    batch, alone = _loops(two_link, 2), _loops(two_link, 2)
+    simulate_batch(plant, batch, two_link.theta_ref, 0.2)
+    _alone(plant, alone, two_link.theta_ref, 0.2)
+    for b, s in zip(batch, alone, strict=True):
+        np.testing.assert_allclose(b.bank.state, s.bank.state, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(b.observer.tau_prev, s.observer.tau_prev, rtol=1e-12)
+
+
+def test_loops_the_batch_does_not_cover_run_one_by_one_with_the_single_loops_numbers(two_link):
+    """A frozen J_N or a 'hold' policy: each arm is simulate's own run, bit for bit."""
+    plant = ivsrc.PinocchioPlant(two_link)
+    for kwargs in ({"frozen_inertia_at": two_link.theta_ref}, {"on_bad_sample": "hold"}):
+        ctrls = _loops(two_link, 2, **kwargs)
+        assert not batchable(plant, ctrls)
+        res = simulate_batch(plant, ctrls, two_link.theta_ref, 0.2)
+        alone = _alone(plant, _loops(two_link, 2, **kwargs), two_link.theta_ref, 0.2)
+        for r, s in zip(res, alone, strict=True):
+            np.testing.assert_array_equal(r.theta, s.theta)
+    assert not batchable(plant, _loops(two_link, 1))
+
+
+def test_a_diverging_arm_raises_what_simulate_says_and_others_are_kept(two_link):
+    """errors='keep': the diverging arm's entry is simulate's own error; the others are results."""
+    plant = ivsrc.PinocchioPlant(two_link)
+
+    def ctrls():
+        good = _loops(two_link, 2)
+        wild = ivsrc.IVSRC(two_link, two_link.theta_ref + 0.5, h=PAPER_H, kx1=4000.0,
+                           surfaces=ivsrc.surfaces_from_poles(6.0, two_link.nv))
+        return [good[0], wild, good[1]]
+
+    res = simulate_batch(plant, ctrls(), two_link.theta_ref, 1.0, errors="keep")
+    with pytest.raises(ivsrc.IvsrcError) as alone:
+        ivsrc.simulate(plant, ctrls()[1], two_link.theta_ref, 1.0)
+    assert type(res[1]) is type(alone.value) and str(res[1]) == str(alone.value)
+    _assert_equal_runs([res[0], res[2]], _alone(plant, [ctrls()[0], ctrls()[2]],
+                                                two_link.theta_ref, 1.0))
+    with pytest.raises(type(alone.value), match="diverged"):
+        simulate_batch(plant, ctrls(), two_link.theta_ref, 1.0)
+
+
+@pytest.mark.parametrize(("kwargs", "error", "match"), [
+    ({"controllers": []}, ivsrc.ParameterError, "controllers.*non-empty list"),
+    ({"controllers": ["not a controller"]}, ivsrc.PartError, "controllers.*ivsrc.Controller"),
+    ({"plant": "a plant"}, ivsrc.PartError, "plant.*ivsrc.Plant"),
+    ({"errors": "ignore"}, ivsrc.ParameterError, "errors.*'raise' or 'keep'"),
+    ({"threads": 0}, ivsrc.ParameterError, "threads.*integer >= 1"),
+    ({"theta0": np.zeros((3, 2))}, ivsrc.ParameterError, r"theta0.*\(2, 2\)"),
+    ({"substeps": 0}, ivsrc.ParameterError, "substeps.*integer >= 1"),
+    ({"duration": -1.0}, ivsrc.ParameterError, "duration"),
+])
+def test_bad_batch_input_is_refused_naming_the_parameter(two_link, kwargs, error, match):
+    """Each bad argument raises the named error class, naming the argument and what is valid."""
+    args = {"plant": ivsrc.PinocchioPlant(two_link), "controllers": _loops(two_link, 2),
+            "theta0": two_link.theta_ref, "duration": 0.1, **kwargs}
+    with pytest.raises(error, match=match):
+        simulate_batch(**args)
