@@ -24,7 +24,7 @@ import numpy as np
 
 import ivsrc
 from ivsrc.analysis.executors import make_executor
-from ivsrc.analysis.sweep import Dimension, SweepSpec, run_draw, sweep
+from ivsrc.analysis.sweep import Dimension, SweepSpec, points, run_draw, run_draws, sweep, tasks
 
 HERE = Path(__file__).resolve().parent
 WORKERS = 2
@@ -80,7 +80,29 @@ def machine_ceiling(n: int = 20_000_000) -> float:
     return serial / (WORKERS * parallel)
 
 
+def gain_sweep(draws: int = 128) -> dict[str, float]:
+    """A kx1 sweep on Panda (+10 % masses): batched tasks against the same draws one by one,
+    serially, and the largest difference of the table's deviation column."""
+    robot = ivsrc.load_robot("panda")
+    spec = replace(panda_spec(draws), dimensions=(Dimension("mass_error", 0.1, 0.1),
+                                                  Dimension("kx1", 10.0, 60.0)))
+    pts = points(spec)
+    run_draws(spec, [0, 1], [pts[0].tolist(), pts[1].tolist()])  # kernels loaded
+    start = time.perf_counter()
+    batched = [rec for task in tasks(spec, pts, range(draws))
+               for rec in run_draws(spec, list(task.draws), [pts[i].tolist() for i in task.draws])]
+    t_batch = time.perf_counter() - start
+    start = time.perf_counter()
+    alone = [run_draw(spec, i, pts[i].tolist()) for i in range(draws)]
+    t_alone = time.perf_counter() - start
+    diff = max(abs(a - b) for x, y in zip(batched, alone, strict=True)
+               for a, b in zip(x["max_deviation_deg"], y["max_deviation_deg"], strict=True))
+    del robot
+    return {"draws": draws, "batched_s": t_batch, "alone_s": t_alone, "max_diff_deg": diff}
+
+
 def main() -> int:
+    gains = gain_sweep()
     spec = panda_spec()
     ceiling = machine_ceiling()
     with tempfile.TemporaryDirectory() as tmp:
@@ -98,7 +120,12 @@ def main() -> int:
         lines.append(f"| {kind} | {up:.2f} | {t:.2f} | {eff:.0%} |")
     lines += ["", f"The machine's own ceiling in the same run (two CPU-bound pure-Python "
               f"processes against one): {ceiling:.0%}.", "",
-              f"sweep.csv byte-identical on all three: {same}"]
+              f"sweep.csv byte-identical on all three: {same}", "",
+              f"**Gain sweep, batched** ({gains['draws']} draws of kx1 in [10, 60] 1/s on one "
+              "true model, +10 % masses; serial, one process): batched tasks of up to 32 draws "
+              f"{gains['batched_s']:.2f} s, the same draws one by one {gains['alone_s']:.2f} s "
+              f"({gains['alone_s'] / gains['batched_s']:.1f}x); largest difference of "
+              f"max |q - q_s*|: {gains['max_diff_deg']:.1e} deg."]
     (HERE / "sweep.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0 if same else 1

@@ -105,7 +105,37 @@ def test_loops_the_batch_does_not_cover_run_one_by_one_with_the_single_loops_num
         alone = _alone(plant, _loops(two_link, 2, **kwargs), two_link.theta_ref, 0.2)
         for r, s in zip(res, alone, strict=True):
             np.testing.assert_array_equal(r.theta, s.theta)
-    assert not batchable(plant, _loops(two_link, 1))
+
+
+def test_a_batch_of_one_loop_is_the_batch_arithmetic_and_equals_the_single_loop(two_link):
+    """One controller is batched too (a sweep's draw must not depend on its group's size)."""
+    plant = ivsrc.PinocchioPlant(two_link)
+    assert batchable(plant, _loops(two_link, 1))
+    res = simulate_batch(plant, _loops(two_link, 1), two_link.theta_ref, 0.3)
+    _assert_equal_runs(res, _alone(plant, _loops(two_link, 1), two_link.theta_ref, 0.3))
+
+
+def test_an_arm_that_reaches_its_torque_limit_is_simulates_own_run(two_link):
+    """Under a TorqueLimit, a clipped arm is rerun alone: simulate's numbers, saturation too.
+
+    Arms inside the limits keep the batch's numbers, with the limit recorded.
+    """
+    plant = ivsrc.PinocchioPlant(two_link)
+    limit = ivsrc.TorqueLimit([12.0, 6.0])
+
+    def ctrls():
+        small = _loops(two_link, 2)
+        big = ivsrc.IVSRC(two_link, two_link.theta_ref + 2.0, h=PAPER_H, kx1=40.0,
+                          surfaces=ivsrc.surfaces_from_poles(12.0, two_link.nv))
+        return [small[0], big, small[1]]
+
+    res = simulate_batch(plant, ctrls(), two_link.theta_ref, 0.5, actuator=limit)
+    alone = [ivsrc.simulate(plant, c, two_link.theta_ref, 0.5, actuator=limit) for c in ctrls()]
+    assert alone[1].saturated.any() and not alone[0].saturated.any()
+    np.testing.assert_array_equal(res[1].theta, alone[1].theta)
+    np.testing.assert_array_equal(res[1].saturated, alone[1].saturated)
+    _assert_equal_runs([res[0], res[2]], [alone[0], alone[2]])
+    np.testing.assert_array_equal(res[0].torque_limit, [12.0, 6.0])
 
 
 def test_a_diverging_arm_raises_what_simulate_says_and_others_are_kept(two_link):
@@ -137,6 +167,9 @@ def test_a_diverging_arm_raises_what_simulate_says_and_others_are_kept(two_link)
     ({"theta0": np.zeros((3, 2))}, ivsrc.ParameterError, r"theta0.*\(2, 2\)"),
     ({"substeps": 0}, ivsrc.ParameterError, "substeps.*integer >= 1"),
     ({"duration": -1.0}, ivsrc.ParameterError, "duration"),
+    ({"actuator": "clip"}, ivsrc.PartError, "actuator.*ivsrc.Actuator"),
+    ({"actuator": ivsrc.TorqueLimit([1.0, 2.0, 3.0])}, ivsrc.ParameterError,
+     r"actuator.*one limit per joint \(2\)"),
 ])
 def test_bad_batch_input_is_refused_naming_the_parameter(two_link, kwargs, error, match):
     """Each bad argument raises the named error class, naming the argument and what is valid."""

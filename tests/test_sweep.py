@@ -16,7 +16,16 @@ import pytest
 from conftest import interruptible
 
 from ivsrc.analysis.executors import make_executor
-from ivsrc.analysis.sweep import Dimension, SweepSpec, points, sweep
+from ivsrc.analysis.sweep import (
+    BATCH_DRAWS,
+    Dimension,
+    SweepSpec,
+    points,
+    run_draw,
+    run_draws,
+    sweep,
+    tasks,
+)
 from ivsrc.cli import main
 from ivsrc.constants import PAPER_H, PAPER_TARGET
 
@@ -67,6 +76,91 @@ def test_tables_are_bitwise_identical_on_every_executor(tmp_path):
         texts[kind] = (tmp_path / kind / "sweep.csv").read_text()
     assert texts["serial"] == texts["process"] == texts["dask"]
     assert texts["serial"].count("\n") == 1 + 6 * 2
+
+
+#: A grid of 3 masses x 3 gains: three batches of three draws, one per true model.
+GAINS = (Dimension("mass_error", -0.1, 0.1), Dimension("kx1", 10.0, 40.0))
+
+
+def test_draws_that_differ_only_in_gains_are_batched_by_true_model():
+    """Tasks group draws by true model, at most BATCH_DRAWS each, whatever is left to do.
+
+    A mass draw is alone; sensor noise swept means no batches.
+    """
+    grid = spec(dimensions=GAINS, method="grid", grid=3)
+    pts = points(grid)
+    groups = tasks(grid, pts, range(9))
+    assert [t.draws for t in groups] == [(0, 1, 2), (3, 4, 5), (6, 7, 8)]
+    assert all(t.batched for t in groups)
+    assert {len({pts[i][0] for i in t.draws}) for t in groups} == {1}
+    assert [t.draws for t in tasks(grid, pts, [1, 5, 7, 8])] == [(1,), (5,), (7, 8)]
+    assert all(t.batched for t in tasks(grid, pts, [1, 5, 7, 8]))
+    assert not any(t.batched for t in tasks(spec(), points(spec()), range(6)))
+    noisy = spec(dimensions=(*GAINS, Dimension("noise_q", 0.0, 1e-4)), method="grid", grid=2)
+    assert not any(t.batched for t in tasks(noisy, points(noisy), range(8)))
+    gains_only = spec(dimensions=(Dimension("kx1", 10.0, 40.0),), draws=BATCH_DRAWS + 3)
+    assert [len(t.draws) for t in tasks(gains_only, points(gains_only),
+                                        range(BATCH_DRAWS + 3))] == [BATCH_DRAWS, 3]
+
+
+def test_batched_draws_equal_the_same_draws_run_alone():
+    """run_draws (one batch) gives run_draw's records to 1e-9 in every column."""
+    grid = spec(dimensions=GAINS, method="grid", grid=3)
+    pts = points(grid)
+    batch = run_draws(grid, [3, 4, 5], [pts[i].tolist() for i in (3, 4, 5)])
+    for rec, i in zip(batch, (3, 4, 5), strict=True):
+        alone = run_draw(grid, i, pts[i].tolist())
+        assert rec["draw"] == i and rec["params"] == alone["params"] and rec["error"] == ""
+        for key in ("max_deviation_deg", "final_error_deg", "peak_torque"):
+            np.testing.assert_allclose(rec[key], alone[key], rtol=0, atol=1e-9)
+        assert rec["settled"] == alone["settled"]
+
+
+def test_batched_tables_are_bitwise_identical_on_every_executor(tmp_path):
+    """Batched tasks on serial, a 2-process pool and a real Dask LocalCluster: the same CSV."""
+    grid = spec(dimensions=GAINS, method="grid", grid=3)
+    texts = {}
+    for kind in ("serial", "process", "dask"):
+        executor, close = make_executor(kind, 2)
+        try:
+            sweep(grid, tmp_path / kind, executor=executor)
+        finally:
+            close()
+        texts[kind] = (tmp_path / kind / "sweep.csv").read_text()
+    assert texts["serial"] == texts["process"] == texts["dask"]
+    assert texts["serial"].count("\n") == 1 + 9 * 2
+
+
+def test_a_resumed_batched_sweep_gives_the_uninterrupted_table(tmp_path):
+    """Stopped inside a batch, then resumed: the CSV is byte for byte the uninterrupted one."""
+    grid = spec(dimensions=GAINS, method="grid", grid=3)
+
+    def stop_after_four(done, total, label):
+        if done == 4:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        sweep(grid, tmp_path / "cut", progress=stop_after_four)
+    lines = (tmp_path / "cut" / "draws.jsonl").read_text().splitlines()
+    kept = {json.loads(line)["draw"] for line in lines}
+    resumed = sweep(grid, tmp_path / "cut", resume=True)
+    assert len(kept) == 4 and set(resumed.computed) == set(range(9)) - kept
+    assert any(0 < len(set(t.draws) - kept) < 3 for t in tasks(grid, points(grid), range(9)))
+    sweep(grid, tmp_path / "whole")
+    assert ((tmp_path / "cut" / "sweep.csv").read_text()
+            == (tmp_path / "whole" / "sweep.csv").read_text())
+
+
+def test_cli_gain_sweep_runs_its_draws_as_batches(tmp_path, capsys):
+    """ivsrc sweep --kx1-range: each draw's kx1 is its own (in the table), exit 0."""
+    out = tmp_path / "g"
+    code = main(["sweep", "--kx1-range", "10", "40", "--draws", "3", "--duration", "0.4",
+                 "--executor", "serial", "--out", str(out), "--no-progress"])
+    capsys.readouterr()
+    rows = (out / "sweep.csv").read_text().splitlines()
+    assert code == 0 and rows[0].split(",")[1] == "kx1"
+    kx1 = sorted({float(r.split(",")[1]) for r in rows[1:]})
+    assert len(kx1) == 3 and 10.0 <= kx1[0] < kx1[-1] <= 40.0
 
 
 def test_parquet_holds_the_csv_table(tmp_path):
@@ -187,6 +281,8 @@ BAD = [
     (["--mass-error", "0", "11"], "--mass-error must be <= 10"),
     (["--payload", "-1", "1"], "--payload must be >= 0"),
     (["--h-range", "0", "0.01"], "--h-range must be > 0"),
+    (["--kx1-range", "0", "40"], "--kx1-range must be > 0"),
+    (["--delta-range", "0.1", "0.01"], "--delta-range must be LOW HIGH with LOW <= HIGH"),
     (["--link-mass-error", "link1", "0", "x"], "--link-mass-error must be a number"),
     (["--mass-error", "0.1", "--draws", "0"], "--draws must be an integer >= 1"),
     (["--mass-error", "0.1", "--grid", "0"], "--grid must be an integer >= 1"),

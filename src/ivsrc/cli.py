@@ -389,7 +389,10 @@ def _add_sweep(sub: argparse._SubParsersAction[_Parser]) -> None:
                        ("--payload", "payload [kg]"), ("--viscous", "viscous friction "
                        "[N m s/rad], every joint"), ("--coulomb", "Coulomb friction [N m], "
                        "every joint"), ("--noise-q", "std of position noise [rad]"),
-                       ("--h-range", "sample time [s]")):
+                       ("--h-range", "sample time [s]"),
+                       ("--kx1-range", "linear switching gain kx1 [1/s], every joint"),
+                       ("--kx2-range", "switching gain kx2 [rad/s^2], every joint"),
+                       ("--delta-range", "boundary layer delta [rad/s], every joint")):
         sw.add_argument(flag, nargs="+", type=float, metavar="X", help=f"sweep the {what}")
     sw.add_argument("--link-mass-error", nargs=3, action="append", metavar=("LINK", "LOW",
                     "HIGH"), help="sweep one link's relative mass error (repeatable)")
@@ -439,7 +442,8 @@ def _dimensions(args: argparse.Namespace) -> tuple[Dimension, ...]:
     dims = []
     for flag, name in (("--mass-error", "mass_error"), ("--payload", "payload"),
                        ("--viscous", "viscous"), ("--coulomb", "coulomb"),
-                       ("--noise-q", "noise_q"), ("--h-range", "h")):
+                       ("--noise-q", "noise_q"), ("--h-range", "h"), ("--kx1-range", "kx1"),
+                       ("--kx2-range", "kx2"), ("--delta-range", "delta")):
         values = getattr(args, flag[2:].replace("-", "_"))
         if values is not None:
             lo, hi = _range(flag, values, name == "mass_error")
@@ -453,7 +457,7 @@ def _dimensions(args: argparse.Namespace) -> tuple[Dimension, ...]:
     if not dims:
         raise ParameterError("--mass-error", "none", "given, or another swept parameter "
                              "(--payload, --viscous, --coulomb, --noise-q, --h-range, "
-                             "--link-mass-error)")
+                             "--kx1-range, --kx2-range, --delta-range, --link-mass-error)")
     return tuple(dims)
 
 
@@ -467,7 +471,8 @@ def _number(flag: str, text: str) -> float:
 #: The range a swept parameter may take: (low, low excluded, high).
 _SWEEP_BOUNDS = {"mass_error": (-1.0, True, MAX_MASS_ERROR), "payload": (0.0, False, MAX_PAYLOAD),
                  "viscous": (0.0, False, 1e6), "coulomb": (0.0, False, 1e6),
-                 "noise_q": (0.0, False, math.pi), "h": (0.0, True, 1.0)}
+                 "noise_q": (0.0, False, math.pi), "h": (0.0, True, 1.0),
+                 "kx1": (0.0, True, 1e6), "kx2": (0.0, True, 1e6), "delta": (0.0, True, 1e6)}
 
 
 def _dimension(flag: str, name: str, lo: float, hi: float) -> Dimension:

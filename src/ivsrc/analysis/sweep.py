@@ -17,6 +17,12 @@ simulation, give a tidy table (one row per draw and joint) and a summary
   that raises is recorded with its error and does not stop the sweep.
 - **Tables** are written at the end, whole: ``sweep.csv``, ``sweep.parquet``
   (pyarrow, the optional ``sweep`` extra) and ``summary.json``.
+- **Batches.** Draws that differ only in the controller's gains
+  (:data:`CONTROLLER_DIMENSIONS`) share the true model and run together,
+  up to :data:`BATCH_DRAWS` per task (:mod:`ivsrc.sim.batch`). Whether a
+  draw is batched depends on the spec alone (its true model is shared with
+  another draw, and no sensor noise is swept), never on which draws are
+  missing, so a resumed sweep gives the same table.
 """
 
 from __future__ import annotations
@@ -30,7 +36,7 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -38,12 +44,20 @@ from .. import _validate
 from .._io import check_folder, write_text_atomic
 from ..errors import ExecutorError, IvsrcError, ParameterError
 
-__all__ = ["Dimension", "SweepSpec", "SweepResult", "sweep", "points", "run_draw",
-           "DIMENSIONS", "COLUMNS", "METHODS", "MAX_DRAWS", "TABLES", "FIGURES", "DEFAULT_DRAWS"]
+__all__ = ["Dimension", "SweepSpec", "SweepResult", "sweep", "points", "run_draw", "run_draws",
+           "Task", "tasks", "DIMENSIONS", "CONTROLLER_DIMENSIONS", "BATCH_DRAWS", "COLUMNS",
+           "METHODS", "MAX_DRAWS", "TABLES", "FIGURES", "DEFAULT_DRAWS"]
 
 #: What a sweep can vary, with its unit. ``link:<name>`` scales one link's mass too.
+#: ``kx1``, ``kx2`` and ``delta`` set that gain of every joint.
 DIMENSIONS = {"mass_error": "", "payload": "kg", "viscous": "N m s/rad", "coulomb": "N m",
-              "h": "s", "noise_q": "rad"}
+              "h": "s", "noise_q": "rad", "kx1": "1/s", "kx2": "rad/s^2", "delta": "rad/s"}
+#: Dimensions that change the controller only: draws equal in every other one share
+#: the true model, and run as one batch (:func:`~ivsrc.sim.batch.simulate_batch`).
+CONTROLLER_DIMENSIONS = ("kx1", "kx2", "delta")
+#: Most draws of one batch (one task): larger batches cost less per draw, smaller
+#: ones lose less work to a killed worker and share the work out more evenly.
+BATCH_DRAWS = 32
 #: How the points of the box are chosen.
 METHODS = ("uniform", "lhs", "grid")
 #: Most draws one sweep takes.
@@ -197,26 +211,68 @@ def run_draw(spec: SweepSpec, index: int, values: Sequence[float]) -> dict[str, 
     return {"draw": index, "params": params, "error": "", **metrics}
 
 
-def _simulate(spec: SweepSpec, robot: Any, params: dict[str, float], index: int
-              ) -> dict[str, Any]:
+def run_draws(spec: SweepSpec, indices: Sequence[int], values: Sequence[Sequence[float]]
+              ) -> list[dict[str, Any]]:
+    """Simulate draws that share their true model as one batch; one record per draw.
+
+    The records are :func:`run_draw`'s, from the batch's arithmetic (equal to a
+    draw run alone to 1e-12, and the same whichever draws share the batch).
+    """
+    from ..sim.batch import simulate_batch
+    from ..sim.plant import PinocchioPlant
+
+    robot = _robot(spec.robot, spec.joints)
+    params = [{d.name: float(v) for d, v in zip(spec.dimensions, row, strict=True)}
+              for row in values]
+    try:
+        parts = [_parts(spec, robot, p, i) for p, i in zip(params, indices, strict=True)]
+        truth, actuator, _, _, start = parts[0]
+        runs = simulate_batch(PinocchioPlant(robot, truth), [part[3] for part in parts], start,
+                              spec.duration, actuator=actuator, errors="keep")
+    except IvsrcError as exc:
+        runs = [exc] * len(indices)
+    out = []
+    for i, p, res in zip(indices, params, runs, strict=True):
+        if isinstance(res, IvsrcError):
+            out.append({"draw": i, "params": p, "error": str(res)})
+        else:
+            out.append({"draw": i, "params": p, "error": "", **_metrics(res, robot)})
+    return out
+
+
+def _parts(spec: SweepSpec, robot: Any, params: dict[str, float], index: int
+           ) -> tuple[Any, Any, Any, Any, np.ndarray]:
+    """A draw's ``(truth, actuator, sensor, controller, start)``."""
     from ..control.controller import IVSRC, surfaces_from_poles
     from ..sim.actuator import IdealActuator, TorqueLimit
     from ..sim.joint_sensor import JointSensor
-    from ..sim.plant import PinocchioPlant
-    from ..sim.simulate import simulate
 
     n = robot.nv
-    h = params.get("h", spec.h)
-    truth = _truth(spec, params)
     limit = robot.effort_limits
     actuator = TorqueLimit(limit) if np.isfinite(limit).any() else IdealActuator()
     sensor = (JointSensor(robot, noise_q=params["noise_q"], seed=spec.seed + index)
               if params.get("noise_q", 0.0) > 0 else None)
+    gains = {k: params.get(k, getattr(spec, k)) for k in CONTROLLER_DIMENSIONS}
     ctrl = IVSRC(robot, np.asarray(spec.target), surfaces=surfaces_from_poles(spec.poles, n),
-                 kx1=spec.kx1, kx2=spec.kx2, delta=spec.delta, h=h)
+                 h=params.get("h", spec.h), **gains)
     start = robot.theta_ref if spec.theta0 is None else np.asarray(spec.theta0)
+    return _truth(spec, params), actuator, sensor, ctrl, start
+
+
+def _simulate(spec: SweepSpec, robot: Any, params: dict[str, float], index: int
+              ) -> dict[str, Any]:
+    from ..sim.plant import PinocchioPlant
+    from ..sim.simulate import simulate
+
+    truth, actuator, sensor, ctrl, start = _parts(spec, robot, params, index)
     res = simulate(PinocchioPlant(robot, truth), ctrl, start, spec.duration,
                    actuator=actuator, sensor=sensor)
+    return _metrics(res, robot)
+
+
+def _metrics(res: Any, robot: Any) -> dict[str, Any]:
+    """A finished draw's per-joint columns."""
+    n = robot.nv
     m = res.metrics()
     tol = np.array(m["settle_tolerance_deg"])
     return {key: m[key] for key in COLUMNS[:-2] if key != "overshoot_deg"} | {
@@ -432,10 +488,49 @@ def _append(folder: Path, record: dict[str, Any]) -> None:
         os.close(fd)
 
 
-def _submit(pool: Executor, spec: SweepSpec, index: int, values: list[float], done: int
+class Task(NamedTuple):
+    """Draws run by one call in a worker: one draw alone, or a batch."""
+
+    draws: tuple[int, ...]
+    batched: bool
+
+
+def tasks(spec: SweepSpec, pts: np.ndarray, todo: Sequence[int]) -> list[Task]:
+    """The draws of ``todo`` as tasks: batches of draws that share a true model, or one draw.
+
+    A draw is batched when the spec sweeps no sensor noise and another of its
+    draws (missing or not) has the same values in every dimension but the
+    gains: the grouping follows from the spec, not from what is left to do.
+    Batched tasks hold at most :data:`BATCH_DRAWS` draws; a one-draw task of a
+    batched draw is still a batch (the same arithmetic).
+    """
+    names = [d.name for d in spec.dimensions]
+    shared = [j for j, name in enumerate(names) if name not in CONTROLLER_DIMENSIONS]
+    keys = [tuple(row) for row in pts[:, shared].tolist()]
+    counts: dict[tuple[float, ...], int] = {}
+    for key in keys:
+        counts[key] = counts.get(key, 0) + 1
+    batched = "noise_q" not in names
+    out: list[Task] = []
+    groups: dict[tuple[float, ...], list[int]] = {}
+    for i in todo:
+        if batched and counts[keys[i]] > 1:
+            groups.setdefault(keys[i], []).append(i)
+        else:
+            out.append(Task((i,), False))
+    for members in groups.values():
+        out += [Task(tuple(members[k:k + BATCH_DRAWS]), True)
+                for k in range(0, len(members), BATCH_DRAWS)]
+    return sorted(out, key=lambda task: task.draws[0])
+
+
+def _submit(pool: Executor, spec: SweepSpec, task: Task, pts: np.ndarray, done: int
             ) -> Future[Any]:
     try:
-        return pool.submit(run_draw, spec, index, values)
+        if task.batched:
+            return pool.submit(run_draws, spec, list(task.draws),
+                               [pts[i].tolist() for i in task.draws])
+        return pool.submit(run_draw, spec, task.draws[0], pts[task.draws[0]].tolist())
     except Exception as exc:  # a broken pool refuses new work
         raise _executor_failed(exc, done, spec.count) from None
 
@@ -446,13 +541,13 @@ def _executor_failed(exc: Exception, done: int, total: int) -> ExecutorError:
                          "(--resume) to compute only the missing ones")
 
 
-def _record_of(fut: Future[Any], done: int, total: int) -> dict[str, Any]:
-    """A finished draw's record; a failure here is the executor's (run_draw catches its own)."""
+def _records_of(fut: Future[Any], done: int, total: int) -> list[dict[str, Any]]:
+    """A finished task's records; a failure here is the executor's (the draws catch their own)."""
     try:
-        rec: dict[str, Any] = fut.result()
+        rec: dict[str, Any] | list[dict[str, Any]] = fut.result()
     except Exception as exc:
         raise _executor_failed(exc, done, total) from None
-    return rec
+    return rec if isinstance(rec, list) else [rec]
 
 
 def sweep(spec: SweepSpec, out: str | os.PathLike[str] | None = None, *,
@@ -467,7 +562,8 @@ def sweep(spec: SweepSpec, out: str | os.PathLike[str] | None = None, *,
         executor: Runs the draws (default: in this process).
         resume: Continue the sweep recorded in ``out``: only missing draws run.
         progress: Called as ``progress(done, total, label)`` after each draw.
-        window: Most draws in flight at once (bounds memory and lost work).
+        window: Most tasks in flight at once (a task is one draw or one batch; bounds
+            memory and lost work).
 
     Returns:
         The :class:`SweepResult` (tables written into ``out`` when given).
@@ -479,26 +575,26 @@ def sweep(spec: SweepSpec, out: str | os.PathLike[str] | None = None, *,
         check_tables()
     done = {} if folder is None else _start_record(folder, spec, resume)
     pts = points(spec)
-    todo = [i for i in range(spec.count) if i not in done]
+    todo = tasks(spec, pts, [i for i in range(spec.count) if i not in done])
     pool = executor or SerialExecutor()
     computed: list[int] = []
     pending: set[Future[Any]] = set()
     it = iter(todo)
     try:
         while True:
-            while len(pending) < window and (i := next(it, None)) is not None:
-                pending.add(_submit(pool, spec, i, pts[i].tolist(), len(done)))
+            while len(pending) < window and (task := next(it, None)) is not None:
+                pending.add(_submit(pool, spec, task, pts, len(done)))
             if not pending:
                 break
             finished, pending = wait(pending, return_when=FIRST_COMPLETED)
             for fut in finished:
-                rec = _record_of(fut, len(done), spec.count)
-                done[rec["draw"]] = rec
-                computed.append(rec["draw"])
-                if folder is not None:
-                    _append(folder, rec)
-                if progress is not None:
-                    progress(len(done), spec.count, "draws")
+                for rec in _records_of(fut, len(done), spec.count):
+                    done[rec["draw"]] = rec
+                    computed.append(rec["draw"])
+                    if folder is not None:
+                        _append(folder, rec)
+                    if progress is not None:
+                        progress(len(done), spec.count, "draws")
     finally:
         for fut in pending:
             fut.cancel()

@@ -123,3 +123,13 @@ def batch_finish(q: np.ndarray, v: np.ndarray, v2: np.ndarray, v3: np.ndarray,
         for b in range(q.shape[1]):
             q[i, b] = q[i, b] + sixth * (v[i, b] + 2.0 * (v2[i, b] + v3[i, b]) + v4[i, b])
             v[i, b] = v[i, b] + sixth * (a1[i, b] + 2.0 * (a2[i, b] + a3[i, b]) + a4[i, b])
+
+
+@numba.njit(cache=True)
+def batch_exceeds(tau: np.ndarray, limit: np.ndarray,
+                  ok: np.ndarray) -> None:  # pragma: no cover - compiled
+    """``ok[b] = False`` for every arm (row of ``tau``) with some ``|tau_i| > limit_i``."""
+    for b in range(tau.shape[0]):
+        for i in range(tau.shape[1]):
+            if abs(tau[b, i]) > limit[i]:
+                ok[b] = False

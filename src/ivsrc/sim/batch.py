@@ -18,8 +18,12 @@ trajectories agree to 1e-12, not bit for bit (``tests/test_batch.py``).
 Only what the fast path covers is batched: a :class:`PinocchioPlant` with
 ``nq == nv``, :class:`~ivsrc.control.controller.IVSRC` controllers with the
 paper's observer (``J_N`` at the measured configuration, one nominal model
-for all), the exact state and the whole command applied. Anything else runs
-arm by arm through :func:`simulate`, with the same results.
+for all), the exact state, and the whole command applied or a
+:class:`~ivsrc.sim.actuator.TorqueLimit`. Anything else runs arm by arm
+through :func:`simulate`, with the same results. An arm whose command
+reaches its torque limit (where the limit changes the motion and
+anti-windup re-seeds its loops) or whose state stops being finite is run
+again on its own: its result or error is exactly :func:`simulate`'s.
 """
 
 from __future__ import annotations
@@ -37,7 +41,7 @@ from ..control.controller import IVSRC, Controller, Lookahead
 from ..control.observer import TimeDelayObserver
 from ..errors import IvsrcError, ParameterError
 from . import _kernels
-from .actuator import IdealActuator
+from .actuator import Actuator, IdealActuator, TorqueLimit
 from .plant import PinocchioPlant, Plant
 from .result import SimulationResult
 from .simulate import PROGRESS_EVERY, Record, check_run_size, make_result, simulate
@@ -51,11 +55,14 @@ BATCH_ERRORS = ("raise", "keep")
 REFERENCE_CHUNK = 256
 
 
-def batchable(plant: Plant, controllers: Sequence[Controller]) -> bool:
+def batchable(plant: Plant, controllers: Sequence[Controller],
+              actuator: Actuator | None = None) -> bool:
     """Whether :func:`simulate_batch` steps these loops together (else one by one)."""
     if type(plant) is not PinocchioPlant or plant.model.nq != plant.model.nv:
         return False
-    if len(controllers) < 2 or not all(type(c) is IVSRC for c in controllers):
+    if actuator is not None and type(actuator) not in (IdealActuator, TorqueLimit):
+        return False
+    if not controllers or not all(type(c) is IVSRC for c in controllers):
         return False
     first = controllers[0]
     assert isinstance(first, IVSRC)
@@ -72,7 +79,8 @@ def batchable(plant: Plant, controllers: Sequence[Controller]) -> bool:
 def simulate_batch(plant: Plant, controllers: Sequence[Controller],
                    theta0: _validate.ArrayLike, duration: float, *,
                    v0: _validate.ArrayLike | None = None, substeps: int = 1,
-                   threads: int | None = None, errors: Literal["raise", "keep"] = "raise",
+                   actuator: Actuator | None = None, threads: int | None = None,
+                   errors: Literal["raise", "keep"] = "raise",
                    progress: Callable[[int, int], None] | None = None
                    ) -> list[SimulationResult | IvsrcError]:
     """Run one closed loop per controller on copies of ``plant``, stepped together.
@@ -84,6 +92,7 @@ def simulate_batch(plant: Plant, controllers: Sequence[Controller],
         duration: Simulated time [s], > 0.
         v0: Initial velocities [rad/s], shaped as ``theta0`` (default zero).
         substeps: Plant steps per sample, >= 1.
+        actuator: Every loop's drive (default: the whole command applied).
         threads: Threads of the parallel Pinocchio calls (default: one per core).
         errors: ``"raise"`` the first loop's error, or ``"keep"`` it in the list.
         progress: Called as ``progress(k, K)`` every ``PROGRESS_EVERY`` samples.
@@ -91,23 +100,18 @@ def simulate_batch(plant: Plant, controllers: Sequence[Controller],
     Returns:
         One :class:`SimulationResult` per controller, in order; with
         ``errors="keep"``, the :class:`~ivsrc.errors.IvsrcError` a loop raised
-        sits in its place. Each equals :func:`simulate` on its own to 1e-12.
+        sits in its place. Each equals :func:`simulate` on its own to 1e-12
+        (a batch of one loop too: the same arithmetic as a larger batch).
     """
-    _validate.instance("plant", plant, Plant, "an ivsrc.Plant (e.g. PinocchioPlant)")
-    if not isinstance(controllers, Sequence) or not controllers:
-        raise ParameterError("controllers", controllers, "a non-empty list of ivsrc.Controller")
-    for c in controllers:
-        _validate.instance("controllers", c, Controller, "a list of ivsrc.Controller")
-    if errors not in BATCH_ERRORS:
-        raise ParameterError("errors", errors, "'raise' or 'keep'")
+    _check_parts(plant, controllers, actuator, errors)
     n, arms = plant.robot.nv, len(controllers)
     starts = _per_arm("theta0", theta0, arms, n, "rad")
     vels = np.zeros((arms, n)) if v0 is None else _per_arm("v0", v0, arms, n, "rad/s")
     workers = default_workers() if threads is None else threads
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ParameterError("threads", threads, "an integer >= 1")
-    if not batchable(plant, controllers):
-        return [_alone(plant, c, starts[b], vels[b], duration, substeps, errors)
+    if not batchable(plant, controllers, actuator):
+        return [_alone(plant, c, starts[b], vels[b], duration, substeps, actuator, errors)
                 for b, c in enumerate(controllers)]
     if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
         raise ParameterError("substeps", substeps, "an integer >= 1")
@@ -117,16 +121,36 @@ def simulate_batch(plant: Plant, controllers: Sequence[Controller],
     samples = check_run_size(duration, h, substeps * plant.substeps(h / substeps), n * arms)
     assert isinstance(plant, PinocchioPlant)
     t = np.arange(samples + 1) * h
-    batch = _Batch(plant, ctrls, workers)
-    recs, ok = batch.run(starts, vels, t, substeps, progress)
+    limit = None if actuator is None else actuator.torque_limit
+    recs, ok = _Batch(plant, ctrls, workers).run(starts, vels, t, substeps, limit, progress)
+    drive = IdealActuator() if actuator is None else actuator
     out: list[SimulationResult | IvsrcError] = []
     for b, c in enumerate(ctrls):
-        if ok[b]:  # every sample's state was checked finite by the batched loops
-            out.append(make_result(plant.robot, c, IdealActuator(), t, recs[b], substeps,
-                                   starts[b], None))
-        else:  # it diverged: alone, it raises what simulate says about it
-            out.append(_alone(plant, c, starts[b], vels[b], duration, substeps, errors))
+        if ok[b]:  # every state finite, every command inside its limits
+            out.append(make_result(plant.robot, c, drive, t, recs[b], substeps, starts[b],
+                                   None))
+        else:  # limited or diverged: alone, it does and says what simulate does
+            out.append(_alone(plant, c, starts[b], vels[b], duration, substeps, actuator,
+                              errors))
     return out
+
+
+def _check_parts(plant: Plant, controllers: Sequence[Controller], actuator: Actuator | None,
+                 errors: str) -> None:
+    """Refuse what is not a plant, a list of controllers, an actuator or an errors policy."""
+    _validate.instance("plant", plant, Plant, "an ivsrc.Plant (e.g. PinocchioPlant)")
+    if not isinstance(controllers, Sequence) or not controllers:
+        raise ParameterError("controllers", controllers, "a non-empty list of ivsrc.Controller")
+    for c in controllers:
+        _validate.instance("controllers", c, Controller, "a list of ivsrc.Controller")
+    if errors not in BATCH_ERRORS:
+        raise ParameterError("errors", errors, "'raise' or 'keep'")
+    if actuator is not None:
+        _validate.instance("actuator", actuator, Actuator, "an ivsrc.Actuator (apply(t, tau))")
+        limit = actuator.torque_limit
+        if limit is not None and np.shape(limit) != (plant.robot.nv,):
+            raise ParameterError("actuator", f"a torque limit of shape {np.shape(limit)}",
+                                 f"one limit per joint ({plant.robot.nv})")
 
 
 def _per_arm(name: str, value: _validate.ArrayLike, arms: int, n: int, unit: str) -> np.ndarray:
@@ -141,9 +165,11 @@ def _per_arm(name: str, value: _validate.ArrayLike, arms: int, n: int, unit: str
 
 
 def _alone(plant: Plant, controller: Controller, theta0: np.ndarray, v0: np.ndarray,
-           duration: float, substeps: int, errors: str) -> SimulationResult | IvsrcError:
+           duration: float, substeps: int, actuator: Actuator | None,
+           errors: str) -> SimulationResult | IvsrcError:
     try:
-        return simulate(plant, controller, theta0, duration, v0=v0, substeps=substeps)
+        return simulate(plant, controller, theta0, duration, v0=v0, substeps=substeps,
+                        actuator=actuator)
     except IvsrcError as exc:
         if errors == "raise":
             raise
@@ -181,8 +207,12 @@ class _Batch:
         self.ref_first = -self.ref.shape[0]
 
     def run(self, starts: np.ndarray, vels: np.ndarray, t: np.ndarray, substeps: int,
-            progress: Callable[[int, int], None] | None) -> tuple[list[Record], np.ndarray]:
-        """Every arm's record (views of one array per quantity), and whether each stayed finite."""
+            limit: np.ndarray | None, progress: Callable[[int, int], None] | None
+            ) -> tuple[list[Record], np.ndarray]:
+        """Every arm's record (views of one array each), and whether each arm stayed usable.
+
+        Usable: finite, and every command inside ``limit`` (per joint [N m]; None: no limit).
+        """
         arms, n = self.q.shape
         rows, samples = t.size, t.size - 1
         th, vr, tq, sr = (np.empty((rows, arms, n)) for _ in range(4))
@@ -195,6 +225,10 @@ class _Batch:
         s_now = state[:, 2]
         sr[0] = s_now
         ok = np.ones(arms, dtype=bool)
+        lim = np.full(n, np.inf) if limit is None else limit
+        limited = limit is not None
+        if limited:
+            _kernels.batch_exceeds(self.tau, lim, ok)
         h = float(t[1] - t[0])
         dt, half_h, inv_h = h / substeps, 0.5 * h, 1.0 / h
         split = self.plant.substeps(dt)
@@ -210,6 +244,8 @@ class _Batch:
                     self.acc, ok)
             rnea(threads, inertial, q_t, zero_t, acc_t, tau_t)
             accumulate(self.tau, tau_prev)
+            if limited:
+                _kernels.batch_exceeds(self.tau, lim, ok)
             tq[k], sr[k] = self.tau, s_now
             if progress is not None and (k - 1) % PROGRESS_EVERY == 0:
                 progress(k - 1, samples)
