@@ -115,6 +115,43 @@ def closed_loop(robot: ivsrc.Robot, q0, target, truth, h: float, duration: float
             "max_deviation_deg": (res.max_deviation * DEG).tolist()}
 
 
+def floor_loop(robot: ivsrc.Robot, truth: ivsrc.ParameterSet, samples: int) -> float:
+    """Wall time [s] of the floor: per sample 4 ``pin.aba`` (RK4) + 1 ``pin.rnea`` (the
+    observer), single calls from Python on a state of a motion's size, nothing else."""
+    import pinocchio as pin
+
+    plant = ivsrc.PinocchioPlant(robot, truth)
+    m, d, aba, rnea = plant.model, plant.data, pin.aba, pin.rnea
+    rng = np.random.default_rng(1)
+    q = robot.configuration(robot.theta_ref + rng.uniform(0.0, 0.8, robot.nv))
+    v, tau = rng.uniform(-1.0, 1.0, robot.nv), rng.uniform(-20.0, 20.0, robot.nv)
+    start = time.perf_counter()
+    for _ in range(samples):
+        aba(m, d, q, v, tau)
+        aba(m, d, q, v, tau)
+        aba(m, d, q, v, tau)
+        aba(m, d, q, v, tau)
+        rnea(m, d, q, v, tau)
+    return time.perf_counter() - start
+
+
+def against_floor(robot: ivsrc.Robot, q0, target, truth, h: float, duration: float,
+                  repeats: int) -> dict:
+    """The single loop against the floor loop, alternated so drift hits both alike."""
+    samples = int(round(duration / h))
+    floor_loop(robot, truth, 100)
+    pairs = []
+    for _ in range(repeats):
+        f = floor_loop(robot, truth, samples)
+        ctrl = ivsrc.IVSRC(robot, target, surfaces=ivsrc.surfaces_from_poles(6.0, robot.nv), h=h)
+        start = time.perf_counter()
+        ivsrc.simulate(ivsrc.PinocchioPlant(robot, truth), ctrl, q0, duration)
+        pairs.append((f, time.perf_counter() - start))
+    return {"floor_real_time_factor": duration / statistics.median(p[0] for p in pairs),
+            "loop_real_time_factor": duration / statistics.median(p[1] for p in pairs),
+            "loop_over_floor": statistics.median(b / a for a, b in pairs), "h": h}
+
+
 def fit_exponent(n: list[int], t: list[float]) -> float:
     return float(np.polyfit(np.log(n), np.log(t), 1)[0])
 
@@ -169,6 +206,14 @@ def markdown(res: dict) -> str:
                      f"({w['min']:.4f}-{w['max']:.4f}) | {c['real_time_factor']:.1f} | "
                      f"{max(c['max_deviation_deg']):.4f} | "
                  + (f"{w['median'] / base:.3f} |" if name.startswith("panda") else "- |"))
+    lines += ["", "### The single loop against the floor", "",
+              "Floor: per sample 4 `pin.aba` + 1 `pin.rnea`, single calls from Python, nothing "
+              "else; paired runs, median.", "",
+              "| case | h [s] | floor real-time factor | loop real-time factor "
+              "| loop / floor |", "|---|---|---|---|---|"]
+    for name, c in res["against_floor"].items():
+        lines.append(f"| {name} | {c['h']} | {c['floor_real_time_factor']:.1f} | "
+                     f"{c['loop_real_time_factor']:.1f} | {c['loop_over_floor']:.2f} |")
     s = res["scaling"]
     lines += ["", "### Scaling with DOF (generated chains)", "",
               "| DOF | IVSRC step [us] | computed torque step [us] "
@@ -241,6 +286,13 @@ def main() -> None:
                 dur, 1, reps, sensor=ivsrc.JointSensor(two, counts=2**17, velocity="difference"),
                 observer=lambda m, h: ivsrc.FilteredTimeDelayObserver(m, h, 20.0)),
         }
+        res["against_floor"] = {
+            "two_link case 1, 3 s": against_floor(two, np.zeros(2), np.array(PAPER_TARGET),
+                                                  ivsrc.ParameterSet(), PAPER_H, dur, reps),
+            "panda +10 %, 3 s": against_floor(panda, panda.theta_ref,
+                                              panda.theta_ref + PANDA_MOVES,
+                                              ivsrc.ParameterSet.from_errors(0.1), 0.001, dur,
+                                              reps)}
         dofs = [2, 4, 8, 16, 30]
         scaling = {"dof": dofs, "ivsrc_step_us": [], "ct_step_us": [], "closed_loop_s": []}
         for n in dofs:

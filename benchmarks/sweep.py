@@ -80,6 +80,28 @@ def machine_ceiling(n: int = 20_000_000) -> float:
     return serial / (WORKERS * parallel)
 
 
+def _in_a_row(spec: SweepSpec, indices: list[int], values: list[list[float]]) -> float:
+    start = time.perf_counter()
+    for i, v in zip(indices, values, strict=True):
+        run_draw(spec, i, v)
+    return time.perf_counter() - start
+
+
+def workload_ceiling(spec: SweepSpec, draws: int = 40) -> float:
+    """The machine's efficiency for this very work: ``draws`` draws in one process, against
+    the same draws in each of 2 processes at once (one task each, no executor round trips)."""
+    pts = points(spec)[:draws].tolist()
+    with ProcessPoolExecutor(WORKERS, mp_context=multiprocessing.get_context("spawn")) as pool:
+        list(pool.map(_in_a_row, [replace(spec, duration=0.01)] * WORKERS,
+                      [[0]] * WORKERS, [[pts[0]]] * WORKERS))  # started, kernels loaded
+        one = pool.submit(_in_a_row, spec, list(range(draws)), pts).result()
+        both = [pool.submit(_in_a_row, spec, list(range(draws)), pts) for _ in range(WORKERS)]
+        start = time.perf_counter()
+        [f.result() for f in both]
+        together = time.perf_counter() - start
+    return one / together
+
+
 def gain_sweep(draws: int = 128) -> dict[str, float]:
     """A kx1 sweep on Panda (+10 % masses): batched tasks against the same draws one by one,
     serially, and the largest difference of the table's deviation column."""
@@ -105,6 +127,7 @@ def main() -> int:
     gains = gain_sweep()
     spec = panda_spec()
     ceiling = machine_ceiling()
+    work = workload_ceiling(spec)
     with tempfile.TemporaryDirectory() as tmp:
         times = {kind: run(kind, spec, Path(tmp) / kind) for kind in ("serial", "process", "dask")}
         texts = {kind: (Path(tmp) / kind / "sweep.csv").read_bytes() for kind in times}
@@ -119,7 +142,8 @@ def main() -> int:
         eff = times["serial"][1] / (t * (1 if kind == "serial" else WORKERS))
         lines.append(f"| {kind} | {up:.2f} | {t:.2f} | {eff:.0%} |")
     lines += ["", f"The machine's own ceiling in the same run (two CPU-bound pure-Python "
-              f"processes against one): {ceiling:.0%}.", "",
+              f"processes against one): {ceiling:.0%}; for this work (40 of these draws in "
+              f"each of two processes at once, against one): {work:.0%}.", "",
               f"sweep.csv byte-identical on all three: {same}", "",
               f"**Gain sweep, batched** ({gains['draws']} draws of kx1 in [10, 60] 1/s on one "
               "true model, +10 % masses; serial, one process): batched tasks of up to 32 draws "

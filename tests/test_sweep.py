@@ -14,10 +14,13 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 from conftest import interruptible
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from ivsrc.analysis.executors import make_executor
 from ivsrc.analysis.sweep import (
     BATCH_DRAWS,
+    MAX_CHUNK,
     Dimension,
     SweepSpec,
     points,
@@ -101,6 +104,25 @@ def test_draws_that_differ_only_in_gains_are_batched_by_true_model():
     gains_only = spec(dimensions=(Dimension("kx1", 10.0, 40.0),), draws=BATCH_DRAWS + 3)
     assert [len(t.draws) for t in tasks(gains_only, points(gains_only),
                                         range(BATCH_DRAWS + 3))] == [BATCH_DRAWS, 3]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(["lhs", "grid"]), st.integers(1, 300), st.integers(1, 4),
+       st.sets(st.integers(0, 299)))
+def test_tasks_share_out_exactly_the_draws_left_to_do(method, draws, grid, removed):
+    """Whatever is left to do, the tasks hold each of those draws once and no other.
+
+    A batch's draws share their true model; no task is larger than its limit.
+    """
+    box = spec(dimensions=GAINS, method=method, draws=draws, grid=grid)
+    pts = points(box)
+    todo = [i for i in range(box.count) if i not in removed]
+    out = tasks(box, pts, todo)
+    assert sorted(i for t in out for i in t.draws) == todo
+    for t in out:
+        assert len(t.draws) <= (BATCH_DRAWS if t.batched else MAX_CHUNK)
+        if t.batched:
+            assert len({pts[i][0] for i in t.draws}) == 1
 
 
 def test_batched_draws_equal_the_same_draws_run_alone():

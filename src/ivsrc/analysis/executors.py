@@ -16,10 +16,18 @@ from typing import Any
 from .._cores import default_workers
 from ..errors import ParameterError
 
-__all__ = ["SerialExecutor", "make_executor", "EXECUTORS", "default_workers"]
+__all__ = ["SerialExecutor", "make_executor", "EXECUTORS", "QUIET_CLUSTER", "default_workers"]
 
 #: Executor kinds by name.
 EXECUTORS = ("serial", "process", "dask")
+#: Dask settings of a local cluster: what its idle machinery costs, a draw's worker loses.
+#: Measured on 2 cores, an idle LocalCluster of 2 workers took 21 % of one core with Dask's
+#: defaults (a stack sample every 10 ms in each worker, a 20 ms tick, memory and system
+#: monitors several times a second), 3.5 % with these.
+QUIET_CLUSTER = {"distributed.worker.profile.enabled": False,
+                 "distributed.admin.tick.interval": "1s",
+                 "distributed.admin.system-monitor.interval": "2s",
+                 "distributed.worker.memory.monitor-interval": "2s"}
 
 
 class SerialExecutor(Executor):
@@ -85,8 +93,11 @@ def _dask_executor(workers: int, address: str) -> tuple[Executor, Callable[..., 
         raise ParameterError("executor", "dask", "installed with its extra: pip install "
                              "'ivsrc[sweep]' (distributed)") from None
     if address == "local":
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
+        import dask
+
+        with dask.config.set(QUIET_CLUSTER):
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                   dashboard_address=None)
         client = Client(cluster)
 
         def close(now: bool = False) -> None:

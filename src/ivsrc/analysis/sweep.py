@@ -45,7 +45,8 @@ from .._io import check_folder, write_text_atomic
 from ..errors import ExecutorError, IvsrcError, ParameterError
 
 __all__ = ["Dimension", "SweepSpec", "SweepResult", "sweep", "points", "run_draw", "run_draws",
-           "Task", "tasks", "DIMENSIONS", "CONTROLLER_DIMENSIONS", "BATCH_DRAWS", "COLUMNS",
+           "Task", "tasks", "DIMENSIONS", "CONTROLLER_DIMENSIONS", "BATCH_DRAWS", "CHUNK_SHARE",
+           "MAX_CHUNK", "COLUMNS",
            "METHODS", "MAX_DRAWS", "TABLES", "FIGURES", "DEFAULT_DRAWS"]
 
 #: What a sweep can vary, with its unit. ``link:<name>`` scales one link's mass too.
@@ -58,6 +59,10 @@ CONTROLLER_DIMENSIONS = ("kx1", "kx2", "delta")
 #: Most draws of one batch (one task): larger batches cost less per draw, smaller
 #: ones lose less work to a killed worker and share the work out more evenly.
 BATCH_DRAWS = 32
+#: Draws with their own true model go to a worker in tasks of ``count // CHUNK_SHARE``
+#: draws, 1 to ``MAX_CHUNK``: fewer round trips through the executor (a Dask scheduler
+#: shares the machine with its workers), still about CHUNK_SHARE tasks to share out.
+CHUNK_SHARE, MAX_CHUNK = 32, 8
 #: How the points of the box are chosen.
 METHODS = ("uniform", "lhs", "grid")
 #: Most draws one sweep takes.
@@ -238,6 +243,12 @@ def run_draws(spec: SweepSpec, indices: Sequence[int], values: Sequence[Sequence
         else:
             out.append({"draw": i, "params": p, "error": "", **_metrics(res, robot)})
     return out
+
+
+def _run_each(spec: SweepSpec, indices: Sequence[int], values: Sequence[Sequence[float]]
+              ) -> list[dict[str, Any]]:
+    """:func:`run_draw` for each draw in turn (one task, one round trip)."""
+    return [run_draw(spec, i, v) for i, v in zip(indices, values, strict=True)]
 
 
 def _parts(spec: SweepSpec, robot: Any, params: dict[str, float], index: int
@@ -496,13 +507,14 @@ class Task(NamedTuple):
 
 
 def tasks(spec: SweepSpec, pts: np.ndarray, todo: Sequence[int]) -> list[Task]:
-    """The draws of ``todo`` as tasks: batches of draws that share a true model, or one draw.
+    """The draws of ``todo`` as tasks: batches of draws sharing a true model, or chunks of others.
 
     A draw is batched when the spec sweeps no sensor noise and another of its
     draws (missing or not) has the same values in every dimension but the
     gains: the grouping follows from the spec, not from what is left to do.
     Batched tasks hold at most :data:`BATCH_DRAWS` draws; a one-draw task of a
-    batched draw is still a batch (the same arithmetic).
+    batched draw is still a batch (the same arithmetic). The other draws run
+    one by one, a chunk of them per task (:data:`CHUNK_SHARE`).
     """
     names = [d.name for d in spec.dimensions]
     shared = [j for j, name in enumerate(names) if name not in CONTROLLER_DIMENSIONS]
@@ -513,11 +525,14 @@ def tasks(spec: SweepSpec, pts: np.ndarray, todo: Sequence[int]) -> list[Task]:
     batched = "noise_q" not in names
     out: list[Task] = []
     groups: dict[tuple[float, ...], list[int]] = {}
+    alone = []
     for i in todo:
         if batched and counts[keys[i]] > 1:
             groups.setdefault(keys[i], []).append(i)
         else:
-            out.append(Task((i,), False))
+            alone.append(i)
+    chunk = max(1, min(MAX_CHUNK, spec.count // CHUNK_SHARE))
+    out += [Task(tuple(alone[k:k + chunk]), False) for k in range(0, len(alone), chunk)]
     for members in groups.values():
         out += [Task(tuple(members[k:k + BATCH_DRAWS]), True)
                 for k in range(0, len(members), BATCH_DRAWS)]
@@ -530,7 +545,9 @@ def _submit(pool: Executor, spec: SweepSpec, task: Task, pts: np.ndarray, done: 
         if task.batched:
             return pool.submit(run_draws, spec, list(task.draws),
                                [pts[i].tolist() for i in task.draws])
-        return pool.submit(run_draw, spec, task.draws[0], pts[task.draws[0]].tolist())
+        if len(task.draws) == 1:
+            return pool.submit(run_draw, spec, task.draws[0], pts[task.draws[0]].tolist())
+        return pool.submit(_run_each, spec, list(task.draws), [pts[i].tolist() for i in task.draws])
     except Exception as exc:  # a broken pool refuses new work
         raise _executor_failed(exc, done, spec.count) from None
 
