@@ -429,3 +429,18 @@ def test_parquet_types_hold_when_every_draw_fails(tmp_path):
     schema = pq.read_table(tmp_path / "out" / "sweep.parquet").schema
     assert str(schema.field("settled").type) == "bool"
     assert str(schema.field("error").type) == "string"
+
+
+def test_every_draw_keeps_within_its_own_theory_bound(tmp_path):
+    """Case 3's box: each draw's max |q - q_s*| is within its Theorems 1-2 bound.
+
+    The bound (for the disturbance the draw met) is finite and positive, and the
+    summary counts no draw over it.
+    """
+    res = sweep(spec(duration=1.0), tmp_path / "t")
+    for rec in res.records:
+        assert rec["error"] == ""
+        for dev, bound in zip(rec["max_deviation_deg"], rec["theory_bound_deg"], strict=True):
+            assert 0 < dev <= bound < math.inf
+    assert all(v["over_theory_bound"] == 0 for v in res.summary()["joints"].values())
+    assert "theory_bound_deg" in (tmp_path / "t" / "sweep.csv").read_text().splitlines()[0]

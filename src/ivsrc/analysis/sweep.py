@@ -45,9 +45,9 @@ from .._io import check_folder, write_text_atomic
 from ..errors import ExecutorError, IvsrcError, ParameterError
 
 __all__ = ["Dimension", "SweepSpec", "SweepResult", "sweep", "points", "run_draw", "run_draws",
-           "Task", "tasks", "DIMENSIONS", "CONTROLLER_DIMENSIONS", "BATCH_DRAWS", "CHUNK_SHARE",
-           "MAX_CHUNK", "COLUMNS",
-           "METHODS", "MAX_DRAWS", "TABLES", "FIGURES", "DEFAULT_DRAWS"]
+           "theory_bound", "Task", "tasks", "DIMENSIONS", "CONTROLLER_DIMENSIONS",
+           "BATCH_DRAWS", "CHUNK_SHARE", "MAX_CHUNK", "COLUMNS", "METHODS", "MAX_DRAWS",
+           "TABLES", "FIGURES", "DEFAULT_DRAWS"]
 
 #: What a sweep can vary, with its unit. ``link:<name>`` scales one link's mass too.
 #: ``kx1``, ``kx2`` and ``delta`` set that gain of every joint.
@@ -68,8 +68,10 @@ METHODS = ("uniform", "lhs", "grid")
 #: Most draws one sweep takes.
 MAX_DRAWS = 1_000_000
 #: Per-joint result columns of the table, after ``draw``, the parameters and ``joint``.
-COLUMNS = ("max_deviation_deg", "overshoot_deg", "final_error_deg", "peak_torque",
-           "peak_torque_over_limit", "saturated_fraction", "settled", "error")
+#: ``theory_bound_deg`` is what Theorems 1 and 2 promise for the disturbance the draw met
+#: (:func:`theory_bound`).
+COLUMNS = ("max_deviation_deg", "theory_bound_deg", "overshoot_deg", "final_error_deg",
+           "peak_torque", "peak_torque_over_limit", "saturated_fraction", "settled", "error")
 #: The record of finished draws, and the spec it belongs to, in the output folder.
 RECORD, SPEC = "draws.jsonl", "spec.json"
 #: The tables written at the end, and the figures of ``ivsrc sweep --plot``.
@@ -237,11 +239,11 @@ def run_draws(spec: SweepSpec, indices: Sequence[int], values: Sequence[Sequence
     except IvsrcError as exc:
         runs = [exc] * len(indices)
     out = []
-    for i, p, res in zip(indices, params, runs, strict=True):
+    for i, p, res, part in zip(indices, params, runs, parts, strict=True):
         if isinstance(res, IvsrcError):
             out.append({"draw": i, "params": p, "error": str(res)})
         else:
-            out.append({"draw": i, "params": p, "error": "", **_metrics(res, robot)})
+            out.append({"draw": i, "params": p, "error": "", **_metrics(res, robot, part[3])})
     return out
 
 
@@ -278,15 +280,47 @@ def _simulate(spec: SweepSpec, robot: Any, params: dict[str, float], index: int
     truth, actuator, sensor, ctrl, start = _parts(spec, robot, params, index)
     res = simulate(PinocchioPlant(robot, truth), ctrl, start, spec.duration,
                    actuator=actuator, sensor=sensor)
-    return _metrics(res, robot)
+    return _metrics(res, robot, ctrl)
 
 
-def _metrics(res: Any, robot: Any) -> dict[str, Any]:
+def theory_bound(result: Any, controller: Any) -> np.ndarray:
+    """Per joint, what Theorems 1 and 2 promise for the disturbance this run met [rad or m].
+
+    ``N`` is the largest ``|n1|`` the sampled loop had to reject (Eq. 35,
+    :func:`~ivsrc.analysis.checks.estimate_disturbance_bound`); Theorem 2 turns
+    it into ``|s| <= eta`` (Eq. 40), and the tight form of Theorem 1 into
+    ``max |q - q_s*| <= P eta`` (``P``: :func:`~ivsrc.analysis.theorems.tight_bounds`).
+    A deviation over it means the run left the theory's assumptions (a limit
+    reached, a sampled loop far from its continuous model).
+    """
+    from .checks import estimate_disturbance_bound
+    from .theorems import theorem2
+
+    loops = controller.loops
+    k1, k2, dl = ([getattr(loop, g) for loop in loops] for g in ("kx1", "kx2", "delta"))
+    n_seen = estimate_disturbance_bound(result, k1, k2, dl)
+    return np.array([_position_gain(loop.surface.kp, loop.surface.ki)
+                     * theorem2(a, b, c, float(n)).eta
+                     for loop, a, b, c, n in zip(loops, k1, k2, dl, n_seen, strict=True)])
+
+
+@functools.lru_cache(maxsize=64)
+def _position_gain(kp: float, ki: float) -> float:
+    from ..control.surface import IntegralSlidingSurface
+    from .theorems import tight_bounds
+
+    return tight_bounds(IntegralSlidingSurface(kp, ki))[0]
+
+
+def _metrics(res: Any, robot: Any, controller: Any) -> dict[str, Any]:
     """A finished draw's per-joint columns."""
     n = robot.nv
     m = res.metrics()
     tol = np.array(m["settle_tolerance_deg"])
-    return {key: m[key] for key in COLUMNS[:-2] if key != "overshoot_deg"} | {
+    scale = np.where(robot.prismatic, 1.0, 180.0 / math.pi)
+    return {key: m[key] for key in COLUMNS[:-2] if key not in ("overshoot_deg",
+                                                                 "theory_bound_deg")} | {
+        "theory_bound_deg": (theory_bound(res, controller) * scale).tolist(),
         "overshoot_deg": m["overshoot_deg"] or [math.nan] * n,
         "settled": (np.array(m["final_error_deg"]) <= tol).tolist(),
         "joint_names": list(robot.joint_names)}
@@ -350,7 +384,11 @@ class SweepResult:
         return cols
 
     def summary(self) -> dict[str, Any]:
-        """Per joint: quantiles of max |q - q_s*|, the worst draw, counts over eps1 and failed."""
+        """Per joint: quantiles of max |q - q_s*|, the worst draw, and counts.
+
+        Counted: draws over eps1, over their own theory bound (:func:`theory_bound`),
+        and not settled.
+        """
         good = [r for r in self.records if not r["error"]]
         out: dict[str, Any] = {"draws": len(self.records), "errors": len(self.records)
                                - len(good), "eps1_deg": None if self.spec.eps1 is None
@@ -368,6 +406,9 @@ class SweepResult:
                 "worst_params": worst["params"],
                 "over_eps1": None if self.spec.eps1 is None
                 else int(np.sum(dev > math.degrees(self.spec.eps1))),
+                "theory_bound_max_deg": float(max(r["theory_bound_deg"][j] for r in good)),
+                "over_theory_bound": int(sum(r["max_deviation_deg"][j] > r["theory_bound_deg"][j]
+                                             for r in good)),
                 "not_settled": int(sum(not r["settled"][j] for r in good))}
         return out
 

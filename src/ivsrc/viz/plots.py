@@ -224,7 +224,9 @@ def sweep_figures(columns: Mapping[str, Sequence[object]], joints: Sequence[str]
         columns: The sweep's tidy table (``SweepResult.columns()``): ``draw``,
             the swept parameters, ``joint``, ``max_deviation_deg``, ``error``, ...
         joints: Joints to draw, in this order.
-        eps1_deg: The promised accuracy [deg], marked on both figures.
+        eps1_deg: The promised accuracy [deg], marked on both figures. The
+            distribution of each draw's ``theory_bound_deg`` (what Theorems 1 and 2
+            promise for the disturbance it met) is drawn dotted beside the deviation's.
 
     Returns:
         ``{"sweep_cdf": ..., "sweep_scatter": ...}``.
@@ -232,14 +234,21 @@ def sweep_figures(columns: Mapping[str, Sequence[object]], joints: Sequence[str]
     joint = np.asarray(columns["joint"], dtype=object)
     dev = np.asarray(columns["max_deviation_deg"], dtype=float)
     ok = np.asarray([not e for e in columns["error"]])
-    fixed = {"draw", "joint", "max_deviation_deg", "overshoot_deg", "final_error_deg",
-             "peak_torque", "peak_torque_over_limit", "saturated_fraction", "settled", "error"}
+    bound = np.asarray(columns.get("theory_bound_deg", [np.nan] * dev.size), dtype=float)
+    fixed = {"draw", "joint", "max_deviation_deg", "theory_bound_deg", "overshoot_deg",
+             "final_error_deg", "peak_torque", "peak_torque_over_limit", "saturated_fraction",
+             "settled", "error"}
     params = [k for k in columns if k not in fixed]
     cdf = Figure(figsize=(6.4, 4.0), layout="constrained")
     ax = cdf.add_subplot()
     for name in joints:
-        x = np.sort(np.maximum(dev[(joint == name) & ok], _FLOOR))
-        ax.step(x, np.arange(1, x.size + 1) / max(x.size, 1), where="post", label=name)
+        sel = (joint == name) & ok
+        x = np.sort(np.maximum(dev[sel], _FLOOR))
+        line = ax.step(x, np.arange(1, x.size + 1) / max(x.size, 1), where="post", label=name)[0]
+        b = np.sort(np.maximum(bound[sel], _FLOOR))
+        if b.size and np.isfinite(b).all():
+            ax.step(b, np.arange(1, b.size + 1) / b.size, where="post", linestyle=":",
+                    color=line.get_color(), label=f"{name}: Theorems 1-2 bound")
     if eps1_deg is not None:
         ax.axvline(eps1_deg, color="k", linestyle="--", label=f"eps1 = {eps1_deg:g} deg")
     ax.set(xscale="log", xlabel="max |q - q_s*| [deg]", ylabel="fraction of draws",
