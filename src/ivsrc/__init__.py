@@ -10,7 +10,8 @@ way only (``docs/architecture.md``)::
               baselines
     sim       plant, switched, actuator,     the loop around it, and its record
               sensor, joint_sensor,
-              simulate, batch, result
+              simulate, batch, result,
+              mujoco_plant
     analysis  theorems, checks, design,      what can be guaranteed, and gains for it
               feasibility, noise, sweep
     viz       viewer, plots                  what a person looks at
@@ -53,7 +54,7 @@ _EXPORTS: dict[str, str] = {
     "Actuator": "sim.actuator", "IdealActuator": "sim.actuator",
     "Sensor": "sim.sensor", "PerfectSensor": "sim.sensor",
     "SimulationResult": "sim.result", "simulate": "sim.simulate",
-    "simulate_batch": "sim.batch",
+    "simulate_batch": "sim.batch", "MujocoPlant": "sim.mujoco_plant",
     "sweep": "analysis.sweep", "SweepSpec": "analysis.sweep", "Dimension": "analysis.sweep",
     "SweepResult": "analysis.sweep",
     "Theorem1": "analysis.theorems", "Theorem2": "analysis.theorems",
@@ -76,7 +77,7 @@ __all__ = [
     "FeasibilityReport",
     "FilteredTimeDelayObserver", "FitReport", "IVSRC", "IdealActuator", "InfeasibleError",
     "IntegralSlidingSurface", "IvsrcError", "JointDesign", "JointLoop", "JointSensor",
-    "MeasurementError",
+    "MeasurementError", "MujocoPlant",
     "NoiseGain", "NotHurwitzError", "Observer", "OutputPathError",
     "ParameterError", "ParameterSet", "PartError", "Payload", "PerfectSensor", "PinocchioPlant",
     "Plant", "PredictedTrajectory", "Prediction", "Reference", "Robot", "RobotError", "Segment",
@@ -131,6 +132,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from .sim.actuator import Actuator, IdealActuator, TorqueLimit
     from .sim.batch import simulate_batch
     from .sim.joint_sensor import JointSensor
+    from .sim.mujoco_plant import MujocoPlant
     from .sim.plant import PinocchioPlant, Plant
     from .sim.result import SimulationResult
     from .sim.sensor import PerfectSensor, Sensor

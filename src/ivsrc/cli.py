@@ -98,6 +98,7 @@ from .model.parameters import (
 from .model.robot import Robot, load_robot
 from .sim.actuator import Actuator, IdealActuator, TorqueLimit
 from .sim.joint_sensor import VELOCITY_SOURCES, JointSensor
+from .sim.mujoco_plant import INTEGRATORS, PLANTS, MujocoPlant
 from .sim.plant import COULOMB_VELOCITY, PinocchioPlant, Plant
 from .sim.result import SimulationResult
 from .sim.simulate import check_run_size, simulate
@@ -292,6 +293,11 @@ def _add_simulate(sub: argparse._SubParsersAction[_Parser]) -> None:
     _add_sensor_and_observer(sim)
     sim.add_argument("--frozen-inertia", action="store_true",
                      help="freeze J_N at q0 instead of evaluating it at each sample")
+    sim.add_argument("--plant", choices=PLANTS, default="pinocchio",
+                     help="the engine that simulates the arm: Pinocchio's ABA with ivsrc's RK4, "
+                          "or MuJoCo (extra 'mujoco') [pinocchio]")
+    sim.add_argument("--mujoco-integrator", choices=INTEGRATORS,
+                     help="MuJoCo's integrator, with --plant mujoco [rk4]")
     sim.add_argument("--record", metavar="HTML",
                      help="write a standalone HTML animation: robot and predicted ghost")
     sim.add_argument("--fps", type=float, default=30.0,
@@ -767,6 +773,15 @@ def _truth(args: argparse.Namespace, robot: Robot
     base = ParameterSet.from_errors(args.mass_error, args.payload, args.payload_frame,
                                     viscous=phys["viscous"], coulomb=phys["coulomb"],
                                     armature=phys["armature"])
+    if args.plant == "mujoco":
+        if args.payload_at:
+            raise ParameterError("--payload-at", "given", "left out with --plant mujoco (the "
+                                 "MuJoCo plant does not switch its parameters)")
+        return (MujocoPlant.from_robot(robot, base, integrator=args.mujoco_integrator or "rk4"),
+                [("simulated", base)])
+    if args.mujoco_integrator is not None:
+        raise ParameterError("--mujoco-integrator", args.mujoco_integrator,
+                             "given with --plant mujoco")
     if not args.payload_at:
         return PinocchioPlant(robot, base, coulomb_velocity=vc), [("simulated", base)]
     schedule = [(0.0, base)]
@@ -974,8 +989,14 @@ def _loop_warning(check: SampledLoopCheck, robot: Robot, h: float) -> str | None
 def _physics_settings(args: argparse.Namespace, plant: Plant) -> dict[str, Any]:
     """The friction and rotor inertia the simulated arm has (the first phase's), and the changes."""
     first = plant.plants[0] if isinstance(plant, SwitchedPlant) else plant
+    if isinstance(first, MujocoPlant):
+        return {"plant": "mujoco", "mujoco_integrator": first.integrator,
+                "viscous": first.viscous.tolist(), "coulomb": [0.0] * first.robot.nv,
+                "armature": first.armature.tolist(), "plant_substeps": first.substeps(args.h),
+                "payload_at": []}
     assert isinstance(first, PinocchioPlant)
-    return {"viscous": first.viscous.tolist(), "coulomb": first.coulomb.tolist(),
+    return {"plant": "pinocchio", "viscous": first.viscous.tolist(),
+            "coulomb": first.coulomb.tolist(),
             "armature": np.asarray(first.model.armature).tolist(),
             "coulomb_velocity": first.coulomb_velocity,
             "plant_substeps": first.substeps(args.h / args.substeps),

@@ -1,0 +1,231 @@
+"""A second, independent engine: MuJoCo as the plant.
+
+Every number ivsrc reports otherwise comes from one engine (Pinocchio's ABA
+integrated by ivsrc's RK4). :class:`MujocoPlant` integrates the same arm
+with MuJoCo (``mj_step``), so a result can be cross-checked, and an arm kept
+in MJCF can be driven:
+
+- :meth:`MujocoPlant.from_robot` writes the true model (the robot's
+  Pinocchio model with a :class:`~ivsrc.model.parameters.ParameterSet`
+  applied, locked joints already fused) as MJCF: one body per joint, its
+  placement, axis, mass, centre of mass and full inertia, the joints'
+  damping and armature, gravity. Both engines then hold the same numbers
+  (``tests/test_mujoco_plant.py`` compares the mass matrices to 1e-9), and
+  what differs is only how each computes and integrates the dynamics.
+- :meth:`MujocoPlant.from_mjcf` loads any MJCF file and maps the robot's
+  joints to its joints by name (a name missing, or a joint that is not a
+  hinge or slide, is refused naming it).
+
+The torque is held over the step as ``qfrc_applied`` (zero-order hold, as
+:class:`~ivsrc.sim.plant.PinocchioPlant`). Integrators: ``"rk4"`` (MuJoCo's
+classic RK4, the same scheme as ivsrc's) for cross-checking, and
+``"implicitfast"`` for speed. ``substeps`` MuJoCo steps make one plant step.
+MuJoCo is an optional extra: ``pip install "ivsrc[mujoco]"``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from .. import _validate
+from ..errors import ParameterError, RobotError
+from ..model.parameters import ParameterSet, build_model
+from ..model.robot import Robot
+from .plant import Plant
+
+__all__ = ["MujocoPlant", "INTEGRATORS", "PLANTS", "mjcf_from_model"]
+
+#: MuJoCo integrators a plant may use.
+INTEGRATORS = ("rk4", "implicitfast")
+#: The engines a command line can choose for the plant.
+PLANTS = ("pinocchio", "mujoco")
+#: Pinocchio joint types written as MuJoCo joints: (MJCF type, axis or None for unaligned).
+_JOINTS = {"JointModelRX": ("hinge", (1, 0, 0)), "JointModelRY": ("hinge", (0, 1, 0)),
+           "JointModelRZ": ("hinge", (0, 0, 1)), "JointModelRevoluteUnaligned": ("hinge", None),
+           "JointModelPX": ("slide", (1, 0, 0)), "JointModelPY": ("slide", (0, 1, 0)),
+           "JointModelPZ": ("slide", (0, 0, 1)), "JointModelPrismaticUnaligned": ("slide", None)}
+
+
+def _mujoco() -> Any:
+    try:
+        import mujoco
+    except ImportError:
+        raise ParameterError("plant", "mujoco", "installed with its extra: pip install "
+                             "'ivsrc[mujoco]'") from None
+    return mujoco
+
+
+def _vec(x: Any) -> str:
+    return " ".join(repr(float(v)) for v in np.ravel(x))
+
+
+def mjcf_from_model(model: pin.Model, name: str = "ivsrc") -> str:
+    """MJCF of a Pinocchio model: its joints, placements, inertias, damping, armature, gravity.
+
+    Raises:
+        RobotError: a joint MuJoCo cannot take as a hinge or a slide.
+    """
+    children: dict[int, list[int]] = {}
+    for j in range(1, model.njoints):
+        children.setdefault(model.parents[j], []).append(j)
+
+    def body(j: int, depth: int) -> str:
+        kind = model.joints[j].shortname()
+        if kind not in _JOINTS:
+            raise RobotError(f"joint {model.names[j]!r} is a {kind}: the MuJoCo plant takes "
+                             "revolute and prismatic joints")
+        mj_type, axis = _JOINTS[kind]
+        if axis is None:
+            axis = model.joints[j].extract().axis
+        place, inertia = model.jointPlacements[j], model.inertias[j]
+        quat = pin.Quaternion(place.rotation)
+        i3 = inertia.inertia
+        pad = "  " * depth
+        lines = [f'{pad}<body name="{model.names[j]}_body" pos="{_vec(place.translation)}" '
+                 f'quat="{_vec([quat.w, quat.x, quat.y, quat.z])}">',
+                 f'{pad}  <joint name="{model.names[j]}" type="{mj_type}" axis="{_vec(axis)}" '
+                 f'damping="{float(model.damping[model.idx_vs[j]])!r}" '
+                 f'armature="{float(model.armature[model.idx_vs[j]])!r}"/>',
+                 f'{pad}  <inertial pos="{_vec(inertia.lever)}" '
+                 f'mass="{max(inertia.mass, 1e-9)!r}" fullinertia="'
+                 f'{_vec([i3[0, 0], i3[1, 1], i3[2, 2], i3[0, 1], i3[0, 2], i3[1, 2]])}"/>']
+        lines += [body(c, depth + 1) for c in children.get(j, [])]
+        lines.append(f"{pad}</body>")
+        return "\n".join(lines)
+
+    tree = "\n".join(body(j, 2) for j in children.get(0, []))
+    return (f'<mujoco model="{name}">\n'
+            '  <compiler angle="radian" inertiafromgeom="false" boundinertia="1e-12"/>\n'
+            f'  <option gravity="{_vec(model.gravity.linear)}"/>\n'
+            f"  <worldbody>\n{tree}\n  </worldbody>\n</mujoco>\n")
+
+
+class MujocoPlant(Plant):
+    """The arm in MuJoCo: ``mj_step`` under a torque held over the step.
+
+    Build it with :meth:`from_robot` or :meth:`from_mjcf`.
+
+    Args:
+        robot: The robot whose coordinates the plant's state is.
+        mj_model: A ``mujoco.MjModel`` holding a joint for each of the robot's joints.
+        integrator: ``"rk4"`` or ``"implicitfast"``.
+        substeps: MuJoCo steps per plant step, >= 1.
+    """
+
+    def __init__(self, robot: Robot, mj_model: Any, *, integrator: str = "rk4",
+                 substeps: int = 1) -> None:
+        mujoco = _mujoco()
+        _validate.instance("robot", robot, Robot, "an ivsrc.Robot (load_robot)")
+        if robot.model.nq != robot.nv:
+            raise RobotError("the MuJoCo plant takes robots whose configuration is their "
+                             "joint coordinates (no continuous joints)")
+        if integrator not in INTEGRATORS:
+            raise ParameterError("integrator", integrator, f"one of {', '.join(INTEGRATORS)}")
+        if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
+            raise ParameterError("substeps", substeps, "an integer >= 1")
+        self.robot, self.mj_model, self.integrator = robot, mj_model, integrator
+        #: The parameter set the model was written from (None for an MJCF file's model).
+        self.parameters: ParameterSet | None = None
+        self._substeps = substeps
+        mj_model.opt.integrator = (mujoco.mjtIntegrator.mjINT_RK4 if integrator == "rk4"
+                                   else mujoco.mjtIntegrator.mjINT_IMPLICITFAST)
+        self.mj_data = mujoco.MjData(mj_model)
+        self._qpos, self._dof = _joint_map(mujoco, mj_model, robot.joint_names)
+        n = robot.nv
+        # The model written from the robot holds its joints in its order and nothing else:
+        # whole-array copies then, not fancy indexing (a third of a step on Panda).
+        self._whole = bool(mj_model.nq == mj_model.nv == n
+                           and np.array_equal(self._qpos, np.arange(n))
+                           and np.array_equal(self._dof, np.arange(n)))
+        self._step = mujoco.mj_step
+
+    @classmethod
+    def from_robot(cls, robot: Robot, parameters: ParameterSet | None = None, *,
+                   integrator: str = "rk4", substeps: int = 1) -> MujocoPlant:
+        """The robot's true model (``parameters`` applied) written as MJCF and compiled."""
+        mujoco = _mujoco()
+        params = ParameterSet() if parameters is None else parameters
+        _validate.instance("parameters", params, ParameterSet, "an ivsrc.ParameterSet")
+        model = build_model(robot, params)
+        if np.any(model.friction > 0):
+            raise ParameterError("parameters", "Coulomb friction", "none for the MuJoCo plant "
+                                 "(MuJoCo's frictionloss is another law than ivsrc's tanh one)")
+        plant = cls(robot, mujoco.MjModel.from_xml_string(mjcf_from_model(model)),
+                    integrator=integrator, substeps=substeps)
+        plant.parameters = params
+        return plant
+
+    @classmethod
+    def from_mjcf(cls, robot: Robot, path: str | Path, *, integrator: str = "rk4",
+                  substeps: int = 1) -> MujocoPlant:
+        """An MJCF file's model, its joints found by the robot's joint names."""
+        mujoco = _mujoco()
+        file = Path(path)
+        if not file.is_file():
+            raise ParameterError("mjcf", str(path), "an existing MJCF file")
+        try:
+            mj_model = mujoco.MjModel.from_xml_path(str(file))
+        except ValueError as exc:
+            raise ParameterError("mjcf", str(path), f"an MJCF MuJoCo compiles ({exc})") from None
+        return cls(robot, mj_model, integrator=integrator, substeps=substeps)
+
+    def substeps(self, dt: float) -> int:
+        """MuJoCo steps in one plant step."""
+        return self._substeps
+
+    @property
+    def viscous(self) -> np.ndarray:
+        """MuJoCo's joint damping [N m s/rad] of the robot's joints (what the model holds)."""
+        return np.array(self.mj_model.dof_damping[self._dof], dtype=float)
+
+    @property
+    def armature(self) -> np.ndarray:
+        """MuJoCo's rotor inertia [kg m^2] of the robot's joints."""
+        return np.array(self.mj_model.dof_armature[self._dof], dtype=float)
+
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """MuJoCo's joint-space inertia at ``q`` [kg m^2], in the robot's joint order."""
+        mujoco = _mujoco()
+        d = self.mj_data
+        d.qpos[self._qpos] = q
+        mujoco.mj_forward(self.mj_model, d)
+        full = np.zeros((self.mj_model.nv, self.mj_model.nv))
+        mujoco.mj_fullM(self.mj_model, d, full)
+        return full[np.ix_(self._dof, self._dof)]
+
+    def step(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float
+             ) -> tuple[np.ndarray, np.ndarray]:
+        """The state after ``dt`` [s] under constant ``tau``: ``substeps`` calls of ``mj_step``."""
+        m, d = self.mj_model, self.mj_data
+        m.opt.timestep = dt / self._substeps
+        if self._whole:
+            d.qpos[:], d.qvel[:], d.qfrc_applied[:] = q, v, tau
+        else:
+            d.qpos[self._qpos], d.qvel[self._dof], d.qfrc_applied[self._dof] = q, v, tau
+        for _ in range(self._substeps):
+            self._step(m, d)
+        if self._whole:
+            return d.qpos.copy(), d.qvel.copy()
+        return d.qpos[self._qpos], d.qvel[self._dof]  # fancy indexing copies
+
+
+def _joint_map(mujoco: Any, mj_model: Any, names: tuple[str, ...]
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """``qpos`` and ``dof`` addresses of the named joints; refuses what does not map."""
+    qpos, dof = [], []
+    for name in names:
+        jid = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_JOINT, name)
+        if jid < 0:
+            raise ParameterError("mjcf", f"no joint named {name!r}", "a model with a joint for "
+                                 "each of the robot's joints, by name")
+        if int(mj_model.jnt_type[jid]) not in (int(mujoco.mjtJoint.mjJNT_HINGE),
+                                               int(mujoco.mjtJoint.mjJNT_SLIDE)):
+            raise ParameterError("mjcf", f"joint {name!r} of another type",
+                                 "a hinge or slide joint for each of the robot's joints")
+        qpos.append(int(mj_model.jnt_qposadr[jid]))
+        dof.append(int(mj_model.jnt_dofadr[jid]))
+    return np.array(qpos), np.array(dof)

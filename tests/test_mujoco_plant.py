@@ -1,0 +1,129 @@
+"""MujocoPlant: a real MuJoCo model of the same arm, cross-checked against Pinocchio's."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import ivsrc
+from ivsrc.cli import main
+from ivsrc.constants import PAPER_H, PAPER_Q0, PAPER_TARGET
+from ivsrc.sim.mujoco_plant import MujocoPlant, mjcf_from_model
+
+TRUTH = ivsrc.ParameterSet(mass_scale=1.1)
+
+
+def _run(robot, plant, target, h):
+    ctrl = ivsrc.IVSRC(robot, target, surfaces=ivsrc.surfaces_from_poles(6.0, robot.nv), h=h)
+    return ivsrc.simulate(plant, ctrl, robot.theta_ref, 1.0)
+
+
+@pytest.mark.parametrize("name", ["two_link", "panda", "ur5"])
+def test_both_engines_hold_the_same_mass_matrix(name, request):
+    """MuJoCo's joint-space inertia equals Pinocchio's CRBA to 1e-9 at random states (+10 %)."""
+    robot = request.getfixturevalue(name)
+    plant = MujocoPlant.from_robot(robot, TRUTH)
+    model = ivsrc.build_model(robot, TRUTH)
+    data = model.createData()
+    rng = np.random.default_rng(7)
+    for _ in range(10):
+        q = robot.theta_ref + rng.uniform(-1.0, 1.0, robot.nv)
+        m = pin.crba(model, data, q)
+        m = np.triu(m) + np.triu(m, 1).T
+        np.testing.assert_allclose(plant.mass_matrix(q), m, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("name", ["two_link", "panda", "ur5"])
+def test_mujoco_rk4_follows_the_pinocchio_plant(name, request):
+    """Driven by the same IVSRC, MuJoCo's RK4 gives Pinocchio's max |q - q_s*|.
+
+    Within 2 % or 1e-4 deg per joint (URDF damping included on Panda).
+    """
+    robot = request.getfixturevalue(name)
+    h = PAPER_H if name == "two_link" else 0.001
+    target = robot.theta_ref + np.linspace(0.3, 0.8, robot.nv)
+    ref = _run(robot, ivsrc.PinocchioPlant(robot, TRUTH), target, h).max_deviation
+    dev = _run(robot, MujocoPlant.from_robot(robot, TRUTH), target, h).max_deviation
+    assert np.all(np.abs(dev - ref) <= np.maximum(0.02 * ref, np.deg2rad(1e-4)))
+
+
+def test_implicitfast_keeps_the_prediction_on_panda(panda):
+    """implicitfast (first order in its damping) stays within 0.05 deg of the prediction."""
+    target = panda.theta_ref + np.linspace(0.3, 0.8, panda.nv)
+    plant = MujocoPlant.from_robot(panda, TRUTH, integrator="implicitfast")
+    assert np.rad2deg(_run(panda, plant, target, 0.001).max_deviation).max() <= 0.05
+
+
+def test_paper_case_runs_on_mujoco_to_the_readme_numbers(two_link):
+    """two_link case 1 on MuJoCo RK4: the README's 0.00545 / 0.01193 deg."""
+    ctrl = ivsrc.IVSRC(two_link, PAPER_TARGET, surfaces=ivsrc.surfaces_from_poles(6.0, 2))
+    res = ivsrc.simulate(MujocoPlant.from_robot(two_link), ctrl, PAPER_Q0, 3.0)
+    np.testing.assert_allclose(np.rad2deg(res.max_deviation), [0.00545, 0.01193], atol=5e-6)
+
+
+def test_an_mjcf_file_is_mapped_by_joint_name(two_link, tmp_path):
+    """from_mjcf finds the robot's joints by name, in any order in the file."""
+    path = tmp_path / "arm.xml"
+    path.write_text(mjcf_from_model(ivsrc.build_model(two_link)))
+    plant = MujocoPlant.from_mjcf(two_link, path)
+    model = ivsrc.build_model(two_link)
+    m = pin.crba(model, model.createData(), np.array([0.3, -0.4]))
+    np.testing.assert_allclose(plant.mass_matrix(np.array([0.3, -0.4])),
+                               np.triu(m) + np.triu(m, 1).T, atol=1e-12)
+
+
+@pytest.mark.parametrize(("edit", "match"), [
+    (lambda x: x.replace('name="joint2"', 'name="elbow"'), "no joint named 'joint2'"),
+    (lambda x: x.replace('name="joint2" type="hinge"', 'name="joint2" type="ball"'),
+     "joint 'joint2' of another type"),
+    (lambda x: x.replace("<worldbody>", "<worldbody><oops"), "an MJCF MuJoCo compiles"),
+])
+def test_a_joint_that_does_not_map_is_refused_naming_it(two_link, tmp_path, edit, match):
+    """A missing name, a ball joint or a broken file: ParameterError naming it."""
+    path = tmp_path / "arm.xml"
+    path.write_text(edit(mjcf_from_model(ivsrc.build_model(two_link))))
+    with pytest.raises(ivsrc.ParameterError, match=match):
+        MujocoPlant.from_mjcf(two_link, path)
+
+
+@pytest.mark.parametrize(("kwargs", "match"), [
+    ({"integrator": "euler"}, "integrator must be one of rk4, implicitfast"),
+    ({"substeps": 0}, "substeps must be an integer >= 1"),
+    ({"parameters": ivsrc.ParameterSet(coulomb=1.0)}, "Coulomb friction"),
+])
+def test_bad_mujoco_plant_settings_are_refused(two_link, kwargs, match):
+    """Unknown integrator, no sub-steps, Coulomb friction: ParameterError naming the setting."""
+    with pytest.raises(ivsrc.ParameterError, match=match):
+        MujocoPlant.from_robot(two_link, **kwargs)
+
+
+def test_a_missing_mjcf_file_is_refused(two_link, tmp_path):
+    """from_mjcf on a path that is not a file names the path."""
+    with pytest.raises(ivsrc.ParameterError, match="mjcf must be an existing MJCF file"):
+        MujocoPlant.from_mjcf(two_link, tmp_path / "none.xml")
+
+
+def test_cli_simulate_on_mujoco_prints_the_readme_table_and_says_so(tmp_path, capsys):
+    """ivsrc simulate --plant mujoco: exit 0, the paper's numbers, the engine in the JSON."""
+    out = tmp_path / "run.json"
+    code = main(["simulate", "--plant", "mujoco", "--json", str(out)])
+    text = capsys.readouterr().out
+    assert code == 0 and "0.00545" in text and "0.01193" in text
+    settings = json.loads(out.read_text())["settings"]
+    assert settings["plant"] == "mujoco" and settings["mujoco_integrator"] == "rk4"
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--mujoco-integrator", "rk4"], "--mujoco-integrator must be given with --plant mujoco"),
+    (["--plant", "mujoco", "--payload-at", "1", "1"], "--payload-at must be left out with "
+     "--plant mujoco"),
+    (["--plant", "mujoco", "--coulomb", "1"], "Coulomb friction"),
+])
+def test_cli_mujoco_flags_the_run_cannot_use_exit_2(capsys, args, message):
+    """Flags the MuJoCo plant cannot honour: one line naming them, exit 2."""
+    code = main(["simulate", *args])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) <= 2 and message in err[-1]
