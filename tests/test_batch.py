@@ -168,12 +168,26 @@ def test_a_diverging_arm_raises_what_simulate_says_and_others_are_kept(two_link)
     ({"substeps": 0}, ivsrc.ParameterError, "substeps.*integer >= 1"),
     ({"duration": -1.0}, ivsrc.ParameterError, "duration"),
     ({"actuator": "clip"}, ivsrc.PartError, "actuator.*ivsrc.Actuator"),
-    ({"actuator": ivsrc.TorqueLimit([1.0, 2.0, 3.0])}, ivsrc.ParameterError,
-     r"actuator.*one limit per joint \(2\)"),
+    ({"theta0": ["a", "b"]}, ivsrc.ParameterError, "theta0.*real numbers"),
+    ({"theta0": [[0.0, 0.0], [0.0]]}, ivsrc.ParameterError, "theta0.*real numbers"),
+    ({"theta0": [1j, 0.0]}, ivsrc.ParameterError, "theta0.*real numbers"),
+    ({"progress": 5}, ivsrc.PartError, "progress.*callable"),
+    ({"errors": np.array(["raise", "keep"])}, ivsrc.ParameterError, "errors.*'raise' or 'keep'"),
+    ({"duration": -1.0, "errors": "keep", "frozen": True}, ivsrc.ParameterError, "duration"),
+    ({"substeps": 0, "errors": "keep", "frozen": True}, ivsrc.ParameterError, "substeps"),
+    ({"ur5": True}, ivsrc.ParameterError, "controllers.*plant's robot \\(2 joints\\)"),
+    ({"actuator": ivsrc.TorqueLimit([1.0, 2.0, 3.0])}, ivsrc.ShapeError,
+     r"actuator torque_limit must have shape \(2,\)"),
 ])
 def test_bad_batch_input_is_refused_naming_the_parameter(two_link, kwargs, error, match):
     """Each bad argument raises the named error class, naming the argument and what is valid."""
-    args = {"plant": ivsrc.PinocchioPlant(two_link), "controllers": _loops(two_link, 2),
+    frozen = kwargs.pop("frozen", False)  # loops run one by one: arguments still raise
+    ctrls = (_loops(two_link, 2, frozen_inertia_at=two_link.theta_ref) if frozen
+             else _loops(two_link, 2))
+    if kwargs.pop("ur5", False):
+        ur5 = ivsrc.load_robot("ur5")
+        ctrls = [ivsrc.IVSRC(ur5, ur5.theta_ref, surfaces=ivsrc.surfaces_from_poles(6.0, 6))]
+    args = {"plant": ivsrc.PinocchioPlant(two_link), "controllers": ctrls,
             "theta0": two_link.theta_ref, "duration": 0.1, **kwargs}
     with pytest.raises(error, match=match):
         simulate_batch(**args)

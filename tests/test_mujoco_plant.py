@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -117,13 +118,97 @@ def test_cli_simulate_on_mujoco_prints_the_readme_table_and_says_so(tmp_path, ca
 
 
 @pytest.mark.parametrize(("args", "message"), [
-    (["--mujoco-integrator", "rk4"], "--mujoco-integrator must be given with --plant mujoco"),
-    (["--plant", "mujoco", "--payload-at", "1", "1"], "--payload-at must be left out with "
-     "--plant mujoco"),
-    (["--plant", "mujoco", "--coulomb", "1"], "Coulomb friction"),
+    (["simulate", "--mujoco-integrator", "rk4"],
+     "--mujoco-integrator must be given with --plant mujoco"),
+    (["simulate", "--plant", "mujoco", "--payload-at", "1", "1"],
+     "--payload-at must be left out with --plant mujoco"),
+    (["simulate", "--plant", "mujoco", "--coulomb", "1"], "Coulomb friction"),
+    (["design", "--robot", "two_link", "--mujoco-integrator", "implicitfast"],
+     "--mujoco-integrator must be given with --plant mujoco"),
+    (["sweep", "--mass-error", "0.1", "--mujoco-integrator", "rk4", "--executor", "serial",
+      "--out", "{tmp}"], "--mujoco-integrator must be given with --plant mujoco"),
 ])
-def test_cli_mujoco_flags_the_run_cannot_use_exit_2(capsys, args, message):
+def test_cli_mujoco_flags_the_run_cannot_use_exit_2(capsys, tmp_path, args, message):
     """Flags the MuJoCo plant cannot honour: one line naming them, exit 2."""
-    code = main(["simulate", *args])
+    code = main([a.replace("{tmp}", str(tmp_path / "s")) for a in args])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) <= 2 and message in err[-1]
+
+
+ARM3 = Path(__file__).resolve().parent / "arm3.xml"
+
+
+def test_an_arm_only_in_mjcf_loads_with_both_parsers_agreeing():
+    """tests/arm3.xml: Pinocchio's MJCF parser and MuJoCo's compile the same mass matrix."""
+    robot = ivsrc.load_robot(ARM3)
+    assert robot.joint_names == ("yaw", "shoulder", "elbow")
+    plant = MujocoPlant.from_mjcf(robot, ARM3)
+    data = robot.model.createData()
+    for q in (np.zeros(3), np.array([0.3, -0.5, 0.8]), np.array([-1.0, 1.2, -0.4])):
+        m = pin.crba(robot.model, data, q)
+        np.testing.assert_allclose(plant.mass_matrix(q), np.triu(m) + np.triu(m, 1).T,
+                                   rtol=0, atol=1e-9)
+
+
+def test_cli_simulate_an_mjcf_arm_end_to_end_holds_the_prediction(tmp_path, capsys):
+    """ivsrc simulate --mjcf: max |q - q_s*| <= 0.02 deg on every joint, exit 0.
+
+    The nominal model is Pinocchio's parse, the plant MuJoCo's, with +10 % masses.
+    """
+    out = tmp_path / "arm3.json"
+    code = main(["simulate", "--mjcf", str(ARM3), "--target-deg", "30", "-20", "40",
+                 "--mass-error", "0.1", "--h", "0.001", "--json", str(out)])
+    capsys.readouterr()
+    data = json.loads(out.read_text())
+    assert code == 0 and data["settings"]["plant"] == "mujoco"
+    assert max(data["max_deviation_deg"]) <= 0.02
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--mjcf", str(ARM3), "--robot", "panda"], "--robot must be left out with --mjcf"),
+    (["--mjcf", str(ARM3), "--payload", "1"], "--payload must be left out with --mjcf"),
+    (["--mjcf", "urdf/two_link.urdf"], "--mjcf must be an MJCF file"),
+])
+def test_cli_mjcf_conflicts_exit_2(capsys, args, message):
+    """--mjcf with another robot, a payload, or a file that is not MJCF: one line, exit 2."""
+    code = main(["simulate", *args, "--target-deg", "30", "-20", "40"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and message in err[-1]
+
+
+def test_design_on_mujoco_corners_finds_the_same_gains(two_link):
+    """design(plant=MujocoPlant.from_robot) on case 3's box: Pinocchio's gains and deviations.
+
+    The engines agree on every corner (deviations to 1e-14 rad).
+    """
+    box = ivsrc.UncertaintySet(mass_error=0.1, payload=1.0)
+    surfaces = ivsrc.surfaces_from_poles(6.0, 2)
+    eps1 = np.deg2rad(0.2)
+    ref = ivsrc.design(two_link, PAPER_Q0, PAPER_TARGET, surfaces=surfaces, eps1=eps1,
+                       uncertainty=box)
+    mj = ivsrc.design(two_link, PAPER_Q0, PAPER_TARGET, surfaces=surfaces, eps1=eps1,
+                      uncertainty=box, plant=MujocoPlant.from_robot)
+    assert mj.ok and mj.kx1 == ref.kx1 and mj.delta == ref.delta
+    for corner, dev in ref.deviations.items():
+        np.testing.assert_allclose(mj.deviations[corner], dev, rtol=0, atol=1e-14)
+
+
+def test_design_refuses_a_plant_that_is_not_a_factory(two_link):
+    """plant='mujoco' (a string, not a factory): PartError naming plant."""
+    with pytest.raises(ivsrc.PartError, match="plant must be a factory"):
+        ivsrc.design(two_link, PAPER_Q0, PAPER_TARGET, surfaces=ivsrc.surfaces_from_poles(6.0, 2),
+                     eps1=0.01, plant="mujoco")
+
+
+def test_a_sweep_on_mujoco_gives_the_pinocchio_rows_and_is_not_batched():
+    """SweepSpec(plant='mujoco'): each row within 1e-9 deg of Pinocchio's; no batch tasks."""
+    from ivsrc.analysis.sweep import Dimension, SweepSpec, points, sweep, tasks
+
+    args = dict(robot="two_link", target=tuple(PAPER_TARGET), theta0=tuple(PAPER_Q0),
+                dimensions=(Dimension("kx1", 10.0, 40.0),), draws=3, duration=0.4, h=PAPER_H)
+    mj, pn = SweepSpec(plant="mujoco", **args), SweepSpec(**args)
+    assert not any(t.batched for t in tasks(mj, points(mj), range(3)))
+    for a, b in zip(sweep(mj).records, sweep(pn).records, strict=True):
+        np.testing.assert_allclose(a["max_deviation_deg"], b["max_deviation_deg"], atol=1e-9)
+    with pytest.raises(ivsrc.ParameterError, match="plant must be 'pinocchio' or 'mujoco'"):
+        SweepSpec(plant="bullet", **args)

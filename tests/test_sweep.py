@@ -9,6 +9,8 @@ import re
 import signal
 import subprocess
 import sys
+from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pyarrow.parquet as pq
@@ -17,6 +19,7 @@ from conftest import interruptible
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import ivsrc
 from ivsrc.analysis.executors import make_executor
 from ivsrc.analysis.sweep import (
     BATCH_DRAWS,
@@ -33,6 +36,7 @@ from ivsrc.cli import main
 from ivsrc.constants import PAPER_H, PAPER_TARGET
 
 BOX = (Dimension("mass_error", -0.1, 0.1), Dimension("payload", 0.0, 1.0))
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def spec(**kw) -> SweepSpec:
@@ -304,6 +308,10 @@ BAD = [
     (["--payload", "-1", "1"], "--payload must be >= 0"),
     (["--h-range", "0", "0.01"], "--h-range must be > 0"),
     (["--kx1-range", "0", "40"], "--kx1-range must be > 0"),
+    (["--kx1-range", "10"], "--kx1-range must be LOW HIGH: one value v sweeps [0, v]"),
+    (["--kx1-range", "10", "30", "--kx1", "99"], "--kx1 must be left out with --kx1-range"),
+    (["--mass-error", "0.1", "--payload", "0", "1", "--viscous", "0", "1", "--coulomb", "0",
+      "1", "--grid", "40"], "--grid must be at most 1000000"),
     (["--delta-range", "0.1", "0.01"], "--delta-range must be LOW HIGH with LOW <= HIGH"),
     (["--link-mass-error", "link1", "0", "x"], "--link-mass-error must be a number"),
     (["--mass-error", "0.1", "--draws", "0"], "--draws must be an integer >= 1"),
@@ -444,3 +452,65 @@ def test_every_draw_keeps_within_its_own_theory_bound(tmp_path):
             assert 0 < dev <= bound < math.inf
     assert all(v["over_theory_bound"] == 0 for v in res.summary()["joints"].values())
     assert "theory_bound_deg" in (tmp_path / "t" / "sweep.csv").read_text().splitlines()[0]
+
+
+def test_gain_dimensions_must_stay_above_zero():
+    """Dimension('kx1' | 'kx2' | 'delta' | 'h', ...) refuses a range reaching 0 or below."""
+    for name in ("kx1", "kx2", "delta", "h"):
+        with pytest.raises(ivsrc.ParameterError, match=f"{name} low must be > 0"):
+            Dimension(name, -1.0, 1.0)
+
+
+def test_a_batch_whose_start_is_wrong_gives_each_draw_its_row():
+    """A batch that cannot run (a start of the wrong length): a row per draw, with the reason.
+
+    The sweep goes on instead of stopping.
+    """
+    grid = spec(dimensions=GAINS, method="grid", grid=2, theta0=(0.0, 0.0, 0.0))
+    pts = points(grid)
+    recs = run_draws(grid, [0, 1], [pts[0].tolist(), pts[1].tolist()])
+    assert [r["draw"] for r in recs] == [0, 1]
+    assert all("theta0" in r["error"] for r in recs)
+
+
+def test_a_tiny_kx1_keeps_a_finite_theory_bound_and_the_tables_whole(tmp_path):
+    """kx1 = 1e-200 (alpha1^2 would overflow): a finite bound, above the deviation.
+
+    Every table is written.
+    """
+    tiny = spec(dimensions=(Dimension("kx1", 1e-200, 1e-200),), draws=2, kx2=(0.001,))
+    res = sweep(tiny, tmp_path / "t")
+    for rec in res.records:
+        for dev, bound in zip(rec["max_deviation_deg"], rec["theory_bound_deg"], strict=True):
+            assert dev <= bound < math.inf
+    assert json.loads((tmp_path / "t" / "summary.json").read_text())["draws"] == 2
+
+
+def test_a_draw_without_a_finite_bound_is_an_empty_cell_and_not_counted(tmp_path):
+    """A record whose bound is None (an infinite bound, as written): an empty CSV cell.
+
+    The summary's largest bound skips it, and it is not counted as over its bound.
+    """
+    res = sweep(spec(draws=2), None)
+    records = [dict(r) for r in res.records]
+    records[0]["theory_bound_deg"] = [None, records[0]["theory_bound_deg"][1]]
+    edited = replace(res, records=tuple(records))
+    edited.write(tmp_path)
+    rows = (tmp_path / "sweep.csv").read_text().splitlines()
+    column = rows[0].split(",").index("theory_bound_deg")
+    assert rows[1].split(",")[column] == ""
+    joint1 = json.loads((tmp_path / "summary.json").read_text())["joints"]["joint1"]
+    assert joint1["theory_bound_max_deg"] == records[1]["theory_bound_deg"][0]
+    assert joint1["over_theory_bound"] == 0
+
+
+def test_cli_sweep_where_every_draw_fails_exits_3(tmp_path, capsys):
+    """Every draw fails (drives without limits, gains at which the loop diverges): exit 3."""
+    urdf = tmp_path / "strong.urdf"
+    urdf.write_text((ROOT / "urdf" / "two_link.urdf").read_text().replace('effort="50"',
+                                                                           'effort="1e12"'))
+    code = main(["sweep", "--robot", str(urdf), "--kx1-range", "5000", "6000", "--draws", "2",
+                 "--duration", "0.2", "--q0-deg", "0", "0", "--target-deg", "90", "-60",
+                 "--executor", "serial", "--out", str(tmp_path / "f"), "--no-progress"])
+    out = capsys.readouterr().out
+    assert code == 3 and "every draw failed" in out

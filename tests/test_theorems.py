@@ -151,3 +151,19 @@ def test_eta_decreases_with_kx1(kx1, factor, kx2, delta, n):
 def test_condition_39_can_fail():
     """kx2 < N - kx1 delta violates (39)."""
     assert not theorem2(20, 1, 0.05, 5).condition_39
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(1e-300, 1e-145), st.floats(0.001, 100.0), st.floats(0.01, 1.0),
+       st.floats(0.0, 50.0))
+def test_eta_stays_right_where_alpha1_squared_overflows(kx1, kx2, delta, n):
+    """For a kx1 so small that alpha1^2 overflows, eta is the root of Eq. (40) all the same.
+
+    Where kx2 > N it tends to delta N / (kx2 - N) (finite, the limit as kx1 -> 0);
+    where kx2 < N it is at least (N - kx2) / kx1 (inf when that overflows), never 0.
+    """
+    eta = theorem2(kx1, kx2, delta, n).eta
+    if kx2 > n * (1 + 1e-9):
+        assert eta == pytest.approx(delta * n / (kx2 - n), rel=1e-9, abs=1e-300)
+    elif kx2 < n * (1 - 1e-9):
+        assert eta >= min((n - kx2) / kx1 * (1 - 1e-9), math.inf)

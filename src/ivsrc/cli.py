@@ -95,11 +95,11 @@ from .model.parameters import (
     UncertaintySet,
     build_model,
 )
-from .model.robot import Robot, load_robot
+from .model.robot import Robot, is_mjcf, load_robot
 from .sim.actuator import Actuator, IdealActuator, TorqueLimit
 from .sim.joint_sensor import VELOCITY_SOURCES, JointSensor
 from .sim.mujoco_plant import INTEGRATORS, PLANTS, MujocoPlant
-from .sim.plant import COULOMB_VELOCITY, PinocchioPlant, Plant
+from .sim.plant import COULOMB_VELOCITY, PinocchioPlant, Plant, PlantFactory
 from .sim.result import SimulationResult
 from .sim.simulate import check_run_size, simulate
 from .sim.switched import SwitchedPlant
@@ -126,7 +126,8 @@ EXIT_STATUS = """exit status:
   0    done
   1    design: no gains meet the accuracy; check: the motion is infeasible
   2    bad input (one line, naming the flag), or a motion simulate refuses as infeasible
-  3    simulate: the run did not settle (--settle-tol) or the closed loop diverged
+  3    simulate: the run did not settle (--settle-tol) or the closed loop diverged;
+       sweep: every draw failed
   4    sweep: a worker or the cluster failed (the finished draws are kept; --resume)
   130  interrupted (Ctrl-C; a sweep keeps its finished draws: --resume)"""
 #: Exit status of a run that did not settle or diverged.
@@ -293,11 +294,11 @@ def _add_simulate(sub: argparse._SubParsersAction[_Parser]) -> None:
     _add_sensor_and_observer(sim)
     sim.add_argument("--frozen-inertia", action="store_true",
                      help="freeze J_N at q0 instead of evaluating it at each sample")
-    sim.add_argument("--plant", choices=PLANTS, default="pinocchio",
-                     help="the engine that simulates the arm: Pinocchio's ABA with ivsrc's RK4, "
-                          "or MuJoCo (extra 'mujoco') [pinocchio]")
-    sim.add_argument("--mujoco-integrator", choices=INTEGRATORS,
-                     help="MuJoCo's integrator, with --plant mujoco [rk4]")
+    _add_plant(sim)
+    sim.add_argument("--mjcf", metavar="FILE",
+                     help="an arm that exists in MJCF: the controller's model from Pinocchio's "
+                          "MJCF parser, the plant MuJoCo's own model of the file (instead of "
+                          "--robot)")
     sim.add_argument("--record", metavar="HTML",
                      help="write a standalone HTML animation: robot and predicted ghost")
     sim.add_argument("--fps", type=float, default=30.0,
@@ -312,6 +313,27 @@ def _add_simulate(sub: argparse._SubParsersAction[_Parser]) -> None:
                      help="final error [deg] above which the run did not settle (exit 3); one "
                           "value or one per joint (default: the larger of 0.1 deg and 1 %% of "
                           "the joint's move)")
+
+
+def _add_plant(p: argparse.ArgumentParser) -> None:
+    """--plant and --mujoco-integrator: which engine simulates the arm."""
+    p.add_argument("--plant", choices=PLANTS,
+                   help="the engine that simulates the arm: Pinocchio's ABA with ivsrc's RK4, "
+                        "or MuJoCo (extra 'mujoco') [pinocchio" +
+                        ("; mujoco with --mjcf]" if p.prog.endswith("simulate") else "]"))
+    p.add_argument("--mujoco-integrator", choices=INTEGRATORS,
+                   help="MuJoCo's integrator, with --plant mujoco [rk4]")
+
+
+def _plant_factory(args: argparse.Namespace) -> PlantFactory | None:
+    """The corners' plant factory --plant names (None: Pinocchio's, the default)."""
+    if (args.plant or "pinocchio") == "pinocchio":
+        if args.mujoco_integrator is not None:
+            raise ParameterError("--mujoco-integrator", args.mujoco_integrator,
+                                 "given with --plant mujoco")
+        return None
+    integrator = args.mujoco_integrator or "rk4"
+    return lambda robot, params: MujocoPlant.from_robot(robot, params, integrator=integrator)
 
 
 def _add_design(sub: argparse._SubParsersAction[_Parser]) -> None:
@@ -333,6 +355,7 @@ def _add_design(sub: argparse._SubParsersAction[_Parser]) -> None:
                           f"[{PAPER_N:g}]")
     _add_box(des)
     _add_sensor_and_observer(des)
+    _add_plant(des)
     des.add_argument("--fit-limits", action="store_true",
                      help="first choose the fastest double poles (one time scale for all "
                           "joints) whose predicted motion keeps --margin of every limit")
@@ -388,9 +411,11 @@ def _add_sweep(sub: argparse._SubParsersAction[_Parser]) -> None:
     for flag, default, unit in (("--pole", PAPER_POLE, "1/s"), ("--kx1", PAPER_KX1, "1/s"),
                                 ("--kx2", PAPER_KX2, "rad/s^2"),
                                 ("--delta", PAPER_DELTA, "rad/s")):
-        sw.add_argument(flag, nargs="+", type=float, default=[default],
+        # No default here: a gain that is swept (--kx1-range) must not also be given.
+        sw.add_argument(flag, nargs="+", type=float,
                         help=f"per joint or one for all [{unit}] [{default:g}]")
     sw.add_argument("--payload-frame", help="frame carrying the payload [the tip frame]")
+    _add_plant(sw)
     for flag, what in (("--mass-error", "relative mass error of every link"),
                        ("--payload", "payload [kg]"), ("--viscous", "viscous friction "
                        "[N m s/rad], every joint"), ("--coulomb", "Coulomb friction [N m], "
@@ -452,6 +477,9 @@ def _dimensions(args: argparse.Namespace) -> tuple[Dimension, ...]:
                        ("--kx2-range", "kx2"), ("--delta-range", "delta")):
         values = getattr(args, flag[2:].replace("-", "_"))
         if values is not None:
+            if len(values) == 1 and _SWEEP_BOUNDS.get(name, (-1.0, True, 0.0))[:2] == (0.0, True):
+                raise ParameterError(flag, values[0], "LOW HIGH: one value v sweeps [0, v], "
+                                     "and this parameter must stay above 0")
             lo, hi = _range(flag, values, name == "mass_error")
             dims.append(_dimension(flag, name, lo, hi))
     for link, lo, hi in args.link_mass_error or []:
@@ -498,9 +526,14 @@ def _sweep_spec(args: argparse.Namespace) -> tuple[SweepSpec, Robot]:
     args.joint_order.reorder_args(args)
     n = robot.nv
     q0, target = _start_and_target(args, robot)
-    gains = {flag: tuple(_validate.vector(f"--{flag}", getattr(args, flag), n, broadcast=True,
-                                          low=0.0).tolist())
-             for flag in ("pole", "kx1", "kx2", "delta")}
+    defaults = {"pole": PAPER_POLE, "kx1": PAPER_KX1, "kx2": PAPER_KX2, "delta": PAPER_DELTA}
+    for flag in ("kx1", "kx2", "delta"):
+        if getattr(args, flag) is not None and getattr(args, f"{flag}_range") is not None:
+            raise ParameterError(f"--{flag}", getattr(args, flag), f"left out with --{flag}-range "
+                                 f"(the range sets {flag} of every joint, draw by draw)")
+    gains = {flag: tuple(_validate.vector(f"--{flag}", getattr(args, flag) or [default], n,
+                                          broadcast=True, low=0.0).tolist())
+             for flag, default in defaults.items()}
     _check_payload_frame(args, robot)
     _check_sweep_flags(args)
     dims = _dimensions(args)
@@ -510,7 +543,10 @@ def _sweep_spec(args: argparse.Namespace) -> tuple[SweepSpec, Robot]:
         _check_inside(robot, q0, ConstantReference(target, n), args.duration,
                       "--q0-deg" if args.q0_deg is not None else "the start (the robot's "
                       "reference configuration; --q0-deg sets it)")
+    _plant_factory(args)  # --mujoco-integrator without --plant mujoco is refused here
     spec = SweepSpec(robot=str(args.robot), target=tuple(target.tolist()), dimensions=dims,
+                     plant=args.plant or "pinocchio",
+                     mujoco_integrator=args.mujoco_integrator or "rk4",
                      joints=None if args.joints is None else tuple(args.joints),
                      theta0=tuple(q0.tolist()), duration=args.duration, h=args.h,
                      poles=gains["pole"], kx1=gains["kx1"], kx2=gains["kx2"],
@@ -608,6 +644,8 @@ def _main_sweep(args: argparse.Namespace) -> int:
         for name, fig in sweep_figures(result.columns(), args.joint_order.to_given(
                 result.joint_names), eps1_deg=result.summary()["eps1_deg"]).items():
             print(f"wrote {save_figure(fig, Path(args.out) / f'{name}.png')}")
+    if not any(not rec["error"] for rec in result.records):
+        return EXIT_NOT_SETTLED  # every draw failed: the table says why, the status too
     return 0
 
 
@@ -777,7 +815,12 @@ def _truth(args: argparse.Namespace, robot: Robot
         if args.payload_at:
             raise ParameterError("--payload-at", "given", "left out with --plant mujoco (the "
                                  "MuJoCo plant does not switch its parameters)")
-        return (MujocoPlant.from_robot(robot, base, integrator=args.mujoco_integrator or "rk4"),
+        integrator = args.mujoco_integrator or "rk4"
+        if args.mjcf:
+            _mjcf_truth_only(args, base)
+            return (MujocoPlant.from_mjcf(robot, args.mjcf, integrator=integrator,
+                                          mass_scale=base.mass_scale), [("simulated", base)])
+        return (MujocoPlant.from_robot(robot, base, integrator=integrator),
                 [("simulated", base)])
     if args.mujoco_integrator is not None:
         raise ParameterError("--mujoco-integrator", args.mujoco_integrator,
@@ -796,6 +839,29 @@ def _truth(args: argparse.Namespace, robot: Robot
     labels = ["simulated"] + [f"simulated from t = {t:g} s" for t, _ in schedule[1:]]
     return (SwitchedPlant.from_parameters(robot, schedule, coulomb_velocity=vc),
             list(zip(labels, [p for _, p in schedule], strict=True)))
+
+
+def _mjcf_robot(args: argparse.Namespace) -> None:
+    """``--mjcf FILE``: the robot is the file, and the plant MuJoCo unless --plant says not."""
+    args.plant = args.plant or ("mujoco" if args.mjcf else "pinocchio")
+    if not args.mjcf:
+        return
+    if args.robot != PAPER_ROBOT:
+        raise ParameterError("--robot", args.robot, "left out with --mjcf (the file is the robot)")
+    path = Path(args.mjcf)
+    if not path.is_file() or not is_mjcf(path):
+        raise ParameterError("--mjcf", args.mjcf, "an MJCF file (its root element <mujoco>)")
+    args.robot = args.mjcf
+
+
+def _mjcf_truth_only(args: argparse.Namespace, base: ParameterSet) -> None:
+    """The MJCF file is the true arm: only --mass-error changes it (scales its masses)."""
+    if base.payloads or any(getattr(base, k) is not None for k in ("viscous", "coulomb",
+                                                                    "armature")):
+        flag = "--payload" if base.payloads else "--viscous, --coulomb, --armature"
+        raise ParameterError(flag, "given", "left out with --mjcf and --plant mujoco (the file "
+                             "is the true arm, its own damping and armature included; "
+                             "--mass-error scales its masses)")
 
 
 def _sensor(args: argparse.Namespace, robot: Robot) -> JointSensor | None:
@@ -874,6 +940,7 @@ def run_simulate(args: argparse.Namespace) -> tuple[SimulationResult, Robot]:
             raise ParameterError("--fps", fps, f"<= the sample rate 1/h = {1 / args.h:g} 1/s")
     if args.substeps < 1:
         raise ParameterError("--substeps", args.substeps, "an integer >= 1")
+    _mjcf_robot(args)
     robot, q0, target = _robot_and_motion(args)
     _check_payload_frame(args, robot)
     check_run_size(args.duration, args.h, args.substeps, robot.nv)  # h, duration named first
@@ -1119,7 +1186,8 @@ def _fit(args: argparse.Namespace, robot: Robot, q0: np.ndarray, target: Referen
                                  margin=args.margin, uncertainty=box, torque_limit=limit,
                                  h=args.h, duration=args.duration, gains=_gains(args),
                                  bound=args.bound, substeps=args.substeps, samples=args.samples,
-                                 sensor=_sensor(args, robot), observer=_observer(args, robot, None))
+                                 sensor=_sensor(args, robot), observer=_observer(args, robot, None),
+                                 plant=_plant_factory(args))
     return _fit_dict(fit), report
 
 
@@ -1155,11 +1223,14 @@ def run_design(args: argparse.Namespace) -> tuple[dict[str, Any], DesignReport |
         report = design(robot, q0, target, surfaces=surfaces_from_poles(poles, robot.nv),
                         eps1=eps1, h=args.h, uncertainty=box, bound=args.bound,
                         duration=args.duration, substeps=args.substeps, samples=args.samples,
-                        sensor=sensor, observer=factory, **_gains(args))
+                        sensor=sensor, observer=factory, plant=_plant_factory(args),
+                        **_gains(args))
     out = report.to_dict()
     out["settings"] = _settings(args, robot, q0, target)
     out["settings"].update({"h": args.h, "duration": args.duration, "bound": args.bound,
                             "pole": poles, "viscous": args.viscous, "coulomb": args.coulomb,
+                            "plant": args.plant or "pinocchio",
+                            "mujoco_integrator": args.mujoco_integrator,
                             **_measurement_settings(args)})
     if fit is not None:
         out["fit"] = fit

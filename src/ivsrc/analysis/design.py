@@ -49,7 +49,7 @@ from ..errors import ParameterError, PartError
 from ..model.parameters import ParameterSet, UncertaintySet, build_model
 from ..model.robot import Robot
 from ..sim.joint_sensor import JointSensor
-from ..sim.plant import PinocchioPlant
+from ..sim.plant import PinocchioPlant, PlantFactory
 from ..sim.result import SimulationResult
 from ..sim.sensor import Sensor
 from ..sim.simulate import simulate
@@ -214,6 +214,7 @@ def design(robot: Robot, theta0: _validate.ArrayLike, target: _validate.ArrayLik
            delta: _validate.ArrayLike = PAPER_DELTA, duration: float = PAPER_DURATION,
            substeps: int = 1, max_rounds: int = MAX_ROUNDS, samples: int = 200, seed: int = 0,
            sensor: Sensor | None = None, observer: ObserverFactory | None = None,
+           plant: PlantFactory | None = None,
            progress: Callable[[int, int, str], None] | None = None) -> DesignReport:
     """Robustness design: per-joint gains that keep ``|q - q_s*| <= eps1`` over the box.
 
@@ -237,21 +238,20 @@ def design(robot: Robot, theta0: _validate.ArrayLike, target: _validate.ArrayLik
         seed: Their seed.
         sensor: What every corner's controller measures (default: the exact state).
         observer: ``factory(nominal_model, h)`` of every corner's observer (default: the paper's).
+        plant: ``factory(robot, parameters)`` of every corner's plant (default: PinocchioPlant).
         progress: Called as ``progress(round, max_rounds, message)`` after each round.
 
     Returns:
         A :class:`DesignReport`; ``report.ok`` says whether there is a design.
     """
-    parts = _parts(sensor, observer)
+    parts = _parts(sensor, observer, plant)
     proc = _Procedure.setup(robot, theta0, target, surfaces, eps1, h, uncertainty, nominal,
                             bound, (kx1, kx2, delta), samples, seed, duration, _delay(sensor))
-    proc.sensor, proc.observer = parts
+    proc.sensor, proc.observer, proc.plant = parts
     if not proc.obs.weighted_ok or proc.cap <= 0:
-        proc.observer_problem()
-        return proc.report(False, (), {}, {}, 0)
+        return proc.observer_problem()
     proc.initial_gains()
-    start: dict[str, list[float]] = {}
-    rounds = 0
+    rounds, start = 0, dict[str, list[float]]()
     while True:  # the rounds of the module docstring's steps 4-6
         rounds += 1
         runs = proc.simulate_corners(duration, substeps)
@@ -294,6 +294,7 @@ class _Procedure:
     choices: list[str] = field(default_factory=list)
     sensor: Sensor | None = None
     observer: ObserverFactory | None = None
+    plant: PlantFactory = PinocchioPlant
     torque_noise: np.ndarray | None = None
     duration: float = PAPER_DURATION
     delay: int = 0
@@ -335,8 +336,12 @@ class _Procedure:
                    th1=[theorem1(s) for s in surfaces], obs=obs, pairs=pairs, limit=limit,
                    cap=cap, k1=k1, k2=k2, dl=dl, duration=duration)
 
-    def observer_problem(self) -> None:
-        """Say why no gain can help: the observer condition, or no stable slope at all."""
+    def observer_problem(self) -> DesignReport:
+        """The report that says why no gain can help (the observer condition, no stable slope)."""
+        self._why_no_gain()
+        return self.report(False, (), {}, {}, 0)
+
+    def _why_no_gain(self) -> None:
         obs = self.obs
         if obs.weighted_ok:
             self.problems.append(
@@ -386,7 +391,7 @@ class _Procedure:
                                       self.h))
             ctrl = IVSRC(self.robot, self.qd, surfaces=self.surfaces, kx1=self.k1, kx2=self.k2,
                          delta=self.dl, h=self.h, nominal=self.nominal, observer=obs)
-            runs[label] = simulate(PinocchioPlant(self.robot, params), ctrl, self.theta0,
+            runs[label] = simulate(self.plant(self.robot, params), ctrl, self.theta0,
                                    duration, substeps=substeps, sensor=self.sensor)
         self.torque_noise = np.max([r.torque_noise for r in runs.values()], axis=0)
         return runs
@@ -501,11 +506,14 @@ def _delay(sensor: Sensor | None) -> int:
     return delay
 
 
-def _parts(sensor: Sensor | None, observer: ObserverFactory | None
-           ) -> tuple[Sensor | None, ObserverFactory | None]:
-    """The design's sensor and observer factory, checked."""
+def _parts(sensor: Sensor | None, observer: ObserverFactory | None, plant: PlantFactory | None
+           ) -> tuple[Sensor | None, ObserverFactory | None, PlantFactory]:
+    """The design's sensor, observer factory and plant factory, checked."""
     if sensor is not None:
         _validate.instance("sensor", sensor, Sensor, "an ivsrc.Sensor (measure(t, q, v))")
     if observer is not None and not callable(observer):
         raise PartError("observer", observer, "a callable factory(nominal_model, h) -> Observer")
-    return sensor, observer
+    if plant is not None and not callable(plant):
+        raise PartError("plant", plant, "a factory plant(robot, parameters) -> ivsrc.Plant, "
+                        "e.g. ivsrc.PinocchioPlant")
+    return sensor, observer, plant or PinocchioPlant

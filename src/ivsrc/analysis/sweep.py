@@ -101,8 +101,9 @@ class Dimension:
                                                 and len(self.name) > 5):
             raise ParameterError("dimension", self.name, f"one of {', '.join(DIMENSIONS)} or "
                                  "link:<name>")
-        lo = _validate.scalar(f"{self.name} low", self.low)
-        hi = _validate.scalar(f"{self.name} high", self.high)
+        positive = self.name in (*CONTROLLER_DIMENSIONS, "h")
+        lo = _validate.scalar(f"{self.name} low", self.low, low=0.0 if positive else None)
+        hi = _validate.scalar(f"{self.name} high", self.high, low=0.0 if positive else None)
         if hi < lo:
             raise ParameterError(f"{self.name} high", hi, f">= its low end {lo:g}")
         object.__setattr__(self, "low", lo)
@@ -130,6 +131,9 @@ class SweepSpec:
         grid: Points per dimension of a grid.
         seed: Seed of the points and of each draw's sensor noise.
         eps1: Accuracy [rad] the summary counts against (None: not counted).
+        plant: The engine of every draw: ``"pinocchio"`` or ``"mujoco"``
+            (:class:`~ivsrc.sim.mujoco_plant.MujocoPlant`; its draws are not batched).
+        mujoco_integrator: MuJoCo's integrator, ``"rk4"`` or ``"implicitfast"``.
     """
 
     robot: str
@@ -149,8 +153,15 @@ class SweepSpec:
     grid: int = 3
     seed: int = 0
     eps1: float | None = None
+    plant: str = "pinocchio"
+    mujoco_integrator: str = "rk4"
 
     def __post_init__(self) -> None:
+        if self.plant not in ("pinocchio", "mujoco"):
+            raise ParameterError("plant", self.plant, "'pinocchio' or 'mujoco'")
+        if self.mujoco_integrator not in ("rk4", "implicitfast"):
+            raise ParameterError("mujoco_integrator", self.mujoco_integrator,
+                                 "'rk4' or 'implicitfast'")
         if self.method not in METHODS:
             raise ParameterError("method", self.method, f"one of {', '.join(METHODS)}")
         for name, value, low in (("draws", self.draws, 1), ("grid", self.grid, 1),
@@ -164,7 +175,8 @@ class SweepSpec:
             raise ParameterError("dimensions", names, "each parameter swept once")
         count = self.grid ** len(self.dimensions) if self.method == "grid" else self.draws
         if count > MAX_DRAWS:
-            raise ParameterError("draws", count, f"at most {MAX_DRAWS} simulations per sweep")
+            raise ParameterError("grid" if self.method == "grid" else "draws", count,
+                                 f"at most {MAX_DRAWS} simulations per sweep")
         _validate.scalar("duration", self.duration, unit="s", low=0.0)
         _validate.scalar("h", self.h, unit="s", low=0.0)
 
@@ -211,10 +223,8 @@ def run_draw(spec: SweepSpec, index: int, values: Sequence[float]) -> dict[str, 
     robot = _robot(spec.robot, spec.joints)
     try:
         metrics = _simulate(spec, robot, params, index)
-    except IvsrcError as exc:
-        return {"draw": index, "params": params, "error": str(exc)}
     except Exception as exc:  # a draw that fails does not stop the sweep: it is a row
-        return {"draw": index, "params": params, "error": f"{type(exc).__name__}: {exc}"}
+        return {"draw": index, "params": params, "error": _error_text(exc)}
     return {"draw": index, "params": params, "error": "", **metrics}
 
 
@@ -231,20 +241,33 @@ def run_draws(spec: SweepSpec, indices: Sequence[int], values: Sequence[Sequence
     robot = _robot(spec.robot, spec.joints)
     params = [{d.name: float(v) for d, v in zip(spec.dimensions, row, strict=True)}
               for row in values]
-    try:
-        parts = [_parts(spec, robot, p, i) for p, i in zip(params, indices, strict=True)]
-        truth, actuator, _, _, start = parts[0]
-        runs = simulate_batch(PinocchioPlant(robot, truth), [part[3] for part in parts], start,
-                              spec.duration, actuator=actuator, errors="keep")
-    except IvsrcError as exc:
-        runs = [exc] * len(indices)
-    out = []
-    for i, p, res, part in zip(indices, params, runs, parts, strict=True):
-        if isinstance(res, IvsrcError):
-            out.append({"draw": i, "params": p, "error": str(res)})
-        else:
-            out.append({"draw": i, "params": p, "error": "", **_metrics(res, robot, part[3])})
-    return out
+    out: dict[int, dict[str, Any]] = {}
+    parts: dict[int, tuple[Any, ...]] = {}
+    for i, p in zip(indices, params, strict=True):  # a draw that cannot be set up is a row
+        try:
+            parts[i] = _parts(spec, robot, p, i)
+        except Exception as exc:
+            out[i] = {"draw": i, "params": p, "error": _error_text(exc)}
+    good = [i for i in indices if i in parts]
+    if good:
+        truth, actuator, _, _, start = parts[good[0]]
+        try:
+            runs: list[Any] = simulate_batch(
+                PinocchioPlant(robot, truth), [parts[i][3] for i in good], start,
+                spec.duration, actuator=actuator, errors="keep")
+        except Exception as exc:
+            runs = [exc] * len(good)
+        for i, res in zip(good, runs, strict=True):
+            p = params[indices.index(i)]
+            out[i] = ({"draw": i, "params": p, "error": _error_text(res)}
+                      if isinstance(res, Exception) else
+                      {"draw": i, "params": p, "error": "", **_metrics(res, robot, parts[i][3])})
+    return [out[i] for i in indices]
+
+
+def _error_text(exc: BaseException) -> str:
+    """A draw's error as its row says it: ivsrc's own message, else the type and message."""
+    return str(exc) if isinstance(exc, IvsrcError) else f"{type(exc).__name__}: {exc}"
 
 
 def _run_each(spec: SweepSpec, indices: Sequence[int], values: Sequence[Sequence[float]]
@@ -274,12 +297,18 @@ def _parts(spec: SweepSpec, robot: Any, params: dict[str, float], index: int
 
 def _simulate(spec: SweepSpec, robot: Any, params: dict[str, float], index: int
               ) -> dict[str, Any]:
-    from ..sim.plant import PinocchioPlant
+    from ..sim.plant import PinocchioPlant, Plant
     from ..sim.simulate import simulate
 
     truth, actuator, sensor, ctrl, start = _parts(spec, robot, params, index)
-    res = simulate(PinocchioPlant(robot, truth), ctrl, start, spec.duration,
-                   actuator=actuator, sensor=sensor)
+    plant: Plant
+    if spec.plant == "mujoco":
+        from ..sim.mujoco_plant import MujocoPlant
+
+        plant = MujocoPlant.from_robot(robot, truth, integrator=spec.mujoco_integrator)
+    else:
+        plant = PinocchioPlant(robot, truth)
+    res = simulate(plant, ctrl, start, spec.duration, actuator=actuator, sensor=sensor)
     return _metrics(res, robot, ctrl)
 
 
@@ -320,7 +349,9 @@ def _metrics(res: Any, robot: Any, controller: Any) -> dict[str, Any]:
     scale = np.where(robot.prismatic, 1.0, 180.0 / math.pi)
     return {key: m[key] for key in COLUMNS[:-2] if key not in ("overshoot_deg",
                                                                  "theory_bound_deg")} | {
-        "theory_bound_deg": (theory_bound(res, controller) * scale).tolist(),
+        # An infinite bound (no finite promise for this disturbance) is written empty.
+        "theory_bound_deg": [float(b) if math.isfinite(b) else None
+                             for b in theory_bound(res, controller) * scale],
         "overshoot_deg": m["overshoot_deg"] or [math.nan] * n,
         "settled": (np.array(m["final_error_deg"]) <= tol).tolist(),
         "joint_names": list(robot.joint_names)}
@@ -406,9 +437,12 @@ class SweepResult:
                 "worst_params": worst["params"],
                 "over_eps1": None if self.spec.eps1 is None
                 else int(np.sum(dev > math.degrees(self.spec.eps1))),
-                "theory_bound_max_deg": float(max(r["theory_bound_deg"][j] for r in good)),
-                "over_theory_bound": int(sum(r["max_deviation_deg"][j] > r["theory_bound_deg"][j]
-                                             for r in good)),
+                "theory_bound_max_deg": max((r["theory_bound_deg"][j] for r in good
+                                             if r["theory_bound_deg"][j] is not None),
+                                            default=None),
+                "over_theory_bound": int(sum(r["theory_bound_deg"][j] is not None
+                                             and r["max_deviation_deg"][j]
+                                             > r["theory_bound_deg"][j] for r in good)),
                 "not_settled": int(sum(not r["settled"][j] for r in good))}
         return out
 
@@ -563,7 +597,7 @@ def tasks(spec: SweepSpec, pts: np.ndarray, todo: Sequence[int]) -> list[Task]:
     counts: dict[tuple[float, ...], int] = {}
     for key in keys:
         counts[key] = counts.get(key, 0) + 1
-    batched = "noise_q" not in names
+    batched = "noise_q" not in names and spec.plant == "pinocchio"
     out: list[Task] = []
     groups: dict[tuple[float, ...], list[int]] = {}
     alone = []

@@ -281,8 +281,28 @@ def theorem2(kx1: float, kx2: float, delta: float, n_bound: float) -> Theorem2:
     n = _validate.scalar("N", n_bound, unit="rad/s^2", low=0.0, low_open=False)
     alpha1 = delta / 2.0 + (kx2 - n) / (2.0 * kx1)
     beta1 = delta * n / kx1
-    root = math.sqrt(alpha1 * alpha1 + beta1)
-    # beta1 / (root + alpha1) avoids cancellation when beta1 << alpha1^2.
-    eta = beta1 / (root + alpha1) if alpha1 > 0 else root - alpha1
+    root = math.sqrt(alpha1 * alpha1 + beta1) if abs(alpha1) < _SQUARE_MAX else math.inf
+    if math.isfinite(root):
+        # beta1 / (root + alpha1) avoids cancellation when beta1 << alpha1^2.
+        eta = beta1 / (root + alpha1) if alpha1 > 0 else root - alpha1
+    else:
+        eta = _eta_scaled(kx1, kx2, delta, n)
     return Theorem2(alpha1=alpha1, beta1=beta1, eta=eta, condition_39=kx2 >= n - kx1 * delta)
+
+
+#: Largest |alpha1| whose square a float holds.
+_SQUARE_MAX = 1e150
+
+
+def _eta_scaled(kx1: float, kx2: float, delta: float, n: float) -> float:
+    """Eq. (40)'s eta for a tiny kx1, where ``alpha1^2`` overflows.
+
+    The same root, written with ``A = 2 kx1 alpha1`` so that nothing is divided by
+    kx1 before it must be (inf: no bound).
+    """
+    a = delta * kx1 + kx2 - n
+    disc = math.hypot(a, 2.0 * math.sqrt(kx1 * delta * n))
+    if a > 0:
+        return 2.0 * delta * n / (a + disc)
+    return (disc - a) / (2.0 * kx1)
 

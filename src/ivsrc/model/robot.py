@@ -39,7 +39,7 @@ from .. import _validate
 from ..constants import PAPER_GRAVITY, PAPER_ROBOT
 from ..errors import ParameterError, PartError, UnknownJointError, UnknownRobotError, URDFError
 
-__all__ = ["Robot", "load_robot", "robot_names", "example_robot_data_dir"]
+__all__ = ["Robot", "load_robot", "robot_names", "example_robot_data_dir", "is_mjcf"]
 
 
 #: Pinocchio's prismatic joint models along an axis (others say "Prismatic").
@@ -343,7 +343,8 @@ def load_robot(
     """Load a robot and reduce it to the controlled joints.
 
     Args:
-        robot: A name from :func:`robot_names` or a path to a URDF file.
+        robot: A name from :func:`robot_names`, or a path to a URDF file or an
+            MJCF file (read by Pinocchio's MJCF parser; no meshes for the viewer).
         joints: Names of the 1-DOF joints to control, in any order (the
             model keeps URDF order). Default: the registry's arm joints, or
             every 1-DOF joint of a URDF.
@@ -393,15 +394,32 @@ def load_robot(
                  mimic_locked=tuple(m for m in mimics if m not in chosen))
 
 
+def is_mjcf(path: Path) -> bool:
+    """Whether ``path`` holds an MJCF model (its root element is ``<mujoco>``), not a URDF."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(4096).decode(errors="replace")
+    except OSError:
+        return False
+    body = head.split("?>", 1)[-1] if head.lstrip().startswith("<?xml") else head
+    while "<!--" in body and body.index("<!--") < body.find("<mujoco"):
+        body = body.split("-->", 1)[-1]
+    return body.lstrip().startswith("<mujoco")
+
+
 def _parse(urdf: Path) -> pin.Model:
-    """The URDF's model; a parse failure names urdfdom's own reason (it prints to fd 2)."""
+    """The model of a URDF or an MJCF file; a failure names the parser's reason.
+
+    urdfdom prints its reason to fd 2, which is captured for the message.
+    """
+    build = pin.buildModelFromMJCF if is_mjcf(urdf) else pin.buildModelFromUrdf
     with tempfile.TemporaryFile(mode="w+b") as log:
         saved = os.dup(2)
         try:
             sys.stderr.flush()
             os.dup2(log.fileno(), 2)
             try:
-                return pin.buildModelFromUrdf(str(urdf))
+                return build(str(urdf))
             finally:
                 os.dup2(saved, 2)
         except (RuntimeError, ValueError) as exc:

@@ -39,7 +39,7 @@ from .._cores import default_workers
 from ..control import _kernels as _ckernels
 from ..control.controller import IVSRC, Controller, Lookahead
 from ..control.observer import TimeDelayObserver
-from ..errors import IvsrcError, ParameterError
+from ..errors import IvsrcError, ParameterError, PartError
 from . import _kernels
 from .actuator import Actuator, IdealActuator, TorqueLimit
 from .plant import PinocchioPlant, Plant
@@ -103,21 +103,24 @@ def simulate_batch(plant: Plant, controllers: Sequence[Controller],
         sits in its place. Each equals :func:`simulate` on its own to 1e-12
         (a batch of one loop too: the same arithmetic as a larger batch).
     """
-    _check_parts(plant, controllers, actuator, errors)
+    _check_parts(plant, controllers, actuator, errors, progress)
     n, arms = plant.robot.nv, len(controllers)
     starts = _per_arm("theta0", theta0, arms, n, "rad")
     vels = np.zeros((arms, n)) if v0 is None else _per_arm("v0", v0, arms, n, "rad/s")
     workers = default_workers() if threads is None else threads
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ParameterError("threads", threads, "an integer >= 1")
+    # Arguments are refused here, whatever ``errors`` says: only a loop's own run is kept.
+    if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
+        raise ParameterError("substeps", substeps, "an integer >= 1")
+    duration = _validate.scalar("duration", duration, unit="s", low=0.0)
+    for c in controllers:
+        check_run_size(duration, c.h, substeps, n)
     if not batchable(plant, controllers, actuator):
         return [_alone(plant, c, starts[b], vels[b], duration, substeps, actuator, errors)
                 for b, c in enumerate(controllers)]
-    if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
-        raise ParameterError("substeps", substeps, "an integer >= 1")
     ctrls = [c for c in controllers if isinstance(c, IVSRC)]
     h = ctrls[0].h
-    duration = _validate.scalar("duration", duration, unit="s", low=0.0)
     samples = check_run_size(duration, h, substeps * plant.substeps(h / substeps), n * arms)
     assert isinstance(plant, PinocchioPlant)
     t = np.arange(samples + 1) * h
@@ -136,26 +139,36 @@ def simulate_batch(plant: Plant, controllers: Sequence[Controller],
 
 
 def _check_parts(plant: Plant, controllers: Sequence[Controller], actuator: Actuator | None,
-                 errors: str) -> None:
-    """Refuse what is not a plant, a list of controllers, an actuator or an errors policy."""
+                 errors: str, progress: Callable[[int, int], None] | None) -> None:
+    """Refuse what is not a plant, its robot's controllers, an actuator, a policy, a callback."""
     _validate.instance("plant", plant, Plant, "an ivsrc.Plant (e.g. PinocchioPlant)")
-    if not isinstance(controllers, Sequence) or not controllers:
+    if not isinstance(controllers, Sequence) or isinstance(controllers, str) or not controllers:
         raise ParameterError("controllers", controllers, "a non-empty list of ivsrc.Controller")
+    n = plant.robot.nv
     for c in controllers:
         _validate.instance("controllers", c, Controller, "a list of ivsrc.Controller")
-    if errors not in BATCH_ERRORS:
+        joints = getattr(c, "robot", plant.robot).nv
+        if joints != n:
+            raise ParameterError("controllers", f"a controller of {joints} joints",
+                                 f"controllers of the plant's robot ({n} joints)")
+    if not isinstance(errors, str) or errors not in BATCH_ERRORS:
         raise ParameterError("errors", errors, "'raise' or 'keep'")
+    if progress is not None and not callable(progress):
+        raise PartError("progress", progress, "a callable progress(k, K), or None")
     if actuator is not None:
         _validate.instance("actuator", actuator, Actuator, "an ivsrc.Actuator (apply(t, tau))")
         limit = actuator.torque_limit
-        if limit is not None and np.shape(limit) != (plant.robot.nv,):
-            raise ParameterError("actuator", f"a torque limit of shape {np.shape(limit)}",
-                                 f"one limit per joint ({plant.robot.nv})")
+        if limit is not None:
+            _validate.vector("actuator torque_limit", limit, n, unit="N m", low=0.0,
+                             allow_inf=True)
 
 
 def _per_arm(name: str, value: _validate.ArrayLike, arms: int, n: int, unit: str) -> np.ndarray:
     """``(arms, n)`` from one vector for all or one row per arm."""
-    arr = np.asarray(value, dtype=float) if not isinstance(value, str) else None
+    try:
+        arr = None if isinstance(value, str) else np.asarray(value, dtype=float)
+    except (TypeError, ValueError):  # not numbers, or ragged: the vector check names it
+        arr = None
     if arr is not None and arr.ndim == 2:
         if arr.shape != (arms, n):
             raise ParameterError(name, f"an array of shape {arr.shape}",

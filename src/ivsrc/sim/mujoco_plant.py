@@ -161,16 +161,24 @@ class MujocoPlant(Plant):
 
     @classmethod
     def from_mjcf(cls, robot: Robot, path: str | Path, *, integrator: str = "rk4",
-                  substeps: int = 1) -> MujocoPlant:
-        """An MJCF file's model, its joints found by the robot's joint names."""
+                  substeps: int = 1, mass_scale: float = 1.0) -> MujocoPlant:
+        """An MJCF file's model, its joints found by the robot's joint names.
+
+        ``mass_scale`` multiplies every body's mass and rotational inertia (about its
+        centre of mass), as :attr:`ParameterSet.mass_scale` does on the Pinocchio side.
+        """
         mujoco = _mujoco()
         file = Path(path)
         if not file.is_file():
             raise ParameterError("mjcf", str(path), "an existing MJCF file")
+        scale = _validate.scalar("mass_scale", mass_scale, low=0.0)
         try:
             mj_model = mujoco.MjModel.from_xml_path(str(file))
         except ValueError as exc:
-            raise ParameterError("mjcf", str(path), f"an MJCF MuJoCo compiles ({exc})") from None
+            reason = str(exc).strip().splitlines()[0] if str(exc).strip() else "no reason given"
+            raise ParameterError("mjcf", str(path), f"an MJCF MuJoCo compiles ({reason})") from None
+        mj_model.body_mass[1:] *= scale
+        mj_model.body_inertia[1:] *= scale
         return cls(robot, mj_model, integrator=integrator, substeps=substeps)
 
     def substeps(self, dt: float) -> int:

@@ -28,6 +28,7 @@ parameters change during the motion is :class:`~ivsrc.sim.switched.SwitchedPlant
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 
 import numpy as np
 import pinocchio as pin
@@ -39,7 +40,8 @@ from ..model.parameters import ParameterSet, build_model
 from ..model.robot import Robot
 from . import _kernels
 
-__all__ = ["Plant", "PinocchioPlant", "COULOMB_VELOCITY", "STIFF_STEP", "friction_torque"]
+__all__ = ["Plant", "PinocchioPlant", "PlantFactory", "COULOMB_VELOCITY", "STIFF_STEP",
+           "friction_torque"]
 
 #: Default regularization velocity ``v_c`` of Coulomb friction [rad/s].
 COULOMB_VELOCITY = 0.01
@@ -99,6 +101,11 @@ class Plant(ABC):
     def substeps(self, dt: float) -> int:
         """Integration steps the plant takes inside one ``step`` of ``dt`` [s] (for work bounds)."""
         return 1
+
+
+#: How a procedure that simulates many true arms (a design's corners) makes each plant:
+#: ``factory(robot, parameters)``; :class:`PinocchioPlant` is one.
+PlantFactory = Callable[[Robot, ParameterSet], Plant]
 
 
 class PinocchioPlant(Plant):
