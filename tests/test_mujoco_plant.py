@@ -212,3 +212,12 @@ def test_a_sweep_on_mujoco_gives_the_pinocchio_rows_and_is_not_batched():
         np.testing.assert_allclose(a["max_deviation_deg"], b["max_deviation_deg"], atol=1e-9)
     with pytest.raises(ivsrc.ParameterError, match="plant must be 'pinocchio' or 'mujoco'"):
         SweepSpec(plant="bullet", **args)
+
+
+def test_without_mujoco_the_plant_says_how_to_install_it(two_link, monkeypatch):
+    """mujoco not importable: ParameterError naming the extra (the CLI prints it, exit 2)."""
+    import sys
+
+    monkeypatch.setitem(sys.modules, "mujoco", None)  # import mujoco now raises ImportError
+    with pytest.raises(ivsrc.ParameterError, match=r"pip install 'ivsrc\[mujoco\]'"):
+        MujocoPlant.from_robot(two_link)
