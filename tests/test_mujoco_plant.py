@@ -221,3 +221,30 @@ def test_without_mujoco_the_plant_says_how_to_install_it(two_link, monkeypatch):
     monkeypatch.setitem(sys.modules, "mujoco", None)  # import mujoco now raises ImportError
     with pytest.raises(ivsrc.ParameterError, match=r"pip install 'ivsrc\[mujoco\]'"):
         MujocoPlant.from_robot(two_link)
+
+
+def test_an_mjcf_arms_drive_limits_and_dry_friction_are_read_and_used(tmp_path, capsys):
+    """An MJCF elbow with a limited motor and frictionloss: both read, and the limit used.
+
+    effort_limits and frictionloss report them; ivsrc simulate --mjcf keeps the elbow's
+    torque inside the motor's range.
+    """
+    text = ARM3.read_text().replace(
+        '<joint name="elbow" type="hinge" axis="0 1 0" damping="0.01"/>',
+        '<joint name="elbow" type="hinge" axis="0 1 0" damping="0.01" frictionloss="0.02"/>'
+    ).replace("</worldbody>", '</worldbody>\n  <actuator><motor joint="elbow" forcelimited="true"'
+              ' forcerange="-0.5 0.5"/></actuator>')
+    path = tmp_path / "arm3_motor.xml"
+    path.write_text(text)
+    robot = ivsrc.load_robot(path)
+    plant = MujocoPlant.from_mjcf(robot, path)
+    np.testing.assert_array_equal(plant.effort_limits, [np.inf, np.inf, 0.5])
+    np.testing.assert_array_equal(plant.frictionloss, [0.0, 0.0, 0.02])
+    out = tmp_path / "run.json"
+    main(["simulate", "--mjcf", str(path), "--target-deg", "30", "-20", "40", "--h", "0.001",
+          "--allow-infeasible", "--json", str(out)])
+    capsys.readouterr()
+    data = json.loads(out.read_text())
+    assert data["settings"]["torque_limit"] == [None, None, 0.5]
+    assert data["settings"]["mujoco_frictionloss"] == [0.0, 0.0, 0.02]
+    assert data["peak_torque"][2] <= 0.5 + 1e-12

@@ -954,6 +954,8 @@ def run_simulate(args: argparse.Namespace) -> tuple[SimulationResult, Robot]:
     factory = _observer(args, robot, q0 if args.frozen_inertia else None)
     surfaces = surfaces_from_poles(args.pole, robot.nv)
     limit = _torque_limit(args, robot)
+    if isinstance(plant, MujocoPlant) and args.torque_limit is None and not args.no_torque_limit:
+        limit = np.minimum(limit, plant.effort_limits)  # an MJCF's drives limit the torque too
     controller = IVSRC(robot, target, surfaces=surfaces, h=args.h, **_gains(args),
                        frozen_inertia_at=q0 if args.frozen_inertia else None,
                        observer=None if factory is None else factory(robot.model, args.h))
@@ -1059,6 +1061,7 @@ def _physics_settings(args: argparse.Namespace, plant: Plant) -> dict[str, Any]:
     if isinstance(first, MujocoPlant):
         return {"plant": "mujoco", "mujoco_integrator": first.integrator,
                 "viscous": first.viscous.tolist(), "coulomb": [0.0] * first.robot.nv,
+                "mujoco_frictionloss": first.frictionloss.tolist(),
                 "armature": first.armature.tolist(), "plant_substeps": first.substeps(args.h),
                 "payload_at": []}
     assert isinstance(first, PinocchioPlant)

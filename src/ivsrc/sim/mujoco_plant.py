@@ -200,6 +200,32 @@ class MujocoPlant(Plant):
         """MuJoCo's rotor inertia [kg m^2] of the robot's joints."""
         return np.array(self.mj_model.dof_armature[self._dof], dtype=float)
 
+    @property
+    def frictionloss(self) -> np.ndarray:
+        """MuJoCo's dry friction (``frictionloss``, a constraint) [N m] of the robot's joints."""
+        return np.array(self.mj_model.dof_frictionloss[self._dof], dtype=float)
+
+    @property
+    def effort_limits(self) -> np.ndarray:
+        """The largest torque [N m] the model lets act on each joint (inf where none).
+
+        The joint's ``actuatorfrcrange`` and the ``forcerange`` of actuators that
+        drive it, when limited: what the model's drives can give. The plant applies
+        ivsrc's torque directly, so a caller enforces these (``TorqueLimit``).
+        """
+        m = self.mj_model
+        out = np.full(self.robot.nv, np.inf)
+        joints = [int(m.dof_jntid[d]) for d in self._dof]
+        for i, jid in enumerate(joints):
+            if m.jnt_actfrclimited[jid]:
+                out[i] = min(out[i], float(np.max(np.abs(m.jnt_actfrcrange[jid]))))
+        for a in range(m.nu):
+            if int(m.actuator_trntype[a]) == 0 and int(m.actuator_trnid[a, 0]) in joints \
+                    and m.actuator_forcelimited[a]:
+                i = joints.index(int(m.actuator_trnid[a, 0]))
+                out[i] = min(out[i], float(np.max(np.abs(m.actuator_forcerange[a]))))
+        return out
+
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
         """MuJoCo's joint-space inertia at ``q`` [kg m^2], in the robot's joint order."""
         mujoco = _mujoco()
