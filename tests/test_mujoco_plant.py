@@ -93,7 +93,7 @@ def test_a_joint_that_does_not_map_is_refused_naming_it(two_link, tmp_path, edit
 @pytest.mark.parametrize(("kwargs", "match"), [
     ({"integrator": "euler"}, "integrator must be one of rk4, implicitfast"),
     ({"substeps": 0}, "substeps must be an integer >= 1"),
-    ({"parameters": ivsrc.ParameterSet(coulomb=1.0)}, "Coulomb friction"),
+    ({"parameters": ivsrc.ParameterSet(coulomb=1.0)}, "coulomb must be left out with the MuJoCo"),
 ])
 def test_bad_mujoco_plant_settings_are_refused(two_link, kwargs, match):
     """Unknown integrator, no sub-steps, Coulomb friction: ParameterError naming the setting."""
@@ -122,7 +122,8 @@ def test_cli_simulate_on_mujoco_prints_the_readme_table_and_says_so(tmp_path, ca
      "--mujoco-integrator must be given with --plant mujoco"),
     (["simulate", "--plant", "mujoco", "--payload-at", "1", "1"],
      "--payload-at must be left out with --plant mujoco"),
-    (["simulate", "--plant", "mujoco", "--coulomb", "1"], "Coulomb friction"),
+    (["simulate", "--plant", "mujoco", "--coulomb", "1"],
+     "--coulomb must be left out with the MuJoCo plant"),
     (["design", "--robot", "two_link", "--mujoco-integrator", "implicitfast"],
      "--mujoco-integrator must be given with --plant mujoco"),
     (["sweep", "--mass-error", "0.1", "--mujoco-integrator", "rk4", "--executor", "serial",
@@ -248,3 +249,112 @@ def test_an_mjcf_arms_drive_limits_and_dry_friction_are_read_and_used(tmp_path, 
     assert data["settings"]["torque_limit"] == [None, None, 0.5]
     assert data["settings"]["mujoco_frictionloss"] == [0.0, 0.0, 0.02]
     assert data["peak_torque"][2] <= 0.5 + 1e-12
+
+
+
+def _arm3(tmp_path, old: str, new: str) -> Path:
+    path = tmp_path / "arm3_edited.xml"
+    text = ARM3.read_text()
+    assert old in text
+    path.write_text(text.replace(old, new))
+    return path
+
+
+@pytest.mark.parametrize(("old", "new", "match"), [
+    ('<joint name="yaw" type="hinge" axis="0 0 1" damping="0.01"/>', '<freejoint name="yaw"/>',
+     "of another type"),
+    ('<joint name="elbow" type="hinge" axis="0 1 0" damping="0.01"/>',
+     '<joint name="elbow" type="hinge" axis="0 1 0" damping="0.01"/>'
+     '<joint name="elbow2" type="hinge" axis="1 0 0"/>', "only the robot's joints"),
+    ('<compiler angle="radian" inertiafromgeom="false"/>',
+     '<compiler angle="radian" inertiafromgeom="false" eulerseq="ZYX"/>\n'
+     '  <default><joint damping="0.01"/></default>', None),
+    ('damping="0.01"/>\n        <inertial pos="0.15 0 0"', 'damping="nan"/>\n        '
+     '<inertial pos="0.15 0 0"', "finite numbers"),
+])
+def test_an_mjcf_that_is_not_the_controllers_arm_is_refused(tmp_path, old, new, match):
+    """An extra degree of freedom, or NaN in the file: --mjcf refuses it (ParameterError)."""
+    path = _arm3(tmp_path, old, new)
+    robot_path = ARM3 if ("freejoint" in new or "elbow2" in new) else path
+    if match is None:  # an edit both parsers read alike is taken
+        MujocoPlant.from_mjcf(ivsrc.load_robot(path), path)
+        return
+    with pytest.raises(ivsrc.ParameterError, match=match):
+        MujocoPlant.from_mjcf(ivsrc.load_robot(robot_path), path)
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists() and not Path("MUJOCO_LOG.TXT").exists()
+
+
+def test_a_gravity_the_controller_does_not_share_is_refused(tmp_path):
+    """--gravity 3 on an MJCF arm whose file says 9.81: the two sides are not one arm."""
+    with pytest.raises(ivsrc.ParameterError, match="read as one arm.*gravity"):
+        MujocoPlant.from_mjcf(ivsrc.load_robot(ARM3, gravity=3.0), ARM3)
+
+
+def test_a_blown_up_mujoco_state_is_reported_as_diverged(two_link):
+    """h = 20 ms and kx1 = 2000 blow the loop up: simulate raises DivergedError.
+
+    MuJoCo does not reset the state; the same error as on the Pinocchio plant.
+    """
+    ctrl = ivsrc.IVSRC(two_link, PAPER_TARGET, surfaces=ivsrc.surfaces_from_poles(6.0, 2),
+                       h=0.02, kx1=2000.0)
+    with pytest.raises(ivsrc.IvsrcError, match="diverged"):
+        ivsrc.simulate(MujocoPlant.from_robot(two_link), ctrl, PAPER_Q0, 0.5)
+
+
+def test_a_geared_motor_limits_the_joint_torque_by_gear_times_force(tmp_path):
+    """A motor of gear 10 and forcerange 0.5 lets the joint feel 5 N m."""
+    path = _arm3(tmp_path, "</worldbody>", '</worldbody>\n  <actuator><motor joint="elbow" '
+                 'gear="10" forcelimited="true" forcerange="-0.5 0.5"/></actuator>')
+    plant = MujocoPlant.from_mjcf(ivsrc.load_robot(path), path)
+    np.testing.assert_array_equal(plant.effort_limits, [np.inf, np.inf, 5.0])
+
+
+def test_a_mujoco_sweep_of_coulomb_friction_is_refused_before_any_draw(tmp_path, capsys):
+    """sweep --plant mujoco --coulomb 0 1: exit 2 naming --coulomb, nothing written."""
+    out = tmp_path / "s"
+    code = main(["sweep", "--plant", "mujoco", "--coulomb", "0", "1", "--draws", "2",
+                 "--executor", "serial", "--out", str(out), "--no-progress"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and "--coulomb must be left out with the MuJoCo plant" in err[-1]
+    assert not out.exists() or not any(out.iterdir())
+
+
+def test_contacts_are_off_so_a_folding_arm_moves_as_the_controllers_model_says():
+    """arm3 folding its elbow to 170 deg (the forearm would touch the base): engines agree.
+
+    MuJoCo's contacts are off (the controller's model has none).
+    """
+    robot = ivsrc.load_robot(ARM3)
+    target = np.deg2rad([0.0, 0.0, 170.0])
+    ref = _run(robot, ivsrc.PinocchioPlant(robot), target, 0.001).max_deviation
+    dev = _run(robot, MujocoPlant.from_mjcf(robot, ARM3), target, 0.001).max_deviation
+    assert np.all(np.abs(dev - ref) <= np.maximum(0.02 * ref, np.deg2rad(1e-4)))
+
+
+def test_negative_damping_in_an_mjcf_is_refused(tmp_path):
+    """damping="-5" on a joint: ParameterError, as --viscous refuses a negative value."""
+    path = _arm3(tmp_path, 'axis="0 1 0" damping="0.01"/>\n        <inertial pos="0.15',
+                 'axis="0 1 0" damping="-5"/>\n        <inertial pos="0.15')
+    with pytest.raises(ivsrc.ParameterError, match="no negative damping"):
+        MujocoPlant.from_mjcf(ivsrc.load_robot(path), path)
+
+
+def test_an_mjcf_with_a_long_leading_comment_is_still_mjcf(tmp_path):
+    """A comment of 8 kB before <mujoco>: still read as MJCF, by both parsers."""
+    path = tmp_path / "commented.xml"
+    path.write_text("<!-- " + "x" * 8000 + " -->\n" + ARM3.read_text())
+    assert ivsrc.load_robot(path).joint_names == ("yaw", "shoulder", "elbow")
+
+
+def test_cli_record_of_an_mjcf_arm_is_refused(tmp_path, capsys):
+    """--mjcf with --record: one line saying an MJCF arm has no meshes yet, exit 2."""
+    code = main(["simulate", "--mjcf", str(ARM3), "--target-deg", "30", "-20", "40",
+                 "--record", str(tmp_path / "a.html")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and "--record must be left out with --mjcf" in err[-1]
+    assert not (tmp_path / "a.html").exists()
+
+
+def test_numpy_integers_are_substeps_too(two_link):
+    """substeps=np.int64(2) is an integer: taken."""
+    assert MujocoPlant.from_robot(two_link, substeps=np.int64(2)).substeps(PAPER_H) == 2

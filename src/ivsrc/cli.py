@@ -120,6 +120,8 @@ FLAGS: dict[str, str] = {
     "seed": "--seed", "bandwidth": "--observer-bandwidth",
     "disturbance_bandwidth": "--disturbance-bandwidth", "draws": "--draws", "grid": "--grid",
     "workers": "--workers", "executor": "--executor", "dask": "--dask", "resume": "--resume",
+    "mjcf": "--mjcf", "integrator": "--mujoco-integrator",
+    "mujoco_integrator": "--mujoco-integrator",
 }
 #: What ``ivsrc --help`` says of the exit statuses.
 EXIT_STATUS = """exit status:
@@ -849,8 +851,13 @@ def _mjcf_robot(args: argparse.Namespace) -> None:
     if args.robot != PAPER_ROBOT:
         raise ParameterError("--robot", args.robot, "left out with --mjcf (the file is the robot)")
     path = Path(args.mjcf)
-    if not path.is_file() or not is_mjcf(path):
+    if not path.is_file():
+        raise ParameterError("--mjcf", args.mjcf, "an existing MJCF file")
+    if not is_mjcf(path):
         raise ParameterError("--mjcf", args.mjcf, "an MJCF file (its root element <mujoco>)")
+    if args.record:
+        raise ParameterError("--record", args.record, "left out with --mjcf (an MJCF arm has "
+                             "no meshes for the viewer yet)")
     args.robot = args.mjcf
 
 
@@ -1062,6 +1069,7 @@ def _physics_settings(args: argparse.Namespace, plant: Plant) -> dict[str, Any]:
         return {"plant": "mujoco", "mujoco_integrator": first.integrator,
                 "viscous": first.viscous.tolist(), "coulomb": [0.0] * first.robot.nv,
                 "mujoco_frictionloss": first.frictionloss.tolist(),
+                "mujoco_stiffness": first.stiffness.tolist(),
                 "armature": first.armature.tolist(), "plant_substeps": first.substeps(args.h),
                 "payload_at": []}
     assert isinstance(first, PinocchioPlant)

@@ -162,6 +162,12 @@ class SweepSpec:
         if self.mujoco_integrator not in ("rk4", "implicitfast"):
             raise ParameterError("mujoco_integrator", self.mujoco_integrator,
                                  "'rk4' or 'implicitfast'")
+        if self.plant == "mujoco" and any(d.name == "coulomb" for d in self.dimensions):
+            raise ParameterError("coulomb", "swept", "left out with the MuJoCo plant (MuJoCo's "
+                                 "frictionloss is another law than ivsrc's tanh one)")
+        if self.plant == "pinocchio" and self.mujoco_integrator != "rk4":
+            raise ParameterError("mujoco_integrator", self.mujoco_integrator,
+                                 "given with plant 'mujoco'")
         if self.method not in METHODS:
             raise ParameterError("method", self.method, f"one of {', '.join(METHODS)}")
         for name, value, low in (("draws", self.draws, 1), ("grid", self.grid, 1),

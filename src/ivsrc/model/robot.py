@@ -397,14 +397,11 @@ def load_robot(
 def is_mjcf(path: Path) -> bool:
     """Whether ``path`` holds an MJCF model (its root element is ``<mujoco>``), not a URDF."""
     try:
-        with open(path, "rb") as f:
-            head = f.read(4096).decode(errors="replace")
-    except OSError:
+        for _, element in ElementTree.iterparse(path, events=("start",)):
+            return bool(element.tag == "mujoco")
+    except (ElementTree.ParseError, OSError):
         return False
-    body = head.split("?>", 1)[-1] if head.lstrip().startswith("<?xml") else head
-    while "<!--" in body and body.index("<!--") < body.find("<mujoco"):
-        body = body.split("-->", 1)[-1]
-    return body.lstrip().startswith("<mujoco")
+    return False
 
 
 def _parse(urdf: Path) -> pin.Model:
@@ -426,7 +423,10 @@ def _parse(urdf: Path) -> pin.Model:
             log.seek(0)
             said = [ln.strip() for ln in log.read().decode(errors="replace").splitlines()
                     if ln.strip()]
-            reason = said[0] if said else str(exc).splitlines()[0]
+            text = str(exc)
+            # Pinocchio's MJCF parser says where it failed first and why after "message:".
+            why = text.split("message:", 1)[1].strip().splitlines() if "message:" in text else []
+            reason = why[0] if why else said[0] if said else text.splitlines()[0]
             raise URDFError(str(urdf), f"could not be parsed: {reason}") from None
         finally:
             os.close(saved)

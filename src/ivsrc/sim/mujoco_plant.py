@@ -26,6 +26,7 @@ MuJoCo is an optional extra: ``pip install "ivsrc[mujoco]"``.
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 from typing import Any
 
@@ -33,7 +34,7 @@ import numpy as np
 import pinocchio as pin
 
 from .. import _validate
-from ..errors import ParameterError, RobotError
+from ..errors import ParameterError, PartError, RobotError
 from ..model.parameters import ParameterSet, build_model
 from ..model.robot import Robot
 from .plant import Plant
@@ -51,12 +52,19 @@ _JOINTS = {"JointModelRX": ("hinge", (1, 0, 0)), "JointModelRY": ("hinge", (0, 1
            "JointModelPZ": ("slide", (0, 0, 1)), "JointModelPrismaticUnaligned": ("slide", None)}
 
 
+#: MuJoCo's warnings since the last compile, kept here instead of printed and logged to
+#: MUJOCO_LOG.TXT in the working directory (MuJoCo's default).
+WARNINGS: list[str] = []
+
+
 def _mujoco() -> Any:
     try:
         import mujoco
     except ImportError:
         raise ParameterError("plant", "mujoco", "installed with its extra: pip install "
                              "'ivsrc[mujoco]'") from None
+    if mujoco.get_mju_user_warning() is None:
+        mujoco.set_mju_user_warning(WARNINGS.append)
     return mujoco
 
 
@@ -121,19 +129,27 @@ class MujocoPlant(Plant):
                  substeps: int = 1) -> None:
         mujoco = _mujoco()
         _validate.instance("robot", robot, Robot, "an ivsrc.Robot (load_robot)")
+        _validate.instance("mj_model", mj_model, mujoco.MjModel, "a mujoco.MjModel")
         if robot.model.nq != robot.nv:
             raise RobotError("the MuJoCo plant takes robots whose configuration is their "
                              "joint coordinates (no continuous joints)")
         if integrator not in INTEGRATORS:
             raise ParameterError("integrator", integrator, f"one of {', '.join(INTEGRATORS)}")
-        if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
+        if isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) \
+                or substeps < 1:
             raise ParameterError("substeps", substeps, "an integer >= 1")
+        substeps = int(substeps)
         self.robot, self.mj_model, self.integrator = robot, mj_model, integrator
         #: The parameter set the model was written from (None for an MJCF file's model).
         self.parameters: ParameterSet | None = None
         self._substeps = substeps
         mj_model.opt.integrator = (mujoco.mjtIntegrator.mjINT_RK4 if integrator == "rk4"
                                    else mujoco.mjtIntegrator.mjINT_IMPLICITFAST)
+        # A state that blows up must stay blown up (MuJoCo would reset it to the start and
+        # go on): the simulator then says "diverged", as on the Pinocchio plant. Contacts
+        # are off: the controller's model has none (free-space arm motions).
+        mj_model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET) | int(
+            mujoco.mjtDisableBit.mjDSBL_CONTACT)
         self.mj_data = mujoco.MjData(mj_model)
         self._qpos, self._dof = _joint_map(mujoco, mj_model, robot.joint_names)
         n = robot.nv
@@ -146,6 +162,7 @@ class MujocoPlant(Plant):
         # MjData's arrays stay where they are: their views, and the step length, are kept
         # (looking each up again cost 0.8 us of a 4.9 us step on Panda, measured).
         self._arrays = (self.mj_data.qpos, self.mj_data.qvel, self.mj_data.qfrc_applied)
+        self._bad = self.mj_data.warning[int(mujoco.mjtWarning.mjWARN_BADQACC)]
         self._dt = math.nan
 
     @classmethod
@@ -157,8 +174,8 @@ class MujocoPlant(Plant):
         _validate.instance("parameters", params, ParameterSet, "an ivsrc.ParameterSet")
         model = build_model(robot, params)
         if np.any(model.friction > 0):
-            raise ParameterError("parameters", "Coulomb friction", "none for the MuJoCo plant "
-                                 "(MuJoCo's frictionloss is another law than ivsrc's tanh one)")
+            raise ParameterError("coulomb", "given", "left out with the MuJoCo plant (MuJoCo's "
+                                 "frictionloss is another law than ivsrc's tanh one)")
         plant = cls(robot, mujoco.MjModel.from_xml_string(mjcf_from_model(model)),
                     integrator=integrator, substeps=substeps)
         plant.parameters = params
@@ -173,18 +190,28 @@ class MujocoPlant(Plant):
         centre of mass), as :attr:`ParameterSet.mass_scale` does on the Pinocchio side.
         """
         mujoco = _mujoco()
+        if not isinstance(path, (str, os.PathLike)):
+            raise PartError("path", path, "an MJCF file's path (str or pathlib.Path)")
         file = Path(path)
         if not file.is_file():
             raise ParameterError("mjcf", str(path), "an existing MJCF file")
-        scale = _validate.scalar("mass_scale", mass_scale, low=0.0)
+        scale = _validate.scalar("mass_scale", mass_scale, low=0.0, high=MAX_MASS_SCALE)
+        WARNINGS.clear()
         try:
             mj_model = mujoco.MjModel.from_xml_path(str(file))
         except ValueError as exc:
             reason = str(exc).strip().splitlines()[0] if str(exc).strip() else "no reason given"
             raise ParameterError("mjcf", str(path), f"an MJCF MuJoCo compiles ({reason})") from None
+        if WARNINGS or not _finite_model(mj_model):
+            raise ParameterError("mjcf", str(path), "an MJCF of finite numbers (no negative "
+                                 "damping, armature, friction or stiffness) MuJoCo compiles "
+                                 "without a warning (" + (WARNINGS[0].strip() if WARNINGS
+                                                           else "a value out of range") + ")")
+        plant = cls(robot, mj_model, integrator=integrator, substeps=substeps)
+        _same_arm(plant, robot, str(path))
         mj_model.body_mass[1:] *= scale
         mj_model.body_inertia[1:] *= scale
-        return cls(robot, mj_model, integrator=integrator, substeps=substeps)
+        return plant
 
     def substeps(self, dt: float) -> int:
         """MuJoCo steps in one plant step."""
@@ -199,6 +226,12 @@ class MujocoPlant(Plant):
     def armature(self) -> np.ndarray:
         """MuJoCo's rotor inertia [kg m^2] of the robot's joints."""
         return np.array(self.mj_model.dof_armature[self._dof], dtype=float)
+
+    @property
+    def stiffness(self) -> np.ndarray:
+        """MuJoCo's joint stiffness [N m/rad] of the robot's joints (the controller has none)."""
+        return np.array([self.mj_model.jnt_stiffness[self.mj_model.dof_jntid[d]]
+                         for d in self._dof], dtype=float)
 
     @property
     def frictionloss(self) -> np.ndarray:
@@ -223,7 +256,9 @@ class MujocoPlant(Plant):
             if int(m.actuator_trntype[a]) == 0 and int(m.actuator_trnid[a, 0]) in joints \
                     and m.actuator_forcelimited[a]:
                 i = joints.index(int(m.actuator_trnid[a, 0]))
-                out[i] = min(out[i], float(np.max(np.abs(m.actuator_forcerange[a]))))
+                # The joint feels gear x the actuator's force.
+                out[i] = min(out[i], abs(float(m.actuator_gear[a, 0]))
+                             * float(np.max(np.abs(m.actuator_forcerange[a]))))
         return out
 
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
@@ -250,9 +285,60 @@ class MujocoPlant(Plant):
             qpos[self._qpos], qvel[self._dof], qfrc[self._dof] = q, v, tau
         for _ in range(self._substeps):
             self._step(m, d)
+        if self._bad.number:  # MuJoCo found the acceleration not finite or huge
+            return np.full(self.robot.nv, np.nan), np.full(self.robot.nv, np.nan)
         if self._whole:
             return qpos.copy(), qvel.copy()
         return qpos[self._qpos], qvel[self._dof]  # fancy indexing copies
+
+
+#: Largest mass scale a file's model may be given (ParameterSet's own bound).
+MAX_MASS_SCALE = 11.0
+#: Relative difference of mass matrix or gravity torque at which two parses are not one arm.
+SAME_ARM_RTOL = 1e-6
+
+
+def _finite_model(m: Any) -> bool:
+    """Whether the numbers the dynamics use are finite, and the joints' losses not negative."""
+    arrays = (m.body_pos, m.body_quat, m.body_ipos, m.body_iquat, m.body_mass, m.body_inertia,
+              m.jnt_axis, m.jnt_pos, m.dof_damping, m.dof_armature, m.dof_frictionloss,
+              m.jnt_stiffness, m.opt.gravity)
+    losses = (m.dof_damping, m.dof_armature, m.dof_frictionloss, m.jnt_stiffness)
+    return (all(np.isfinite(np.asarray(a)).all() for a in arrays)
+            and all((np.asarray(a) >= 0).all() for a in losses))
+
+
+def _same_arm(plant: MujocoPlant, robot: Robot, path: str) -> None:
+    """Refuse a file whose MuJoCo model is not the arm the controller's model describes.
+
+    Joints the robot does not control would move freely in MuJoCo; a file that the
+    two parsers read differently (a frame, an Euler sequence, a non-unit rotation
+    axis) or a gravity that differs would give each side another arm. Compared:
+    the mass matrix and the gravity torque at the reference and a second pose.
+    """
+    m = plant.mj_model
+    if m.nv != robot.nv:
+        names = [m.joint(j).name for j in range(m.njnt) if m.joint(j).name not in
+                 robot.joint_names]
+        raise ParameterError("mjcf", path, f"a model with only the robot's joints: {m.nv} "
+                             f"degrees of freedom against {robot.nv} (also {names})")
+    mujoco, d, data = _mujoco(), plant.mj_data, robot.model.createData()
+    for q in (robot.theta_ref, robot.theta_ref + 0.3):
+        d.qpos[plant._qpos], d.qvel[:] = q, 0.0
+        mujoco.mj_forward(m, d)
+        gravity = d.qfrc_bias[plant._dof]
+        mass = plant.mass_matrix(q)
+        ref_mass = pin.crba(robot.model, data, q)
+        ref_mass = np.triu(ref_mass) + np.triu(ref_mass, 1).T
+        ref_gravity = pin.rnea(robot.model, data, q, np.zeros(robot.nv), np.zeros(robot.nv))
+        scale = 1.0 + np.abs(ref_mass).max() + np.abs(ref_gravity).max()
+        gap = max(np.abs(mass - ref_mass).max(), np.abs(gravity - ref_gravity).max())
+        if not gap <= SAME_ARM_RTOL * scale:
+            raise ParameterError("mjcf", path, "a file Pinocchio and MuJoCo read as one arm "
+                                 f"(mass matrix or gravity torque differ by {gap:.3g} at "
+                                 f"q = {np.round(q, 3).tolist()}; gravity {m.opt.gravity.tolist()} "
+                                 "in the file, "
+                                 f"{robot.model.gravity.linear.tolist()} for the controller)")
 
 
 def _joint_map(mujoco: Any, mj_model: Any, names: tuple[str, ...]
