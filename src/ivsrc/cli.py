@@ -824,9 +824,7 @@ def _truth(args: argparse.Namespace, robot: Robot
                                           mass_scale=base.mass_scale), [("simulated", base)])
         return (MujocoPlant.from_robot(robot, base, integrator=integrator),
                 [("simulated", base)])
-    if args.mujoco_integrator is not None:
-        raise ParameterError("--mujoco-integrator", args.mujoco_integrator,
-                             "given with --plant mujoco")
+    _plant_factory(args)  # --mujoco-integrator without --plant mujoco is refused there
     if not args.payload_at:
         return PinocchioPlant(robot, base, coulomb_velocity=vc), [("simulated", base)]
     schedule = [(0.0, base)]

@@ -157,11 +157,13 @@ class SweepSpec:
     mujoco_integrator: str = "rk4"
 
     def __post_init__(self) -> None:
-        if self.plant not in ("pinocchio", "mujoco"):
-            raise ParameterError("plant", self.plant, "'pinocchio' or 'mujoco'")
-        if self.mujoco_integrator not in ("rk4", "implicitfast"):
+        from ..sim.mujoco_plant import INTEGRATORS, PLANTS
+
+        if self.plant not in PLANTS:
+            raise ParameterError("plant", self.plant, " or ".join(f"'{p}'" for p in PLANTS))
+        if self.mujoco_integrator not in INTEGRATORS:
             raise ParameterError("mujoco_integrator", self.mujoco_integrator,
-                                 "'rk4' or 'implicitfast'")
+                                 " or ".join(f"'{i}'" for i in INTEGRATORS))
         if self.plant == "mujoco" and any(d.name == "coulomb" for d in self.dimensions):
             raise ParameterError("coulomb", "swept", "left out with the MuJoCo plant (MuJoCo's "
                                  "frictionloss is another law than ivsrc's tanh one)")
@@ -263,8 +265,9 @@ def run_draws(spec: SweepSpec, indices: Sequence[int], values: Sequence[Sequence
                 spec.duration, actuator=actuator, errors="keep")
         except Exception as exc:
             runs = [exc] * len(good)
+        by_draw = dict(zip(indices, params, strict=True))
         for i, res in zip(good, runs, strict=True):
-            p = params[indices.index(i)]
+            p = by_draw[i]
             out[i] = ({"draw": i, "params": p, "error": _error_text(res)}
                       if isinstance(res, Exception) else
                       {"draw": i, "params": p, "error": "", **_metrics(res, robot, parts[i][3])})

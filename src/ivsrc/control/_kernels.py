@@ -110,15 +110,6 @@ def accumulate(tau: np.ndarray, tau_prev: np.ndarray) -> None:  # pragma: no cov
 
 
 @numba.njit(cache=True)
-def batch_accumulate(tau: np.ndarray, tau_prev: np.ndarray) -> None:  # pragma: no cover
-    """:func:`accumulate` on 2-D arrays (one arm per row)."""
-    for i in range(tau.shape[0]):
-        for b in range(tau.shape[1]):
-            tau[i, b] += tau_prev[i, b]
-            tau_prev[i, b] = tau[i, b]
-
-
-@numba.njit(cache=True)
 def jerk_phases(local: np.ndarray, begin: np.ndarray, end: np.ndarray, jerk: np.ndarray,
                 acc: np.ndarray, vel: np.ndarray, pos: np.ndarray,
                 out: np.ndarray) -> None:  # pragma: no cover - compiled

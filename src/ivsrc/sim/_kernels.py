@@ -94,16 +94,6 @@ def batch_friction(tau: np.ndarray, v: np.ndarray, law: np.ndarray,
 
 
 @numba.njit(cache=True)
-def batch_stage(q: np.ndarray, v: np.ndarray, dq: np.ndarray, a: np.ndarray, c: float,
-                q_out: np.ndarray, v_out: np.ndarray) -> None:  # pragma: no cover - compiled
-    """:func:`rk4_stage_into` for a batch: 2-D arrays, one arm per row."""
-    for i in range(q.shape[0]):
-        for b in range(q.shape[1]):
-            q_out[i, b] = q[i, b] + c * dq[i, b]
-            v_out[i, b] = v[i, b] + c * a[i, b]
-
-
-@numba.njit(cache=True)
 def batch_stage_friction(q: np.ndarray, v: np.ndarray, dq: np.ndarray, a: np.ndarray,
                          c: float, tau: np.ndarray, law: np.ndarray, q_out: np.ndarray,
                          v_out: np.ndarray, t_out: np.ndarray) -> None:  # pragma: no cover

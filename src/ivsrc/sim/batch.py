@@ -208,9 +208,12 @@ class _Batch:
         # RK4 stage states, their torques and accelerations, reused every step.
         self.stage = [tuple(np.empty((arms, n)) for _ in range(3)) for _ in range(3)]
         self.a = [np.empty((arms, n)) for _ in range(4)]
-        # Pinocchio's view of each buffer, made once: (n, B), column-major.
-        self.cols = {id(x): x.T for x in (self.q, self.v, self.tau, self.t1, *self.a,
-                                          *(x for st in self.stage for x in st))}
+        # Pinocchio's view of each buffer, made once: (n, B), column-major; and the flat
+        # view of each, for the single loop's element-wise kernels (the same arithmetic).
+        buffers = (self.q, self.v, self.tau, self.t1, *self.a,
+                   *(x for st in self.stage for x in st))
+        self.cols = {id(x): x.T for x in buffers}
+        self.flat = {id(x): x.reshape(-1) for x in buffers}
         self.lookahead = [Lookahead(c.reference, c.h) for c in ctrls]
         self.fixed = all(look.fixed is not None for look in self.lookahead)
         self.ref = np.full((1 if self.fixed else REFERENCE_CHUNK, arms, 3, n), np.nan)
@@ -248,7 +251,8 @@ class _Batch:
         q_t, zero_t, acc_t, tau_t = self.cols[id(self.q)], self.zero.T, self.acc.T, \
             self.cols[id(self.tau)]
         rnea, threads, inertial = pin.rneaInParallel, self.threads, self.inertial
-        command, accumulate = _ckernels.batch_command, _ckernels.batch_accumulate
+        command, accumulate = _ckernels.batch_command, _ckernels.accumulate
+        tau_flat, tau_prev_flat = self.flat[id(self.tau)], tau_prev.reshape(-1)
         for k in range(1, rows):
             for _ in range(substeps):
                 self.step(dt, split)
@@ -256,7 +260,7 @@ class _Batch:
             command(self.reference(k), self.q, self.v, gains, half_h, state, v_prev, inv_h,
                     self.acc, ok)
             rnea(threads, inertial, q_t, zero_t, acc_t, tau_t)
-            accumulate(self.tau, tau_prev)
+            accumulate(tau_flat, tau_prev_flat)
             if limited:
                 _kernels.batch_exceeds(self.tau, lim, ok)
             tq[k], sr[k] = self.tau, s_now
@@ -304,7 +308,7 @@ class _Batch:
         s2 = c[id(q2)], c[id(v2)], c[id(t2)], c[id(a2)]
         s3 = c[id(q3)], c[id(v3)], c[id(t3)], c[id(a3)]
         s4 = c[id(q4)], c[id(v4)], c[id(t4)], c[id(a4)]
-        plain, rubbed = _kernels.batch_stage, _kernels.batch_stage_friction
+        plain, rubbed, f = _kernels.rk4_stage_into, _kernels.batch_stage_friction, self.flat
         for _ in range(split):
             if law is not None:
                 _kernels.batch_friction(tau, v, law, t1)
@@ -313,7 +317,8 @@ class _Batch:
                                              ((v2, a2, half, (q3, v3, t3)), s3),
                                              ((v3, a3, small, (q4, v4, t4)), s4)):
                 if law is None:
-                    plain(q, v, dq, a, coef, out[0], out[1])
+                    plain(f[id(q)], f[id(v)], f[id(dq)], f[id(a)], coef, f[id(out[0])],
+                          f[id(out[1])])
                 else:
                     rubbed(q, v, dq, a, coef, tau, law, *out)
                 aba(threads, pool, *cols)
