@@ -61,9 +61,9 @@ def test_per_joint_lists_are_accepted(tmp_path):
 def test_joint_subset_on_panda(tmp_path):
     """--joints selects a subset; the JSON reports those joints."""
     data = run_json(tmp_path, "--robot", "panda", "--joints", "panda_joint2", "panda_joint4",
-                    "--duration", "0.5")
+                    "--target-deg", "10", "-100", "--duration", "0.5", "--settle-tol", "90")
     assert data["joint_names"] == ["panda_joint2", "panda_joint4"]
-    assert data["settings"]["target_deg"] == pytest.approx(data["settings"]["q0_deg"])
+    assert data["settings"]["target_deg"] == pytest.approx([10, -100])
 
 
 UR5_ARM = ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint"]
@@ -80,7 +80,7 @@ def _ordered_run(tmp_path, capsys, command: str, shuffle: list[int]) -> tuple[di
     for flag, values in PER_JOINT.items():
         args += [flag, *[str(values[i]) for i in shuffle]]
     if command == "design":
-        args += ["--samples", "10", "--mass-error", "0.1"]
+        args += ["--samples", "10", "--mass-uncertainty", "0.1"]
     out = tmp_path / f"{command}{shuffle}.json"
     capsys.readouterr()
     assert main([*args, "--json", str(out)]) in (0, 3)
@@ -133,7 +133,7 @@ BAD = [
     (["--duration", "-1"], "duration must be > 0"),
     (["--mass-error", "-1"], "--mass-error must be > -1"),
     (["--payload", "-1"], "payload must be >= 0"),
-    (["--target-deg", "90"], r"--target-deg must have shape \(2,\)"),
+    (["--target-deg", "90", "0", "0"], r"--target-deg must have shape \(2,\)"),
     (["--target-deg", "90", "nan"], "--target-deg must be finite"),
     (["--kx1", "1", "2", "3"], r"--kx1 must have shape \(2,\)"),
     (["--robot", "nope"], "robot must be a URDF path or one of"),
@@ -223,7 +223,7 @@ def test_design_sampled_loop_flag_follows_h(tmp_path):
 
 def test_design_for_robot_then_simulate_case3(tmp_path):
     """Designed gains (0.2 deg, 10 %, 1 kg) fed to ivsrc simulate keep case 3 within 0.2 deg."""
-    code, data = design_json(tmp_path, "--robot", "two_link", "--mass-error", "0.1",
+    code, data = design_json(tmp_path, "--robot", "two_link", "--mass-uncertainty", "0.1",
                              "--payload", "1", "--epsilon1-deg", "0.2", "--samples", "50")
     assert code == 0 and data["ok"]
     assert data["sampled_loop_ok"] and data["observer_ok"]
@@ -247,8 +247,8 @@ DESIGN_BAD = [
     (["--epsilon1-deg", "0"], "--epsilon1-deg must be > 0"),
     (["--N", "-1"], "N must be >= 0"),
     (["--pole", "6", "8"], r"--pole must have shape \(1,\)"),
-    (["--robot", "two_link", "--mass-error", "0.1", "0.2", "0.3"],
-     r"--mass-error must have shape \(2,\)"),
+    (["--robot", "two_link", "--mass-uncertainty", "0.1", "0.2", "0.3"],
+     r"--mass-uncertainty must have shape \(2,\)"),
     (["--robot", "two_link", "--payload", "-1"], "payload must be >= 0"),
 ]
 
@@ -324,8 +324,8 @@ def test_default_limits_are_the_urdfs_and_unreached(tmp_path):
 def test_check_exits_1_on_an_infeasible_motion_and_writes_json(tmp_path, capsys):
     """ivsrc check prints a margins table, exits 1 when a limit is exceeded, writes --json."""
     out = tmp_path / "check.json"
-    assert exit_code(["check", "--torque-limit", "12", "5", "--mass-error", "0.1", "--payload",
-                      "1", "--json", str(out)]) == 1
+    assert exit_code(["check", "--torque-limit", "12", "5", "--mass-uncertainty", "0.1",
+                      "--payload", "1", "--json", str(out)]) == 1
     text = capsys.readouterr().out
     assert "infeasible: joint joint1: predicted torque" in text
     data = json.loads(out.read_text())
@@ -341,7 +341,7 @@ def test_design_fit_limits_keeps_the_margin(tmp_path, capsys):
     """
     out = tmp_path / "d.json"
     code = exit_code(["design", "--robot", "two_link", "--torque-limit", "15", "6",
-                      "--mass-error", "0.1", "--payload", "1", "--fit-limits",
+                      "--mass-uncertainty", "0.1", "--payload", "1", "--fit-limits",
                       "--json", str(out)])
     data = json.loads(out.read_text())
     fit = data["fit"]
@@ -370,7 +370,7 @@ def test_fit_limits_on_a_robot_without_limits_exits_2(capsys):
 
 
 TRACK_BAD = [
-    (["--via-deg", "90"], r"--via-deg must have shape \(2,\)"),
+    (["--via-deg", "90", "0", "0"], r"--via-deg must have shape \(2,\)"),
     (["--via-deg", "90", "-60"], "--via-deg must be given with --segment-time S"),
     (["--via-deg", "90", "-60", "--segment-time", "0"], "--segment-time must be > 0"),
     (["--via-deg", "90", "inf", "--segment-time", "1"], "--via-deg must be finite"),
@@ -483,7 +483,7 @@ def test_payload_at_changes_the_arm_mid_motion(tmp_path):
 def test_design_puts_friction_in_the_box(tmp_path):
     """design --coulomb 1: every corner is simulated without and with the friction."""
     out = tmp_path / "d.json"
-    status = main(["design", "--robot", "two_link", "--mass-error", "0.1", "--coulomb", "1",
+    status = main(["design", "--robot", "two_link", "--mass-uncertainty", "0.1", "--coulomb", "1",
                    "--duration", "1", "--json", str(out)])
     data = json.loads(out.read_text())
     assert status == 0 and len(data["corners"]) == 6

@@ -126,7 +126,7 @@ def test_cli_simulate_on_mujoco_prints_the_readme_table_and_says_so(tmp_path, ca
      "--coulomb must be left out with the MuJoCo plant"),
     (["design", "--robot", "two_link", "--mujoco-integrator", "implicitfast"],
      "--mujoco-integrator must be given with --plant mujoco"),
-    (["sweep", "--mass-error", "0.1", "--mujoco-integrator", "rk4", "--executor", "serial",
+    (["sweep", "--mass-uncertainty", "0.1", "--mujoco-integrator", "rk4", "--executor", "serial",
       "--out", "{tmp}"], "--mujoco-integrator must be given with --plant mujoco"),
 ])
 def test_cli_mujoco_flags_the_run_cannot_use_exit_2(capsys, tmp_path, args, message):

@@ -292,7 +292,7 @@ def test_summary_counts_against_eps1(tmp_path):
 def test_cli_sweep_writes_tables_and_plots(tmp_path, capsys):
     """ivsrc sweep: exit 0, a summary row per joint, the tables and both figures."""
     out = tmp_path / "s"
-    code = main(["sweep", "--mass-error", "0.1", "--payload", "0", "1", "--draws", "4",
+    code = main(["sweep", "--mass-uncertainty", "0.1", "--payload", "0", "1", "--draws", "4",
                  "--duration", "0.4", "--executor", "serial", "--out", str(out), "--plot",
                  "--no-progress"])
     text = capsys.readouterr().out
@@ -302,36 +302,39 @@ def test_cli_sweep_writes_tables_and_plots(tmp_path, capsys):
         assert (out / name).stat().st_size > 0
 
 
+#: The smallest sweep: every link's mass within +-10 %.
+BOX = ["--mass-uncertainty", "0.1"]
+
 BAD = [
-    (["--mass-error", "0.2", "0.1"], "--mass-error must be LOW HIGH with LOW <= HIGH"),
-    (["--mass-error", "0", "11"], "--mass-error must be <= 10"),
+    (["--mass-uncertainty", "0.2", "0.1"], "--mass-uncertainty must be LOW HIGH with LOW <= HIGH"),
+    (["--mass-uncertainty", "0", "11"], "--mass-uncertainty must be <= 10"),
     (["--payload", "-1", "1"], "--payload must be >= 0"),
     (["--h-range", "0", "0.01"], "--h-range must be > 0"),
     (["--kx1-range", "0", "40"], "--kx1-range must be > 0"),
     (["--kx1-range", "10"], "--kx1-range must be LOW HIGH: one value v sweeps [0, v]"),
     (["--kx1-range", "10", "30", "--kx1", "99"], "--kx1 must be left out with --kx1-range"),
-    (["--mass-error", "0.1", "--payload", "0", "1", "--viscous", "0", "1", "--coulomb", "0",
+    (["--mass-uncertainty", "0.1", "--payload", "0", "1", "--viscous", "0", "1", "--coulomb", "0",
       "1", "--grid", "40"], "--grid must be at most 1000000"),
     (["--delta-range", "0.1", "0.01"], "--delta-range must be LOW HIGH with LOW <= HIGH"),
     (["--link-mass-error", "link1", "0", "x"], "--link-mass-error must be a number"),
-    (["--mass-error", "0.1", "--draws", "0"], "--draws must be an integer >= 1"),
-    (["--mass-error", "0.1", "--grid", "0"], "--grid must be an integer >= 1"),
-    (["--mass-error", "0.1", "--workers", "0", "--executor", "process"],
+    (["--mass-uncertainty", "0.1", "--draws", "0"], "--draws must be an integer >= 1"),
+    (["--mass-uncertainty", "0.1", "--grid", "0"], "--grid must be an integer >= 1"),
+    (["--mass-uncertainty", "0.1", "--workers", "0", "--executor", "process"],
      "--workers must be an integer >= 1"),
-    (["--draws", "3"], "--mass-error must be given, or another swept parameter"),
-    (["--mass-error", "1.5"], "--mass-error must be under 1 in size as one value"),
+    (["--draws", "3"], "--mass-uncertainty must be given, or another swept parameter"),
+    (["--mass-uncertainty", "1.5"], "--mass-uncertainty must be under 1 in size as one value"),
     (["--link-mass-error", "link1", "0", "0.1", "--link-mass-error", "link1", "0", "0.2"],
      "--link-mass-error must be a link named once"),
     (["--link-mass-error", "nolink", "0", "0.1"], "--link-mass-error must be a link or joint"),
     (["--h-range", "0.001", "0.9", "--duration", "0.5"], "--h-range must be < --duration"),
-    (["--mass-error", "0.1", "--target-deg", "1000", "0"], "--target-deg must be inside joint"),
-    (["--mass-error", "0.1", "--grid", "2", "--draws", "5"],
+    ([*BOX, "--target-deg", "1000", "0"], "--target-deg must be inside joint"),
+    (["--mass-uncertainty", "0.1", "--grid", "2", "--draws", "5"],
      "--draws must be left out with --grid"),
-    (["--mass-error", "0.1", "--workers", "2"], "--workers must be given with --executor process"),
-    (["--mass-error", "0.1", "--dask", "local"], "--dask must be given with --executor dask"),
-    (["--mass-error", "0.1", "--joints", "nope"], "--joints must name 1-DOF joints"),
-    (["--mass-error", "0.1", "--resume"], "--resume must be a folder a sweep wrote"),
-    (["--mass-error", "0.1", "--executor", "dask", "--dask", "tcp://127.0.0.1:9"],
+    ([*BOX, "--workers", "2"], "--workers must be given with --executor process"),
+    (["--mass-uncertainty", "0.1", "--dask", "local"], "--dask must be given with --executor dask"),
+    (["--mass-uncertainty", "0.1", "--joints", "nope"], "--joints must name 1-DOF joints"),
+    (["--mass-uncertainty", "0.1", "--resume"], "--resume must be a folder a sweep wrote"),
+    (["--mass-uncertainty", "0.1", "--executor", "dask", "--dask", "tcp://127.0.0.1:9"],
      "--dask must be the address of a reachable Dask scheduler"),
 ]
 
@@ -353,7 +356,7 @@ def test_cli_sweep_ctrl_c_exits_130_and_resumes(tmp_path):
 
     out = tmp_path / "s"
     # 40 draws of about 0.2 s each: long enough that the signal lands mid-sweep.
-    cmd = [sys.executable, "-m", "ivsrc", "sweep", "--mass-error", "0.1", "--draws", "40",
+    cmd = [sys.executable, "-m", "ivsrc", "sweep", "--mass-uncertainty", "0.1", "--draws", "40",
            "--duration", "2", "--h", "0.0005", "--executor", "serial", "--out", str(out),
            "--no-progress"]
     proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True, preexec_fn=interruptible)
@@ -390,7 +393,7 @@ def test_damaged_record_lines_are_recomputed(tmp_path):
 def test_a_damaged_spec_is_refused(tmp_path, capsys):
     """A spec.json that is not JSON: exit 2 naming --resume, nothing run."""
     out = tmp_path / "s"
-    args = ["sweep", "--mass-error", "0.1", "--draws", "2", "--duration", "0.3", "--out",
+    args = ["sweep", "--mass-uncertainty", "0.1", "--draws", "2", "--duration", "0.3", "--out",
             str(out), "--no-progress", "--executor", "serial"]
     assert main(args) == 0
     (out / "spec.json").write_text("{not json")
@@ -402,7 +405,7 @@ def test_a_damaged_spec_is_refused(tmp_path, capsys):
 def test_outputs_are_checked_before_the_draws(tmp_path, capsys):
     """A FIFO where a table goes, in a folder being resumed: exit 2 before any draw runs."""
     out = tmp_path / "s"
-    args = ["sweep", "--mass-error", "0.1", "--draws", "3", "--duration", "0.3", "--out",
+    args = ["sweep", "--mass-uncertainty", "0.1", "--draws", "3", "--duration", "0.3", "--out",
             str(out), "--no-progress", "--executor", "serial"]
     assert main(args) == 0
     record = out / "draws.jsonl"
@@ -418,7 +421,7 @@ def test_tables_follow_the_joints_as_given(tmp_path):
     """--joints out of URDF order: the CSV, Parquet and summary list them in the given order."""
     out = tmp_path / "u"
     assert main(["sweep", "--robot", "ur5", "--joints", "elbow_joint", "shoulder_pan_joint",
-                 "--target-deg", "30", "-10", "--mass-error", "0.1", "--draws", "2",
+                 "--target-deg", "30", "-10", "--mass-uncertainty", "0.1", "--draws", "2",
                  "--duration", "0.3", "--out", str(out), "--no-progress",
                  "--executor", "serial"]) == 0
     lines = (out / "sweep.csv").read_text().splitlines()

@@ -69,7 +69,7 @@ _EXPORTS: dict[str, str] = {
     "JointSensor": "sim.joint_sensor", "SwitchedPlant": "sim.switched",
     "FilteredTimeDelayObserver": "control.filtered_observer",
     "NoiseGain": "analysis.noise", "noise_gain": "analysis.noise",
-    "MeasurementError": "errors", "StateError": "errors",
+    "MeasurementError": "errors", "StateError": "errors", "MissingParameterError": "errors",
 }
 
 __all__ = [
@@ -77,7 +77,7 @@ __all__ = [
     "FeasibilityReport",
     "FilteredTimeDelayObserver", "FitReport", "IVSRC", "IdealActuator", "InfeasibleError",
     "IntegralSlidingSurface", "IvsrcError", "JointDesign", "JointLoop", "JointSensor",
-    "MeasurementError", "MujocoPlant",
+    "MeasurementError", "MissingParameterError", "MujocoPlant",
     "NoiseGain", "NotHurwitzError", "Observer", "OutputPathError",
     "ParameterError", "ParameterSet", "PartError", "Payload", "PerfectSensor", "PinocchioPlant",
     "Plant", "PredictedTrajectory", "Prediction", "Reference", "Robot", "RobotError", "Segment",

@@ -7,17 +7,21 @@ INTERRUPTED = 130
 
 
 def run() -> int:
-    """The ``ivsrc`` command: :func:`ivsrc.cli.main`, with a Ctrl-C during its imports said too.
+    """The ``ivsrc`` command: parse the flags, then import and run the command.
 
-    The first run in a new environment spends seconds importing (and compiling) the
-    libraries before the CLI's own handler is in place.
+    The parser (:mod:`ivsrc._parser`) loads nothing heavy, so ``--help``,
+    ``--version`` and a mistyped flag answer before numpy, SciPy, numba and
+    Pinocchio are imported; a Ctrl-C during those imports is said too.
     """
+    from ._parser import parse
+
+    args = parse()
     try:
-        from .cli import main
+        from .cli import run_args
     except KeyboardInterrupt:
         print("ivsrc: interrupted", file=sys.stderr)
         return INTERRUPTED
-    return main()
+    return run_args(args)
 
 
 if __name__ == "__main__":  # pragma: no cover - run as a program

@@ -50,6 +50,19 @@ class ParameterError(IvsrcError, ValueError):
         super().__init__(f"{name} must be {valid}, got {_show(value)}")
 
 
+class MissingParameterError(ParameterError):
+    """A parameter that has no default here was left out.
+
+    Attributes:
+        name: The parameter's name.
+        why: Why it has no default, and what to give.
+    """
+
+    def __init__(self, name: str, why: str) -> None:
+        IvsrcError.__init__(self, f"{name} is needed: {why}")
+        self.name, self.value, self.valid, self.why = name, None, why, why
+
+
 class PartError(IvsrcError, TypeError):
     """An argument is not of the type the loop needs (a wrong part, a wrong object).
 

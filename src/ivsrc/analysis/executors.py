@@ -13,14 +13,13 @@ from collections.abc import Callable
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from typing import Any
 
+from .._choices import EXECUTORS as EXECUTORS
 from .._cores import default_workers
 from ..errors import ParameterError
 
 __all__ = ["SerialExecutor", "make_executor", "EXECUTORS", "QUIET_CLUSTER", "default_workers"]
 
-#: Executor kinds by name.
-EXECUTORS = ("serial", "process", "dask")
-#: Dask settings of a local cluster: what its idle machinery costs, a draw's worker loses.
+#: Dask settings of a local cluster. What its idle machinery costs, a draw's worker loses.
 #: Measured on 2 cores, an idle LocalCluster of 2 workers took 21 % of one core with Dask's
 #: defaults (a stack sample every 10 ms in each worker, a 20 ms tick, memory and system
 #: monitors several times a second), 3.5 % with these.

@@ -3,7 +3,7 @@
 Because IVSRC's trajectory ``q_s*(t)`` is known in closed form before the arm
 moves (Eqs. 8-9), so are its velocity and acceleration, and so is the torque
 it needs: inverse dynamics along the prediction on each true arm of the
-uncertainty box,
+uncertainty box, ::
 
     tau_need = rnea_true(q_s*, dq_s*, ddq_s*) + |J_N(q_s*)| (kx1 g + kx2 g / (g + delta))
 
@@ -40,6 +40,7 @@ import numpy as np
 import pinocchio as pin
 
 from .. import _validate
+from .._choices import DEFAULT_MARGIN as DEFAULT_MARGIN
 from ..constants import (
     PAPER_DELTA,
     PAPER_DURATION,
@@ -68,8 +69,6 @@ __all__ = ["LimitMargin", "JointFeasibility", "FeasibilityReport", "FitReport",
 #: The limits checked, in the order they are reported.
 KINDS = ("position", "velocity", "torque")
 UNITS = {"position": "rad", "velocity": "rad/s", "torque": "N m"}
-#: Fraction of every limit :func:`fit_surfaces` keeps free.
-DEFAULT_MARGIN = 0.1
 #: The double poles :func:`fit_surfaces` may choose from [1/s].
 POLE_RANGE = (0.5, 50.0)
 #: Relative resolution of the fitted time scale.

@@ -24,14 +24,13 @@ from typing import Literal
 import numpy as np
 
 from .. import _validate
+from .._choices import VELOCITY_SOURCES as VELOCITY_SOURCES
 from ..errors import ParameterError, ShapeError
 from ..model.robot import Robot
 from .sensor import Sensor
 
 __all__ = ["JointSensor", "VELOCITY_SOURCES"]
 
-#: How the drive obtains the velocity.
-VELOCITY_SOURCES = ("measured", "difference")
 #: Largest position noise [rad] (half a turn) and velocity noise [rad/s] a sensor may have.
 MAX_NOISE_Q, MAX_NOISE_V = np.pi, 1e3
 

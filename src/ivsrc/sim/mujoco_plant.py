@@ -34,6 +34,8 @@ import numpy as np
 import pinocchio as pin
 
 from .. import _validate
+from .._choices import INTEGRATORS as INTEGRATORS
+from .._choices import PLANTS as PLANTS
 from ..errors import ParameterError, PartError, RobotError
 from ..model.parameters import ParameterSet, build_model
 from ..model.robot import Robot
@@ -41,10 +43,6 @@ from .plant import Plant
 
 __all__ = ["MujocoPlant", "INTEGRATORS", "PLANTS", "mjcf_from_model"]
 
-#: MuJoCo integrators a plant may use.
-INTEGRATORS = ("rk4", "implicitfast")
-#: The engines a command line can choose for the plant.
-PLANTS = ("pinocchio", "mujoco")
 #: Pinocchio joint types written as MuJoCo joints: (MJCF type, axis or None for unaligned).
 _JOINTS = {"JointModelRX": ("hinge", (1, 0, 0)), "JointModelRY": ("hinge", (0, 1, 0)),
            "JointModelRZ": ("hinge", (0, 0, 1)), "JointModelRevoluteUnaligned": ("hinge", None),
@@ -187,7 +185,7 @@ class MujocoPlant(Plant):
         """An MJCF file's model, its joints found by the robot's joint names.
 
         ``mass_scale`` multiplies every body's mass and rotational inertia (about its
-        centre of mass), as :attr:`ParameterSet.mass_scale` does on the Pinocchio side.
+        centre of mass), as :attr:`~ivsrc.model.parameters.ParameterSet.mass_scale` does on the Pinocchio side.
         """
         mujoco = _mujoco()
         if not isinstance(path, (str, os.PathLike)):

@@ -12,7 +12,7 @@ damping friction>``) acts on every stage::
     tau_joint = tau - b v - c tanh(v / v_c)
 
 with viscous ``b`` [N m s/rad], Coulomb ``c`` [N m] and the regularization
-velocity ``v_c`` [rad/s] (:data:`COULOMB_VELOCITY`): ``tanh`` replaces the
+velocity ``v_c`` [rad/s] (``COULOMB_VELOCITY``): ``tanh`` replaces the
 sign of ``v``, which has no value at rest, by a smooth curve that reaches
 76 % of ``c`` at ``|v| = v_c``. Near rest that is a viscous slope ``c/v_c``,
 stiff on a light link, so the plant splits each step into as many RK4
@@ -35,6 +35,7 @@ import pinocchio as pin
 import scipy.linalg
 
 from .. import _validate
+from .._choices import COULOMB_VELOCITY as COULOMB_VELOCITY
 from ..errors import ParameterError
 from ..model.parameters import ParameterSet, build_model
 from ..model.robot import Robot
@@ -43,8 +44,6 @@ from . import _kernels
 __all__ = ["Plant", "PinocchioPlant", "PlantFactory", "COULOMB_VELOCITY", "STIFF_STEP",
            "friction_torque"]
 
-#: Default regularization velocity ``v_c`` of Coulomb friction [rad/s].
-COULOMB_VELOCITY = 0.01
 #: Largest ``dt x rate`` of one RK4 sub-step on the friction's stiff mode (RK4 is
 #: stable to 2.78 on a real eigenvalue; ``rate`` over-estimates the stiff mode, and
 #: on two_link at 2.0 the motion differs from one 40x finer by 3e-7 deg, docs/friction.md).
@@ -219,7 +218,7 @@ class PinocchioPlant(Plant):
              ) -> tuple[np.ndarray, np.ndarray]:
         """The state after ``dt`` [s] under constant ``tau``: RK4, sub-stepped under friction.
 
-        (Without friction, ``__init__`` binds :meth:`_rk4` here instead.)
+        (Without friction, ``__init__`` binds ``_rk4`` here instead.)
         """
         split = self._splits.get(dt) or self.substeps(dt)
         small = dt / split

@@ -1,0 +1,25 @@
+"""Choices and defaults the command line shows before anything heavy is loaded.
+
+Each is defined here once, and the module that implements it imports it from
+here, so that ``ivsrc --help`` builds its parser without numpy, SciPy or
+Pinocchio (a cold ``ivsrc --help`` stays a fraction of a second). Ground
+floor: this module imports nothing.
+"""
+
+from __future__ import annotations
+
+__all__ = ["COULOMB_VELOCITY", "DEFAULT_MARGIN", "EXECUTORS", "INTEGRATORS", "PLANTS",
+           "VELOCITY_SOURCES"]
+
+#: Default regularization velocity ``v_c`` of Coulomb friction [rad/s].
+COULOMB_VELOCITY = 0.01
+#: Fraction of every limit :func:`ivsrc.analysis.feasibility.fit_surfaces` keeps free.
+DEFAULT_MARGIN = 0.1
+#: Executor kinds by name (:mod:`ivsrc.analysis.executors`).
+EXECUTORS = ("serial", "process", "dask")
+#: MuJoCo integrators a plant may use (:mod:`ivsrc.sim.mujoco_plant`).
+INTEGRATORS = ("rk4", "implicitfast")
+#: The engines a command line can choose for the plant.
+PLANTS = ("pinocchio", "mujoco")
+#: How the drive obtains the velocity (:mod:`ivsrc.sim.joint_sensor`).
+VELOCITY_SOURCES = ("measured", "difference")

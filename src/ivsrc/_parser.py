@@ -1,0 +1,422 @@
+"""The ``ivsrc`` command line's parser: flags, help and exit statuses, and nothing heavy.
+
+Building this parser imports no numpy, SciPy, numba or Pinocchio, so ``ivsrc
+--help``, ``ivsrc --version`` and a mistyped flag answer at once; the command
+itself (:mod:`ivsrc.cli`) is imported only once the flags have parsed. The
+help is plain text: one line per flag, units in brackets, defaults last in
+brackets.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections.abc import Sequence
+from typing import NoReturn
+
+from . import __version__
+from ._choices import (
+    COULOMB_VELOCITY,
+    DEFAULT_MARGIN,
+    EXECUTORS,
+    INTEGRATORS,
+    PLANTS,
+    VELOCITY_SOURCES,
+)
+from .constants import (
+    PAPER_DELTA,
+    PAPER_DURATION,
+    PAPER_EPS1,
+    PAPER_H,
+    PAPER_KX1,
+    PAPER_KX2,
+    PAPER_N,
+    PAPER_POLE,
+    PAPER_ROBOT,
+)
+
+__all__ = ["build_parser", "parse", "EXIT_STATUS", "EXIT_BAD_INPUT", "EXIT_INTERRUPTED",
+           "DEFAULT_OBSERVER_BANDWIDTH"]
+
+#: What ``ivsrc --help`` says first.
+DESCRIPTION = """\
+The Integral Variable Structure Regulation Controller (IVSRC) on any URDF arm:
+the trajectory the arm will follow, predicted before it moves, and a controller
+that keeps it there. Angles in degrees, everything else SI. The gains and how
+to choose them: docs/design.md. ivsrc COMMAND --help lists a command's flags."""
+#: What each gain does, one line each (docs/design.md derives them).
+GAIN_HELP = {
+    "pole": "double pole of each joint's sliding surface: how fast the predicted motion "
+            "q_s* reaches the target (larger: faster, more torque)",
+    "kx1": "linear switching gain: pulls the sliding variable s back to 0 in proportion to "
+           "it (larger: smaller deviation from q_s*, more torque and noise)",
+    "kx2": "switching gain: the push against the disturbance the observer misses (it should "
+           "exceed that disturbance, N)",
+    "delta": "boundary layer: the width of s over which the switching term is continuous "
+             "(smaller: closer to ideal sliding, stiffer loop)",
+}
+#: Exit status of bad input (and of a bare ``ivsrc``, which names no command).
+EXIT_BAD_INPUT = 2
+#: What ``ivsrc --help`` says of the exit statuses.
+EXIT_STATUS = """exit status:
+  0    done
+  1    design: no gains meet the accuracy; check: the motion is infeasible
+  2    bad input (one line, naming the flag), or a motion simulate refuses as infeasible
+  3    simulate: the run did not settle (--settle-tol) or the closed loop diverged;
+       sweep: every draw failed
+  4    sweep: a worker or the cluster failed (the finished draws are kept; --resume)
+  130  interrupted (Ctrl-C; a sweep keeps its finished draws: --resume)"""
+
+#: Exit status after Ctrl-C (128 + SIGINT, as a shell reports it).
+EXIT_INTERRUPTED = 130
+#: Velocity filter bandwidth of ``--observer filtered`` without ``--observer-bandwidth`` [Hz].
+DEFAULT_OBSERVER_BANDWIDTH = 20.0
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _add_motion(p: argparse.ArgumentParser, *, robot_default: str | None) -> None:
+    """Flags shared by ``simulate`` and ``design``: robot, motion, surface, sampling."""
+    p.add_argument("--robot", default=robot_default,
+                   help="robot name (two_link, panda, ur5, ...) or URDF path"
+                        + (f" [{robot_default}]" if robot_default else ""))
+    p.add_argument("--joints", nargs="+", metavar="NAME",
+                   help="controlled joints, in any order: per-joint values are read and the "
+                        "output is written in this order; the others are locked at the "
+                        "reference")
+    p.add_argument("--package-dir", action="append", default=None, metavar="DIR",
+                   help="folder resolving package:// URIs (repeatable)")
+    p.add_argument("--q0-deg", nargs="+", type=float, metavar="DEG",
+                   help="initial joint angles [deg], one per joint or one for all (metres for "
+                        "prismatic joints; default: 0 on two_link, else the robot's "
+                        "reference)")
+    p.add_argument("--target-deg", nargs="+", type=float, metavar="DEG",
+                   help="target joint angles [deg], one per joint or one for all (metres for "
+                        "prismatic joints); needed on every robot but two_link, whose default "
+                        "is the paper's 90 -60 (or give --via-deg or --sine-deg)")
+    p.add_argument("--via-deg", nargs="+", type=float, action="append", metavar="DEG",
+                   help="a waypoint [deg], one value per joint; repeat for more (the last, or "
+                        "--target-deg, is the goal); needs --segment-time or --limits")
+    p.add_argument("--segment-time", type=float, metavar="S",
+                   help="waypoints joined by rest-to-rest quintics of S seconds each")
+    p.add_argument("--limits", action="store_true",
+                   help="waypoints joined by time-optimal jerk-limited segments (ruckig) under "
+                        "the URDF velocity limits, --max-acc and --max-jerk")
+    p.add_argument("--max-vel", nargs="+", type=float, metavar="V",
+                   help="velocity limit of --limits [rad/s] (default: the URDF's)")
+    p.add_argument("--max-acc", nargs="+", type=float, default=[5.0], metavar="A",
+                   help="acceleration limit of --limits [rad/s^2] [5]")
+    p.add_argument("--max-jerk", nargs="+", type=float, default=[50.0], metavar="J",
+                   help="jerk limit of --limits [rad/s^3] [50]")
+    p.add_argument("--sine-deg", nargs="+", type=float, metavar="DEG",
+                   help="add a sine of this amplitude [deg] on top of the motion (scanning)")
+    p.add_argument("--sine-hz", type=float, default=0.5, help="frequency of --sine-deg [Hz] [0.5]")
+    p.add_argument("--pole", nargs="+", type=float, default=[PAPER_POLE],
+                   help=f"{GAIN_HELP['pole']} [1/s] [{PAPER_POLE:g}]")
+    p.add_argument("--kx1", nargs="+", type=float, default=[PAPER_KX1],
+                   help=f"{GAIN_HELP['kx1']} [1/s] [{PAPER_KX1:g}]")
+    p.add_argument("--kx2", nargs="+", type=float, default=[PAPER_KX2],
+                   help=f"{GAIN_HELP['kx2']} [rad/s^2] [{PAPER_KX2:g}]")
+    p.add_argument("--delta", nargs="+", type=float, default=[PAPER_DELTA],
+                   help=f"{GAIN_HELP['delta']} [rad/s] [{PAPER_DELTA:g}]")
+    p.add_argument("--h", type=float, default=PAPER_H, help=f"sample time [s] [{PAPER_H:g}]")
+    p.add_argument("--duration", type=float, default=PAPER_DURATION,
+                   help=f"simulated time [s] [{PAPER_DURATION:g}]")
+    p.add_argument("--substeps", type=int, default=1, help="RK4 steps per sample [1]")
+    p.add_argument("--gravity", type=float, default=None,
+                   help="gravity [m/s^2] (default 9.8 on two_link, else 9.81)")
+    p.add_argument("--payload-frame", default=None,
+                   help="frame carrying the payload (default: the robot's tip frame)")
+    p.add_argument("--json", metavar="PATH", help="write the results as JSON")
+    limits = p.add_mutually_exclusive_group()
+    limits.add_argument("--torque-limit", nargs="+", type=float, metavar="NM",
+                        help="torque limit per joint [N m] (one value or one per joint; "
+                             "default: the URDF's effort limits, none where it has none)")
+    limits.add_argument("--no-torque-limit", action="store_true",
+                        help="no torque limit (an ideal actuator)")
+
+
+def _add_outside(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--allow-outside-limits", action="store_true",
+                   help="accept a start or reference outside the URDF's position limits")
+
+
+def _add_box(p: argparse.ArgumentParser) -> None:
+    """The uncertainty box of ``design`` and ``check``."""
+    p.add_argument("--mass-uncertainty", nargs="+", type=float, default=[0.0],
+                   dest="mass_error", metavar="E",
+                   help="the box of relative mass and inertia errors: E for [-E, +E], or LOW "
+                        "HIGH [0]")
+    _refuse_mass_error(p)
+    p.add_argument("--payload", nargs="+", type=float, default=[0.0],
+                   help="payload [kg]: m for [0, m], or LOW HIGH [0]")
+    _add_joint_physics(p, box=True)
+
+
+class _MassErrorIsSimulates(argparse.Action):
+    """``--mass-error`` where a box is meant: say which flag to use instead."""
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace,
+                 values: object, option_string: str | None = None) -> None:
+        parser.error("--mass-error is simulate's one true mass error (true = nominal x (1 + "
+                     "e)); here the uncertainty is a box: --mass-uncertainty E for [-E, +E], "
+                     "or LOW HIGH")
+
+
+def _refuse_mass_error(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--mass-error", nargs="*", action=_MassErrorIsSimulates,
+                   help=argparse.SUPPRESS)
+
+
+def _add_joint_physics(p: argparse.ArgumentParser, *, box: bool) -> None:
+    """Friction and rotor inertia of the true arm (in the box: from 0 up to the value)."""
+    span = "the box spans 0 to this" if box else "the true arm's"
+    p.add_argument("--viscous", nargs="+", type=float, metavar="B",
+                   help=f"viscous friction [N m s/rad], one value or one per joint ({span}; "
+                        "default: the URDF's <dynamics damping>)")
+    p.add_argument("--coulomb", nargs="+", type=float, metavar="C",
+                   help=f"Coulomb friction [N m], one value or one per joint ({span}; "
+                        "default: the URDF's <dynamics friction>)")
+    p.add_argument("--armature", nargs="+", type=float, metavar="I",
+                   help="rotor inertia [kg m^2] of the true arm, one value or one per joint "
+                        "(default: none; the controller does not know it)")
+    if not box:
+        p.add_argument("--coulomb-velocity", type=float, default=COULOMB_VELOCITY, metavar="V",
+                       help="velocity [rad/s] over which Coulomb friction rises, c tanh(v / V) "
+                            f"[{COULOMB_VELOCITY:g}]")
+
+
+def _add_sensor_and_observer(p: argparse.ArgumentParser) -> None:
+    """What the controller measures, and how it filters it (``simulate`` and ``design``)."""
+    p.add_argument("--encoder-counts", nargs="+", type=float, metavar="N",
+                   help="encoder counts per revolution (per metre on prismatic joints), one "
+                        "value or one per joint (default: exact positions)")
+    p.add_argument("--velocity", choices=VELOCITY_SOURCES, default="measured",
+                   help="velocity measured (plus --noise-v) or by backward difference of the "
+                        "measured positions [measured]")
+    p.add_argument("--noise-q", nargs="+", type=float, default=[0.0], metavar="RAD",
+                   help="std of Gaussian position noise [rad], one value or one per joint [0]")
+    p.add_argument("--noise-v", nargs="+", type=float, default=[0.0], metavar="RAD_S",
+                   help="std of Gaussian velocity noise [rad/s], one value or one per joint [0]")
+    p.add_argument("--delay-samples", type=int, default=0, metavar="K",
+                   help="samples between measurement and use [0]")
+    p.add_argument("--dropout", type=float, default=0.0, metavar="RATE",
+                   help="probability that a sample is lost (the last is held) [0]")
+    p.add_argument("--seed", type=int, default=0, help="seed of the noise and dropouts [0]")
+    p.add_argument("--observer", choices=("tde", "filtered"), default="tde",
+                   help="the paper's time-delay observer, or one with a filtered velocity and "
+                        "disturbance estimate (docs/sensors.md) [tde]")
+    p.add_argument("--observer-bandwidth", type=float, metavar="HZ",
+                   help="velocity filter bandwidth of --observer filtered [Hz] "
+                        f"[{DEFAULT_OBSERVER_BANDWIDTH:g}]")
+    p.add_argument("--disturbance-bandwidth", type=float, metavar="HZ",
+                   help="disturbance filter bandwidth of --observer filtered [Hz] [none]")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``ivsrc`` argument parser."""
+    parser = _Parser(prog="ivsrc", description=DESCRIPTION, epilog=EXIT_STATUS,
+                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--version", action="version", version=f"ivsrc {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    _add_simulate(sub)
+    _add_design(sub)
+    _add_check_and_reproduce(sub)
+    _add_sweep(sub)
+    return parser
+
+
+def parse(argv: Sequence[str] | None = None) -> argparse.Namespace:
+    """Parse ``argv`` (default ``sys.argv[1:]``); exit 2 with the usage when it names no command.
+
+    ``--help`` and ``--version`` print and exit 0 here, a malformed flag exits 2 with
+    one line, as argparse does.
+    """
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help(sys.stderr)
+        parser.exit(EXIT_BAD_INPUT, "ivsrc: error: name a command (simulate, design, check, "
+                                    "reproduce, sweep); ivsrc COMMAND --help says more\n")
+    return args
+
+
+def _add_simulate(sub: argparse._SubParsersAction[_Parser]) -> None:
+    sim = sub.add_parser(
+        "simulate", help="simulate IVSRC on an arm and report the deviation from the prediction",
+        description="Simulate IVSRC on a URDF arm. Defaults reproduce the paper's case 1 on "
+                    f"{PAPER_ROBOT}: q0 = 0, target (90, -60) deg, double pole "
+                    f"{PAPER_POLE:g}, kx1 = {PAPER_KX1:g}, kx2 = {PAPER_KX2:g}, delta = "
+                    f"{PAPER_DELTA:g}, h = {PAPER_H * 1e3:g} ms, {PAPER_DURATION:g} s. Any "
+                    "other robot (a name or a URDF path) needs its motion: --target-deg, "
+                    "--via-deg or --sine-deg.")
+    _add_motion(sim, robot_default=PAPER_ROBOT)
+    sim.add_argument("--mass-error", type=float, default=0.0,
+                     help="true masses and inertias = nominal x (1 + e) [0]")
+    sim.add_argument("--payload", type=float, default=0.0,
+                     help="unknown payload [kg] at the tip of the last link [0]")
+    sim.add_argument("--payload-at", nargs=2, type=float, action="append", metavar=("T", "KG"),
+                     help="from the first sample at or after T [s] the payload is KG [kg] "
+                          "(0 drops it); repeatable; the controller is not told")
+    _add_joint_physics(sim, box=False)
+    _add_sensor_and_observer(sim)
+    sim.add_argument("--frozen-inertia", action="store_true",
+                     help="freeze J_N at q0 instead of evaluating it at each sample")
+    _add_plant(sim)
+    sim.add_argument("--mjcf", metavar="FILE",
+                     help="an arm that exists in MJCF: the controller's model from Pinocchio's "
+                          "MJCF parser, the plant MuJoCo's own model of the file (instead of "
+                          "--robot)")
+    sim.add_argument("--record", metavar="HTML",
+                     help="write a standalone HTML animation: robot and predicted ghost")
+    sim.add_argument("--fps", type=float, default=30.0,
+                     help="frame rate of the --record animation [1/s] [30]")
+    sim.add_argument("--strict", action="store_true",
+                     help="refuse (exit 2) a run the sampled-loop check warns of, instead of "
+                          "warning and running it")
+    sim.add_argument("--allow-infeasible", action="store_true",
+                     help="simulate even if the predicted motion violates a limit of the arm")
+    _add_outside(sim)
+    sim.add_argument("--settle-tol", nargs="+", type=float, metavar="DEG",
+                     help="final error [deg] above which the run did not settle (exit 3); one "
+                          "value or one per joint (default: the larger of 0.1 deg and 1 %% of "
+                          "the joint's move)")
+
+
+def _add_plant(p: argparse.ArgumentParser) -> None:
+    """--plant and --mujoco-integrator: which engine simulates the arm."""
+    p.add_argument("--plant", choices=PLANTS,
+                   help="the engine that simulates the arm: Pinocchio's ABA with ivsrc's RK4, "
+                        "or MuJoCo (extra 'mujoco') [pinocchio" +
+                        ("; mujoco with --mjcf]" if p.prog.endswith("simulate") else "]"))
+    p.add_argument("--mujoco-integrator", choices=INTEGRATORS,
+                   help="MuJoCo's integrator, with --plant mujoco [rk4]")
+
+
+def _add_design(sub: argparse._SubParsersAction[_Parser]) -> None:
+    des = sub.add_parser(
+        "design", help="Theorems 1 and 2, and gains for a prescribed accuracy",
+        description="Without --robot: evaluate Theorems 1 and 2 for the given numbers. With "
+                    "--robot: find per-joint kx1, kx2, delta that keep max |q - q_s*| <= "
+                    "epsilon1 over every corner of the uncertainty set (--mass-uncertainty, "
+                    "--payload), and report every check. --kx1/--kx2/--delta are the "
+                    "starting gains.")
+    _add_motion(des, robot_default=None)
+    _add_outside(des)
+    des.add_argument("--epsilon1-deg", type=float, default=math.degrees(PAPER_EPS1),
+                     help=f"prescribed accuracy eps1 [deg] [{math.degrees(PAPER_EPS1):g}]")
+    des.add_argument("--kappa", type=float, default=None,
+                     help="decay rate of Theorem 1 [1/s] (default: the one minimising K/kappa)")
+    des.add_argument("--N", type=float, default=PAPER_N, dest="n_bound",
+                     help="bound on the resultant disturbance |n1| [rad/s^2], without --robot "
+                          f"[{PAPER_N:g}]")
+    _add_box(des)
+    _add_sensor_and_observer(des)
+    _add_plant(des)
+    des.add_argument("--fit-limits", action="store_true",
+                     help="first choose the fastest double poles (one time scale for all "
+                          "joints) whose predicted motion keeps --margin of every limit")
+    des.add_argument("--margin", type=float, default=DEFAULT_MARGIN,
+                     help=f"fraction of every limit --fit-limits keeps free [{DEFAULT_MARGIN:g}]")
+    des.add_argument("--bound", choices=("paper", "tight"), default="paper",
+                     help="factor that certifies eps1 from eta: K/kappa or the tight one [paper]")
+    des.add_argument("--samples", type=int, default=200,
+                     help="random configurations for the observer check [200]")
+
+
+def _add_check_and_reproduce(sub: argparse._SubParsersAction[_Parser]) -> None:
+    chk = sub.add_parser(
+        "check", help="check the predicted motion against the arm's limits before it runs",
+        description="Evaluate the predicted trajectory, its velocity and the torque it needs "
+                    "(inverse dynamics on every corner of the uncertainty box, plus the "
+                    "switching term's share) against the URDF's position, velocity and effort "
+                    "limits. Exit status 0 when every limit holds, 1 when one does not.")
+    _add_motion(chk, robot_default=PAPER_ROBOT)
+    _add_box(chk)
+    chk.add_argument("--epsilon1-deg", type=float, default=math.degrees(PAPER_EPS1),
+                     help="prescribed accuracy eps1 [deg], for the switching share "
+                          f"[{math.degrees(PAPER_EPS1):g}]")
+
+    rep = sub.add_parser(
+        "reproduce", help="reproduce the paper's Section 3: figures, results.json, results.md",
+        description="Run cases 1-3, surfaces 1-3 and four baselines on two_link and write "
+                    "Figures 3-8 (and two more), results.json and results.md into --out.")
+    rep.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    rep.add_argument("--no-design", action="store_true",
+                     help="skip IVSRC with designed gains (the paper's gains only)")
+    rep.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _add_sweep(sub: argparse._SubParsersAction[_Parser]) -> None:
+    sw = sub.add_parser(
+        "sweep", help="robustness sweep: many simulations over an uncertainty box",
+        description="Simulate IVSRC on every point of an uncertainty box (seeded random "
+                    "draws, a Latin hypercube or a grid), on a process pool or a Dask "
+                    "cluster, and write sweep.csv, sweep.parquet and summary.json into --out. "
+                    "Each finished draw is recorded at once; --resume continues an "
+                    "interrupted sweep. Ranges: LOW HIGH, or one value (E: [-E, E] for "
+                    "--mass-uncertainty, [0, v] otherwise).")
+    sw.add_argument("--robot", default=PAPER_ROBOT, help=f"robot name or URDF path "
+                    f"[{PAPER_ROBOT}]")
+    sw.add_argument("--joints", nargs="+", metavar="NAME", help="controlled joints, in any "
+                    "order (per-joint values and the table follow it)")
+    sw.add_argument("--q0-deg", nargs="+", type=float, metavar="DEG", help="start [deg]")
+    sw.add_argument("--target-deg", nargs="+", type=float, metavar="DEG", help="target [deg]")
+    sw.add_argument("--duration", type=float, default=PAPER_DURATION, help="simulated time "
+                    f"per draw [s] [{PAPER_DURATION:g}]")
+    sw.add_argument("--h", type=float, default=PAPER_H, help=f"sample time [s] [{PAPER_H:g}]")
+    for flag, default, unit in (("--pole", PAPER_POLE, "1/s"), ("--kx1", PAPER_KX1, "1/s"),
+                                ("--kx2", PAPER_KX2, "rad/s^2"),
+                                ("--delta", PAPER_DELTA, "rad/s")):
+        # No default here: a gain that is swept (--kx1-range) must not also be given.
+        sw.add_argument(flag, nargs="+", type=float,
+                        help=f"{GAIN_HELP[flag[2:]]}; per joint or one for all [{unit}] "
+                             f"[{default:g}]")
+    sw.add_argument("--payload-frame", help="frame carrying the payload [the tip frame]")
+    _add_plant(sw)
+    _refuse_mass_error(sw)
+    for flag, what in (("--mass-uncertainty", "relative mass error of every link"),
+                       ("--payload", "payload [kg]"), ("--viscous", "viscous friction "
+                       "[N m s/rad], every joint"), ("--coulomb", "Coulomb friction [N m], "
+                       "every joint"), ("--noise-q", "std of position noise [rad]"),
+                       ("--h-range", "sample time [s]"),
+                       ("--kx1-range", "linear switching gain kx1 [1/s], every joint"),
+                       ("--kx2-range", "switching gain kx2 [rad/s^2], every joint"),
+                       ("--delta-range", "boundary layer delta [rad/s], every joint")):
+        sw.add_argument(flag, nargs="+", type=float, metavar="X", help=f"sweep the {what}")
+    sw.add_argument("--link-mass-error", nargs=3, action="append", metavar=("LINK", "LOW",
+                    "HIGH"), help="sweep one link's relative mass error (repeatable)")
+    _add_sweep_run(sw)
+
+
+def _add_sweep_run(sw: argparse.ArgumentParser) -> None:
+    sw.add_argument("--draws", type=int, help="number of draws [100]")
+    sw.add_argument("--method", choices=("uniform", "lhs"),
+                    help="random points: plain uniform or a Latin hypercube [lhs]")
+    sw.add_argument("--grid", type=int, metavar="K", help="a grid of K points per swept "
+                    "parameter instead of random draws")
+    sw.add_argument("--seed", type=int, default=0, help="seed of the points and the noise [0]")
+    sw.add_argument("--epsilon1-deg", type=float, default=math.degrees(PAPER_EPS1),
+                    help=f"accuracy the summary counts against [deg] "
+                         f"[{math.degrees(PAPER_EPS1):g}]")
+    sw.add_argument("--executor", choices=EXECUTORS, default="process",
+                    help="where the draws run [process: one worker per core]")
+    sw.add_argument("--dask", metavar="local|ADDRESS",
+                    help="with --executor dask: start a LocalCluster, or join a scheduler "
+                         "(tcp://host:8786) [local]")
+    sw.add_argument("--workers", type=int, help="worker processes [one per core]")
+    sw.add_argument("--out", required=True, metavar="DIR", help="output folder (new or empty, "
+                    "or the sweep's own with --resume)")
+    sw.add_argument("--resume", action="store_true", help="continue the sweep recorded in "
+                    "--out: only the missing draws run")
+    sw.add_argument("--plot", action="store_true", help="also write the deviation's "
+                    "distribution per joint and its scatter against the swept parameters")
+    sw.add_argument("--allow-outside-limits", action="store_true",
+                    help="accept a start or target outside the URDF's position limits")
+    sw.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
