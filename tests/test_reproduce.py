@@ -80,6 +80,34 @@ def test_files_are_written(reproduction, tmp_path):
     assert md.count("\n| ") == len(reproduction.results)  # one row per run
 
 
+def test_baselines_are_scored_against_their_own_nominal_loop(reproduction):
+    """own ideal: IVSRC's is q_s*; a baseline's is its case-1 run (0 in case 1 itself)."""
+    rows = {(r["controller"], r["scenario"]): r for r in reproduction.table()}
+    res = reproduction.results
+    for ctrl in ("conventional SMC", "PD + gravity", "computed torque"):
+        assert rows[(ctrl, "case 1")]["max_deviation_own_ideal_deg"] == [0.0, 0.0]
+        want = np.degrees(np.max(np.abs(res[(ctrl, "case 3")].theta
+                                        - res[(ctrl, "case 1")].theta), axis=0))
+        np.testing.assert_allclose(rows[(ctrl, "case 3")]["max_deviation_own_ideal_deg"], want)
+    for case in CASES:
+        row = rows[("IVSRC (paper gains)", case)]
+        assert row["max_deviation_own_ideal_deg"] == row["max_deviation_deg"]
+        assert row["own_ideal"] == "its prediction q_s*"
+
+
+def test_figures_carry_no_baked_title_and_results_md_has_every_caption(reproduction, tmp_path):
+    """Captions go to results.md under each figure; the images themselves have no title."""
+    from ivsrc.paper.figures import FIGURES
+
+    for stem, (_caption, draw) in FIGURES.items():
+        assert draw(reproduction)._suptitle is None, stem
+    write_reproduction(reproduction, tmp_path / "o", fmt="svg", dpi=60)
+    md = (tmp_path / "o" / "results.md").read_text()
+    for stem, (caption, _) in FIGURES.items():
+        assert f"![{stem}]({stem}.svg)\n\n{caption}\n" in md
+        assert (tmp_path / "o" / f"{stem}.svg").read_bytes().startswith(b"<?xml")
+
+
 def test_unwritable_out_is_clear(reproduction, tmp_path):
     """An output folder under a file is an OutputPathError naming the parameter ``out``."""
     blocker = tmp_path / "file"

@@ -74,3 +74,74 @@ def test_unwritable_folder_is_clear(tmp_path):
     """A path in a missing folder is an OutputPathError naming the parameter."""
     with pytest.raises(ivsrc.OutputPathError, match="json must be a writable file path"):
         write_text_atomic(tmp_path / "missing" / "x.json", "{}", name="json")
+
+
+def _run_with_everything(robot: ivsrc.Robot) -> ivsrc.SimulationResult:
+    """A short tracking run under a torque limit: every optional array is set."""
+    from ivsrc.control.reference import SineReference
+
+    ctrl = ivsrc.IVSRC(robot, SineReference(np.radians([10.0, 5.0]), 1.0),
+                       surfaces=ivsrc.surfaces_from_poles(6.0, robot.nv))
+    return ivsrc.simulate(ivsrc.PinocchioPlant(robot), ctrl, np.zeros(robot.nv), 0.3,
+                          actuator=ivsrc.TorqueLimit([50.0, 50.0]))
+
+
+def test_npz_round_trip_keeps_every_array_and_the_settings(two_link, tmp_path):
+    """from_npz(to_npz(r)) equals r: every array bit for bit, settings, segments, metrics."""
+    r = _run_with_everything(two_link)
+    r.to_npz(tmp_path / "r.npz")
+    back = ivsrc.SimulationResult.from_npz(tmp_path / "r.npz")
+    for name in ("t", "theta", "v", "tau", "s", "theta_pred", "v_pred", "target", "saturated",
+                 "torque_limit", "theta_d"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(r, name), err_msg=name)
+    assert back.joint_names == r.joint_names and back.settings == r.settings
+    assert back.segment_starts == r.segment_starts
+    assert back.metrics() == r.metrics()
+
+
+def test_npz_keeps_absent_optional_arrays_absent(tmp_path):
+    """A result without a reference or a limit reads back with None, not an empty array."""
+    r = synthetic(np.array([[0.0], [0.5]]), np.array([1.0]))
+    r.to_npz(tmp_path / "r.npz")
+    back = ivsrc.SimulationResult.from_npz(tmp_path / "r.npz")
+    assert back.theta_d is None and back.torque_limit is None and back.prismatic is None
+
+
+@pytest.mark.parametrize("content", [b"", b"not a zip", None])
+def test_from_npz_of_a_file_it_did_not_write_is_a_parameter_error(tmp_path, content):
+    """A missing file, an empty one or another format: ParameterError naming ``path``."""
+    path = tmp_path / "x.npz"
+    if content is not None:
+        path.write_bytes(content)
+    with pytest.raises(ivsrc.ParameterError, match="path must be an .npz file that "
+                                                   "SimulationResult.to_npz wrote"):
+        ivsrc.SimulationResult.from_npz(path)
+
+
+def test_from_npz_of_another_npz_names_what_is_missing(tmp_path):
+    """An .npz of other arrays is refused, naming the missing entry."""
+    np.savez(tmp_path / "other.npz", a=np.zeros(3))
+    with pytest.raises(ivsrc.ParameterError, match="meta"):
+        ivsrc.SimulationResult.from_npz(tmp_path / "other.npz")
+
+
+def test_to_npz_does_not_replace_a_symlink(tmp_path):
+    """The file is written only as a regular file of ours: a symlink there is refused."""
+    target = tmp_path / "keep.txt"
+    target.write_text("keep")
+    (tmp_path / "link.npz").symlink_to(target)
+    with pytest.raises(ivsrc.OutputPathError):
+        synthetic(np.array([[0.0]]), np.array([1.0])).to_npz(tmp_path / "link.npz")
+    assert target.read_text() == "keep"
+
+
+def test_plot_draws_the_results_own_arrays(two_link):
+    """plot(): 3 rows x n joints; the deviation row is q - q_s* in degrees, tau in N m."""
+    r = _run_with_everything(two_link)
+    fig = r.plot()
+    axes = np.array(fig.axes).reshape(3, two_link.nv)
+    for j in range(two_link.nv):
+        np.testing.assert_allclose(axes[1, j].lines[0].get_ydata(), np.degrees(r.deviation[:, j]))
+        np.testing.assert_allclose(axes[2, j].lines[0].get_ydata(), r.tau[:, j])
+        assert "q - q_s*" in axes[1, j].get_ylabel()
+        assert len(axes[2, j].lines) == 3  # the torque and the limit at +- 50 N m

@@ -8,8 +8,8 @@ floor: this module imports nothing.
 
 from __future__ import annotations
 
-__all__ = ["COULOMB_VELOCITY", "DEFAULT_MARGIN", "EXECUTORS", "INTEGRATORS", "PLANTS",
-           "VELOCITY_SOURCES"]
+__all__ = ["COULOMB_VELOCITY", "DEFAULT_MARGIN", "EXECUTORS", "FIGURE_DPI", "FIGURE_FORMATS",
+           "INTEGRATORS", "PLANTS", "VELOCITY_SOURCES"]
 
 #: Default regularization velocity ``v_c`` of Coulomb friction [rad/s].
 COULOMB_VELOCITY = 0.01
@@ -23,3 +23,7 @@ INTEGRATORS = ("rk4", "implicitfast")
 PLANTS = ("pinocchio", "mujoco")
 #: How the drive obtains the velocity (:mod:`ivsrc.sim.joint_sensor`).
 VELOCITY_SOURCES = ("measured", "difference")
+#: File formats of saved figures (:func:`ivsrc.viz.plots.save_figure`).
+FIGURE_FORMATS = ("png", "svg", "pdf")
+#: Resolution of saved raster figures [dots per inch].
+FIGURE_DPI = 110

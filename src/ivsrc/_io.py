@@ -10,12 +10,14 @@ from __future__ import annotations
 import os
 import stat
 import tempfile
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
+from typing import BinaryIO
 
 from .errors import OutputPathError
 
-__all__ = ["check_writable", "check_folder", "check_distinct", "publish", "write_text_atomic"]
+__all__ = ["check_writable", "check_folder", "check_distinct", "publish", "write_text_atomic",
+           "write_atomic"]
 
 
 def check_writable(path: str | os.PathLike[str], name: str) -> Path:
@@ -147,14 +149,32 @@ def write_text_atomic(path: str | os.PathLike[str], text: str, *, name: str = "p
     Raises:
         OutputPathError: the file cannot be written.
     """
+    write_atomic(path, lambda fh: fh.write(bytes(text, "utf-8")), name=name)
+
+
+def write_atomic(path: str | os.PathLike[str], write: Callable[[BinaryIO], object], *,
+                 name: str = "path") -> Path:
+    """Call ``write`` on a temporary file beside ``path``, then rename it into place.
+
+    Args:
+        path: The file to write.
+        write: Writes the whole content into the binary file it is given.
+        name: The parameter that named ``path`` (for the error message).
+
+    Returns:
+        ``path`` as a Path.
+
+    Raises:
+        OutputPathError: the file cannot be written.
+    """
     p = check_writable(path, name)
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent or ".")
     except OSError as exc:
         raise OutputPathError(name, str(path), f"could not be written: {exc.strerror}") from None
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
+        with os.fdopen(fd, "wb") as fh:
+            write(fh)
         publish(tmp, p)
     except BaseException as exc:
         if os.path.exists(tmp):
@@ -163,3 +183,4 @@ def write_text_atomic(path: str | os.PathLike[str], text: str, *, name: str = "p
             raise OutputPathError(name, str(path),
                                   f"could not be written: {exc.strerror}") from None
         raise
+    return p

@@ -20,6 +20,8 @@ from ._choices import (
     COULOMB_VELOCITY,
     DEFAULT_MARGIN,
     EXECUTORS,
+    FIGURE_DPI,
+    FIGURE_FORMATS,
     INTEGRATORS,
     PLANTS,
     VELOCITY_SOURCES,
@@ -348,6 +350,10 @@ def _add_check_and_reproduce(sub: argparse._SubParsersAction[_Parser]) -> None:
     rep.add_argument("--out", required=True, metavar="DIR", help="output folder")
     rep.add_argument("--no-design", action="store_true",
                      help="skip IVSRC with designed gains (the paper's gains only)")
+    rep.add_argument("--format", choices=FIGURE_FORMATS, default="png", dest="fmt",
+                     help="file format of the figures [png]")
+    rep.add_argument("--dpi", type=int, default=FIGURE_DPI,
+                     help=f"resolution of the figures [dots per inch] [{FIGURE_DPI}]")
     rep.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 

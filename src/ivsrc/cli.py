@@ -124,7 +124,7 @@ FLAGS: dict[str, str] = {
     "disturbance_bandwidth": "--disturbance-bandwidth", "draws": "--draws", "grid": "--grid",
     "workers": "--workers", "executor": "--executor", "dask": "--dask", "resume": "--resume",
     "mjcf": "--mjcf", "integrator": "--mujoco-integrator",
-    "mujoco_integrator": "--mujoco-integrator",
+    "mujoco_integrator": "--mujoco-integrator", "fmt": "--format", "dpi": "--dpi",
 }
 #: Exit status of a run that did not settle or diverged.
 EXIT_NOT_SETTLED = 3
@@ -1068,12 +1068,15 @@ def run_reproduce(args: argparse.Namespace) -> list[str]:
     """``ivsrc reproduce``: every run, then the files; returns the paths written."""
     from .paper.report import write_reproduction
     from .paper.reproduce import reproduce
+    from .viz.plots import check_figure_format
 
     check_folder(args.out, "--out")  # before the runs, not after them
+    check_figure_format(args.fmt, args.dpi)
     progress, close = _bar(args.no_progress)
     try:
         result = reproduce(with_design=not args.no_design, progress=progress)
-        paths = write_reproduction(result, args.out, progress=progress)
+        paths = write_reproduction(result, args.out, progress=progress, fmt=args.fmt,
+                                   dpi=args.dpi)
     finally:
         close()
     return [str(p) for p in paths]

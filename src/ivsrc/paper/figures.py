@@ -47,17 +47,13 @@ def _fig3(rep: Reproduction) -> Figure:
     extra = [("case 3, " + DESIGNED, rep.results[(DESIGNED, "case 3")])] \
         if (DESIGNED, "case 3") in rep.results else []
     return plots.errors_figure(_runs(rep, IVSRC, CASES), eps1=PAPER_EPS1, styles=STYLES,
-                               extra=extra,
-                               title="Fig. 3: position errors, IVSRC (surface 1), cases 1-3")
+                               extra=extra)
 
 
 def _deviation_all(rep: Reproduction) -> Figure:
     columns = {scen: [(ctrl, r) for (ctrl, s), r in rep.results.items() if s == scen]
                for scen in CASES}
-    return plots.deviation_grid_figure(
-        columns, eps1=PAPER_EPS1, styles=STYLES,
-        title=f"Deviation from the IVSRC predicted trajectory (surface 1); dotted: eps1 = "
-              f"{PAPER_EPS1 * plots.DEG:g} deg")
+    return plots.deviation_grid_figure(columns, eps1=PAPER_EPS1, styles=STYLES)
 
 
 def _reaching(rep: Reproduction) -> Figure:
@@ -71,42 +67,73 @@ def _reaching(rep: Reproduction) -> Figure:
 def _tracking(rep: Reproduction) -> Figure:
     runs = [(ctrl, rep.results[(ctrl, "tracking, case 3")]) for ctrl in TRACKERS
             if (ctrl, "tracking, case 3") in rep.results]
-    return plots.errors_figure(
-        runs, eps1=PAPER_EPS1, styles=STYLES,
-        title="Tracking (beyond the paper): quintic to (90, -60) deg in 1 s plus a 0.5 Hz, "
-              "20 deg sine, case 3; deviations from IVSRC's prediction")
+    return plots.errors_figure(runs, eps1=PAPER_EPS1, styles=STYLES)
 
 
-#: File name -> what draws it.
-FIGURES: dict[str, Callable[[Reproduction], Figure]] = {
-    "fig3_position_errors.png": _fig3,
-    "fig4_phase.png": lambda rep: plots.phase_figure(
-        _runs(rep, IVSRC, CASES), styles=STYLES,
-        title="Fig. 4: phase trajectories, IVSRC, cases 1-3"),
-    "fig5_torque_link1.png": lambda rep: plots.torque_figure(
-        _runs(rep, IVSRC, CASES), 0, styles=STYLES,
-        title="Fig. 5: control input of link 1, IVSRC, cases 1-3"),
-    "fig6_torque_link2.png": lambda rep: plots.torque_figure(
-        _runs(rep, IVSRC, CASES), 1, styles=STYLES,
-        title="Fig. 6: control input of link 2, IVSRC, cases 1-3"),
-    "fig7_surfaces.png": lambda rep: plots.errors_figure(
-        _runs(rep, IVSRC, SURFACES), eps1=PAPER_EPS1, styles=STYLES,
-        title="Fig. 7: position errors, surfaces 1-3 (double poles -6, -8, -12), case 1"),
-    "fig8_surfaces_phase.png": lambda rep: plots.phase_figure(
-        _runs(rep, IVSRC, SURFACES), styles=STYLES,
-        title="Fig. 8: phase trajectories, surfaces 1-3, case 1"),
-    "fig_deviation_all.png": _deviation_all,
-    "fig_reaching_overshoot.png": _reaching,
-    "fig_tracking.png": _tracking,
+def _designed_torques(rep: Reproduction) -> Figure:
+    runs = [(f"{scen}, {ctrl}", rep.results[(ctrl, scen)]) for ctrl in (IVSRC, DESIGNED)
+            for scen in CASES if (ctrl, scen) in rep.results]
+    styles = {f"{scen}, {ctrl}": (STYLES[scen][0], "-" if ctrl == IVSRC else "--")
+              for ctrl in (IVSRC, DESIGNED) for scen in CASES}
+    return plots.torques_figure(runs, styles=styles)
+
+
+#: File stem -> (caption, what draws it). The captions are the figures' titles: they go
+#: into results.md and the docs, not into the images.
+FIGURES: dict[str, tuple[str, Callable[[Reproduction], Figure]]] = {
+    "fig3_position_errors": (
+        "Fig. 3: position errors q - q_d (top, dashed: the predicted q_s* - q_d) and "
+        "deviations q - q_s* (bottom, shaded: eps1), IVSRC with surface 1, cases 1-3; "
+        "dashed below: case 3 with the designed gains.", _fig3),
+    "fig4_phase": (
+        "Fig. 4: phase trajectories (error q - q_d against its rate), IVSRC, cases 1-3; "
+        "dashed: predicted.",
+        lambda rep: plots.phase_figure(_runs(rep, IVSRC, CASES), styles=STYLES)),
+    "fig5_torque_link1": (
+        "Fig. 5: control input of link 1, IVSRC (paper gains), cases 1-3.",
+        lambda rep: plots.torque_figure(_runs(rep, IVSRC, CASES), 0, styles=STYLES)),
+    "fig6_torque_link2": (
+        "Fig. 6: control input of link 2, IVSRC (paper gains), cases 1-3.",
+        lambda rep: plots.torque_figure(_runs(rep, IVSRC, CASES), 1, styles=STYLES)),
+    "fig7_surfaces": (
+        "Fig. 7: position errors q - q_d and deviations q - q_s*, surfaces 1-3 (double "
+        "poles -6, -8, -12), case 1.",
+        lambda rep: plots.errors_figure(_runs(rep, IVSRC, SURFACES), eps1=PAPER_EPS1,
+                                        styles=STYLES)),
+    "fig8_surfaces_phase": (
+        "Fig. 8: phase trajectories, surfaces 1-3, case 1; dashed: predicted.",
+        lambda rep: plots.phase_figure(_runs(rep, IVSRC, SURFACES), styles=STYLES)),
+    "fig_torque_designed": (
+        "Beyond the paper: the torques of the designed gains (dashed) against the paper's "
+        "(solid), both joints, cases 1-3.", _designed_torques),
+    "fig_deviation_all": (
+        f"Deviation |q - q_s*| from the IVSRC predicted trajectory (surface 1) of every "
+        f"controller, cases 1-3, log scale; dotted: eps1 = {PAPER_EPS1 * plots.DEG:g} deg.",
+        _deviation_all),
+    "fig_reaching_overshoot": (
+        "Reaching phase |s(t)| of link 2 (left), and each joint's approach q - q_d to "
+        "the target (zoom; past 0 is overshoot), case 1.", _reaching),
+    "fig_tracking": (
+        "Tracking (beyond the paper): a quintic to (90, -60) deg in 1 s plus a 0.5 Hz, "
+        "20 deg sine, case 3; errors q - q_d and deviations from IVSRC's prediction.",
+        _tracking),
 }
 
 
-def paper_figures(rep: Reproduction, folder: Path,
-                  progress: Progress | None = None) -> list[Path]:
-    """Write every figure of the reproduction into ``folder``; returns their paths."""
+def paper_figures(rep: Reproduction, folder: Path, progress: Progress | None = None, *,
+                  fmt: str = "png", dpi: int = plots.DEFAULT_DPI) -> list[Path]:
+    """Write every figure of the reproduction into ``folder``; returns their paths.
+
+    Args:
+        rep: The runs.
+        folder: Where the files go (``<stem>.<fmt>``).
+        progress: Called as ``progress(done, total, label)`` after each figure.
+        fmt: File format, one of :data:`ivsrc.viz.plots.FORMATS`.
+        dpi: Resolution of raster output [dots per inch].
+    """
     say = progress or silent
     out = []
-    for k, (name, draw) in enumerate(FIGURES.items(), 1):
-        out.append(plots.save_figure(draw(rep), folder / name))
-        say(k, len(FIGURES), name)
+    for k, (stem, (_caption, draw)) in enumerate(FIGURES.items(), 1):
+        out.append(plots.save_figure(draw(rep), folder / f"{stem}.{fmt}", dpi=dpi, fmt=fmt))
+        say(k, len(FIGURES), f"{stem}.{fmt}")
     return out

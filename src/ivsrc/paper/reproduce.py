@@ -23,6 +23,13 @@ Every deviation is measured from the IVSRC predicted trajectory of the
 scenario's surface, which shows what "predetermined" buys: each IVSRC run
 reports its own prediction, and each baseline carries surface 1's
 (``prediction=``), so no result is rewritten after its run.
+
+Each run is also scored against its *own* ideal, what that controller promises
+before the motion (:meth:`Reproduction.own_ideal`): IVSRC's is its prediction
+``q_s*``; a baseline's is the response of its own closed loop on the nominal
+model (its case 1 run, where the true arm is the nominal one). So the table
+shows both how far each controller lands from IVSRC's promise and how well it
+keeps its own.
 """
 
 from __future__ import annotations
@@ -96,6 +103,8 @@ TRACKING_H, TRACKING_DURATION = 0.001, 4.0
 TRACKING: dict[str, ParameterSet] = {"tracking, case 1": CASES["case 1"][0],
                                      "tracking, case 3": CASES["case 3"][0]}
 TRACKERS = (CONTROLLERS[0], CONTROLLERS[5], CONTROLLERS[4])
+#: Scenario -> the scenario of the same motion without model error (the nominal one).
+NOMINAL = {"case 2": "case 1", "case 3": "case 1", "tracking, case 3": "tracking, case 1"}
 
 
 def tracking_reference() -> Reference:
@@ -144,14 +153,31 @@ class Reproduction:
     design: DesignReport | None
     baseline_tuning: dict[str, Any]
 
+    def own_ideal(self, controller: str, scenario: str) -> tuple[str, np.ndarray]:
+        """What ``controller`` promises for ``scenario``: a description and ``q(t)`` [rad].
+
+        IVSRC's promise is its prediction ``q_s*`` (computed before the motion); a
+        baseline's is its own closed loop on the nominal model, the run of the same
+        motion on the scenario without model error (``NOMINAL``).
+        """
+        if controller.startswith("IVSRC"):
+            return "its prediction q_s*", self.results[(controller, scenario)].theta_pred
+        nominal = NOMINAL.get(scenario, scenario)
+        return (f"its nominal closed loop ({nominal})",
+                self.results[(controller, nominal)].theta)
+
     def table(self) -> list[dict[str, Any]]:
         """One row per run: the metrics of issue 4's table (degrees where labelled)."""
         rows = []
         for (ctrl, scen), r in self.results.items():
             has_s = bool(np.all(np.isfinite(r.s)))
+            ideal, q_ideal = self.own_ideal(ctrl, scen)
             rows.append({
                 "controller": ctrl, "scenario": scen,
                 "max_deviation_deg": np.rad2deg(r.max_deviation).tolist(),
+                "own_ideal": ideal,
+                "max_deviation_own_ideal_deg":
+                    np.rad2deg(np.max(np.abs(r.theta - q_ideal), axis=0)).tolist(),
                 "overshoot_deg": None if r.tracking else np.rad2deg(r.overshoot).tolist(),
                 "abs_s0": r.s0.tolist() if has_s else None,
                 "settling_time_2pct": None if r.tracking else [

@@ -10,14 +10,26 @@ import json
 import math
 import os
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .. import _validate
-from .._io import write_text_atomic
+from .._io import write_atomic, write_text_atomic
+from ..errors import ParameterError
 
-__all__ = ["SimulationResult", "SETTLE_TOLERANCE", "SETTLE_FRACTION"]
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+__all__ = ["SimulationResult", "SETTLE_TOLERANCE", "SETTLE_FRACTION", "NPZ_FORMAT"]
+
+#: Version of the ``.npz`` layout :meth:`SimulationResult.to_npz` writes.
+NPZ_FORMAT = 1
+#: The arrays of a result, always present.
+_ARRAYS = ("t", "theta", "v", "tau", "s", "theta_pred", "v_pred", "target", "saturated")
+#: The arrays a result may lack (None).
+_OPTIONAL = ("torque_limit", "theta_d", "prismatic")
+_DEG = 180.0 / math.pi
 
 #: Smallest default final-error tolerance of :meth:`SimulationResult.settled` [rad] (0.1 deg).
 SETTLE_TOLERANCE = math.radians(0.1)
@@ -261,3 +273,76 @@ class SimulationResult:
         """Write :meth:`to_dict` as JSON, whole or not at all."""
         write_text_atomic(path, json.dumps(self.to_dict(), indent=2, allow_nan=False) + "\n",
                           name="json")
+
+    def to_npz(self, path: str | os.PathLike[str]) -> None:
+        """Write the time series, settings and prediction segments to ``path`` (``.npz``).
+
+        Whole or not at all; :meth:`from_npz` reads it back equal, array for array.
+        """
+        arrays: dict[str, np.ndarray] = {k: np.asarray(getattr(self, k)) for k in _ARRAYS}
+        arrays.update({k: np.asarray(getattr(self, k)) for k in _OPTIONAL
+                       if getattr(self, k) is not None})
+        meta = {"format": NPZ_FORMAT, "joint_names": list(self.joint_names),
+                "settings": self.settings,
+                "segment_starts": [list(x) for x in self.segment_starts]}
+        arrays["meta"] = np.array(json.dumps(meta, allow_nan=False))
+        save: Any = np.savez_compressed  # numpy's stubs cannot type **arrays
+        write_atomic(path, lambda fh: save(fh, **arrays), name="path")
+
+    @classmethod
+    def from_npz(cls, path: str | os.PathLike[str]) -> SimulationResult:
+        """Read a result :meth:`to_npz` wrote.
+
+        Raises:
+            ParameterError: ``path`` is not such a file (missing, not an ``.npz``, an
+                array or the format version missing).
+        """
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                meta = json.loads(str(data["meta"]))
+                if meta.get("format") != NPZ_FORMAT:
+                    raise KeyError("format")
+                fields: dict[str, Any] = {k: data[k] for k in _ARRAYS}
+                fields.update({k: data[k] if k in data else None for k in _OPTIONAL})
+        except (OSError, ValueError, KeyError, EOFError) as exc:
+            raise ParameterError("path", os.fspath(path), "an .npz file that "
+                                 f"SimulationResult.to_npz wrote (format {NPZ_FORMAT}); "
+                                 f"reading it failed: {exc}") from None
+        return cls(joint_names=tuple(meta["joint_names"]), settings=meta["settings"],
+                   segment_starts=tuple(tuple(x) for x in meta["segment_starts"]), **fields)
+
+    def plot(self) -> Figure:
+        """A quick look: per joint, q with q_s* (and q_d), the deviation q - q_s*, and tau.
+
+        Degrees for angles (metres for a prismatic joint), N m for torques; the torque
+        limit is drawn dashed where there is one. Built with matplotlib's object API, so
+        no global backend state changes; in a notebook the figure displays itself.
+        """
+        from matplotlib.figure import Figure
+
+        n = self.theta.shape[1]
+        scale = np.where(self.prismatic if self.prismatic is not None else np.zeros(n, bool),
+                         1.0, _DEG)
+        fig = Figure(figsize=(4.2 * n, 7.5), layout="constrained")
+        axes = fig.subplots(3, n, sharex=True, squeeze=False)
+        for j, name in enumerate(self.joint_names):
+            unit = "m" if scale[j] == 1.0 else "deg"
+            top, mid, low = axes[:, j]
+            top.plot(self.t, self.theta[:, j] * scale[j], label="q (simulated)")
+            top.plot(self.t, self.theta_pred[:, j] * scale[j], "k--", lw=0.9,
+                     label="q_s* (predicted)")
+            if self.theta_d is not None:
+                top.plot(self.t, self.theta_d[:, j] * scale[j], ":", color="gray",
+                         label="q_d (reference)")
+            top.set(title=name, ylabel=f"position [{unit}]")
+            mid.plot(self.t, self.deviation[:, j] * scale[j], color="tab:red")
+            mid.set(ylabel=f"deviation q - q_s* [{unit}]")
+            low.plot(self.t, self.tau[:, j], color="tab:green")
+            if self.torque_limit is not None and np.isfinite(self.torque_limit[j]):
+                for sign in (-1.0, 1.0):
+                    low.axhline(sign * self.torque_limit[j], color="k", ls="--", lw=0.8)
+            low.set(xlabel="time [s]", ylabel="torque [N m]")
+            for ax in axes[:, j]:
+                ax.grid(alpha=0.3)
+        axes[0, 0].legend(fontsize="small")
+        return fig

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -23,34 +22,60 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from .._io import check_writable, publish
+from .._choices import FIGURE_DPI as DEFAULT_DPI
+from .._choices import FIGURE_FORMATS as FORMATS
+from .._io import write_atomic
+from ..errors import ParameterError
 from ..sim.result import SimulationResult
 
 __all__ = ["Run", "Styles", "save_figure", "errors_figure", "phase_figure", "torque_figure",
-           "deviation_grid_figure", "reaching_figure", "sweep_figures", "DEFAULT_DPI"]
+           "torques_figure", "deviation_grid_figure", "reaching_figure", "sweep_figures",
+           "DEFAULT_DPI", "FORMATS"]
 
 DEG = 180.0 / math.pi
-#: Resolution of saved raster figures [dots per inch].
-DEFAULT_DPI = 110
+#: Highest resolution :func:`save_figure` accepts [dots per inch].
+MAX_DPI = 1200
 #: A labelled result.
 Run = tuple[str, SimulationResult]
 #: Label -> (colour, line style).
 Styles = Mapping[str, tuple[str, str]]
 _FLOOR = 1e-6  # deg: where a log-scale deviation is drawn when it is exactly 0
+_CEILING = 1e3  # deg: top of the log-scale deviation axes
 
 
-def save_figure(fig: Figure, path: str | os.PathLike[str], *, dpi: int = DEFAULT_DPI) -> Path:
-    """Save ``fig`` as PNG at ``path``, through a temporary file and a rename."""
-    out = check_writable(path, "path")
-    fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".png", dir=out.parent)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=dpi, format="png")
-        publish(tmp, out)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return out
+def save_figure(fig: Figure, path: str | os.PathLike[str], *, dpi: int = DEFAULT_DPI,
+                fmt: str = "png") -> Path:
+    """Save ``fig`` at ``path`` in ``fmt``, whole or not at all.
+
+    Args:
+        fig: The figure.
+        path: The file.
+        dpi: Resolution [dots per inch] of raster output (PNG, and images inside
+            SVG or PDF), 10 to :data:`MAX_DPI`.
+        fmt: One of :data:`FORMATS`.
+
+    Raises:
+        ParameterError: ``fmt`` or ``dpi`` is not valid.
+        OutputPathError: the file cannot be written.
+    """
+    check_figure_format(fmt, dpi)
+    return write_atomic(path, lambda fh: fig.savefig(fh, dpi=dpi, format=fmt,
+                                                     metadata=_METADATA[fmt]), name="path")
+
+
+#: Per format, metadata that keeps the file the same from run to run (no dates).
+_METADATA: dict[str, dict[str, object]] = {"png": {"Software": None},
+                                           "svg": {"Date": None},
+                                           "pdf": {"CreationDate": None}}
+
+
+def check_figure_format(fmt: object, dpi: object) -> None:
+    """Refuse a format outside :data:`FORMATS` or a resolution outside 10 to MAX_DPI."""
+    if fmt not in FORMATS:
+        raise ParameterError("fmt", fmt, f"one of {', '.join(FORMATS)}")
+    if isinstance(dpi, bool) or not isinstance(dpi, (int, np.integer)) \
+            or not 10 <= dpi <= MAX_DPI:
+        raise ParameterError("dpi", dpi, f"an integer from 10 to {MAX_DPI}")
 
 
 def _style(label: str, styles: Styles | None, k: int) -> tuple[str, str]:
@@ -66,7 +91,7 @@ def _joints(runs: Sequence[Run]) -> tuple[str, ...]:
 def errors_figure(runs: Sequence[Run], *, eps1: float | None = None,
                   styles: Styles | None = None, title: str | None = None,
                   extra: Sequence[Run] = ()) -> Figure:
-    """Tracking error ``q_d - q`` (top, with the predicted ``e*``) and deviation ``q - q_s*``.
+    """Tracking error ``q - q_d`` (top, with the predicted ``q_s* - q_d``) and ``q - q_s*``.
 
     One column per joint. ``extra`` runs are drawn in the deviation row only,
     dashed; ``eps1`` [rad] shades the prescribed accuracy there.
@@ -84,13 +109,13 @@ def errors_figure(runs: Sequence[Run], *, eps1: float | None = None,
         ref = r.theta_d if r.theta_d is not None else r.target
         for j in range(len(names)):
             goal = ref[:, j] if ref.ndim == 2 else ref[j]
-            axes[0, j].plot(r.t, (goal - r.theta[:, j]) * DEG, color=color, lw=1.6, label=label)
-            axes[0, j].plot(r.t, (goal - r.theta_pred[:, j]) * DEG, color="k", lw=0.8, ls="--")
+            axes[0, j].plot(r.t, (r.theta[:, j] - goal) * DEG, color=color, lw=1.6, label=label)
+            axes[0, j].plot(r.t, (r.theta_pred[:, j] - goal) * DEG, color="k", lw=0.8, ls="--")
             axes[1, j].plot(r.t, r.deviation[:, j] * DEG, color=color, lw=1.2, label=label)
     for j, name in enumerate(names):
-        axes[0, j].plot([], [], color="k", lw=0.8, ls="--", label="predicted e*(t)")
+        axes[0, j].plot([], [], color="k", lw=0.8, ls="--", label="predicted q_s* - q_d")
         axes[0, j].set_title(name)
-        axes[0, j].set_ylabel("error q_d - q [deg]")
+        axes[0, j].set_ylabel("error q - q_d [deg]")
         if eps1 is not None:
             axes[1, j].axhspan(-eps1 * DEG, eps1 * DEG, color="tab:green", alpha=0.12,
                                label=f"prescribed accuracy +-{eps1 * DEG:g} deg")
@@ -112,15 +137,15 @@ def phase_figure(runs: Sequence[Run], *, styles: Styles | None = None,
     for k, (label, r) in enumerate(runs):
         color, _ = _style(label, styles, k)
         for j in range(len(names)):
-            axes[j].plot((r.target[j] - r.theta[:, j]) * DEG, -r.v[:, j] * DEG, color=color,
+            axes[j].plot((r.theta[:, j] - r.target[j]) * DEG, r.v[:, j] * DEG, color=color,
                          lw=1.6, label=label)
-            axes[j].plot((r.target[j] - r.theta_pred[:, j]) * DEG, -r.v_pred[:, j] * DEG,
+            axes[j].plot((r.theta_pred[:, j] - r.target[j]) * DEG, r.v_pred[:, j] * DEG,
                          color="k", lw=0.8, ls="--")
     for j, name in enumerate(names):
         axes[j].plot([], [], color="k", lw=0.8, ls="--", label="predicted")
         axes[j].set_title(name)
-        axes[j].set_xlabel("position error e [deg]")
-        axes[j].set_ylabel("error rate de/dt [deg/s]")
+        axes[j].set_xlabel("error q - q_d [deg]")
+        axes[j].set_ylabel("its rate d(q - q_d)/dt [deg/s]")
         axes[j].legend(fontsize=8)
         axes[j].grid(alpha=0.3)
     return _finish(fig, title)
@@ -141,6 +166,27 @@ def torque_figure(runs: Sequence[Run], joint: int, *, styles: Styles | None = No
     return _finish(fig, title)
 
 
+def torques_figure(runs: Sequence[Run], *, styles: Styles | None = None,
+                   title: str | None = None) -> Figure:
+    """Every joint's applied torque against time, one column per joint; limits dashed."""
+    names = _joints(runs)
+    fig = Figure(figsize=(5.5 * len(names), 4.2))
+    axes = fig.subplots(1, len(names), squeeze=False)[0]
+    for k, (label, r) in enumerate(runs):
+        color, ls = _style(label, styles, k)
+        for j in range(len(names)):
+            axes[j].plot(r.t, r.tau[:, j], color=color, ls=ls, lw=1.3, label=label)
+    limit = runs[0][1].torque_limit
+    for j, name in enumerate(names):
+        if limit is not None and np.isfinite(limit[j]):
+            axes[j].axhline(limit[j], color="k", lw=0.8, ls=":", label="torque limit")
+            axes[j].axhline(-limit[j], color="k", lw=0.8, ls=":")
+        axes[j].set(title=name, xlabel="time [s]", ylabel=f"torque of {name} [N m]")
+        axes[j].grid(alpha=0.3)
+    axes[-1].legend(fontsize=7)
+    return _finish(fig, title)
+
+
 def deviation_grid_figure(columns: Mapping[str, Sequence[Run]], *, eps1: float | None = None,
                           styles: Styles | None = None, title: str | None = None) -> Figure:
     """``|q - q_s*|`` on a log scale: one column per entry of ``columns``, one row per joint."""
@@ -154,14 +200,17 @@ def deviation_grid_figure(columns: Mapping[str, Sequence[Run]], *, eps1: float |
             for j in range(len(names)):
                 dev = np.maximum(np.abs(r.deviation[:, j]) * DEG, _FLOOR)
                 axes[j, c].semilogy(r.t, dev, color=color, ls=ls, lw=1.2, label=label)
+        for j in range(len(names)):
+            _say_clipped(axes[j, c], [(label, np.abs(r.deviation[:, j]) * DEG)
+                                      for label, r in runs], _FLOOR, _CEILING, "deg")
         for j, name in enumerate(names):
             if eps1 is not None:
                 axes[j, c].axhline(eps1 * DEG, color="k", lw=0.8, ls=":")
             axes[j, c].set_title(f"{heading}, {name}")
             axes[j, c].grid(alpha=0.3, which="both")
-            axes[j, 0].set_ylabel("|q - q_s*| [deg]")
+            axes[j, 0].set_ylabel(f"|q - q_s*| [deg] (0 drawn at {_FLOOR:g})")
         axes[-1, c].set_xlabel("time [s]")
-        axes[0, c].set_ylim(_FLOOR, 1e3)
+        axes[0, c].set_ylim(_FLOOR, _CEILING)
     axes[0, 0].legend(fontsize=7, loc="upper right")
     return _finish(fig, title)
 
@@ -203,10 +252,41 @@ def _approach(ax: Axes, runs: Sequence[Run], reference: SimulationResult, j: int
     ax.axhline(0.0, color="k", lw=0.5)
     span = abs(r0.target[j] - r0.theta[0, j]) * DEG
     ax.set_ylim(-zoom * span, zoom * span)
+    # The zoom cuts the start of every approach (it begins a whole move away): say only
+    # who leaves the panel after entering it, i.e. who overshoots past the zoom.
+    _say_clipped(ax, [(label, np.where(_entered(r, j, zoom * span),
+                                       (r.theta[:, j] - r.target[j]) * DEG, 0.0))
+                      for label, r in runs], -zoom * span, zoom * span, "deg")
     ax.set_title(f"approach to the target, {r0.joint_names[j]} (zoom)")
     ax.set_xlabel("time [s]")
     ax.set_ylabel("q - qd [deg] (past 0 = overshoot)")
     ax.grid(alpha=0.3)
+
+
+def _entered(r: SimulationResult, j: int, half: float) -> np.ndarray:
+    """Per sample, whether joint ``j`` has come within ``half`` [deg] of its target yet."""
+    inside = np.abs(r.theta[:, j] - r.target[j]) * DEG <= half
+    return np.cumsum(inside) > 0
+
+
+def _say_clipped(ax: Axes, series: Sequence[tuple[str, np.ndarray]], lo: float, hi: float,
+                 unit: str) -> None:
+    """Write on ``ax`` which series leave the axis range [lo, hi], and their extreme.
+
+    A value drawn at a floor (``lo`` on a log axis, for exact zeros) is not a clip; a
+    value beyond either limit that matplotlib would silently cut off is.
+    """
+    notes = []
+    for label, values in series:
+        finite = values[np.isfinite(values)]
+        if finite.size and (finite.max() > hi or (ax.get_yscale() == "linear"
+                                                  and finite.min() < lo)):
+            extreme = finite.max() if finite.max() > hi else finite.min()
+            notes.append(f"{label}: off the axis (reaches {extreme:.3g} {unit})")
+    if notes:
+        ax.text(0.98, 0.98, "\n".join(notes), transform=ax.transAxes, fontsize=6.5,
+                va="top", ha="right", color="tab:red",
+                bbox={"facecolor": "white", "alpha": 0.8, "lw": 0})
 
 
 def _finish(fig: Figure, title: str | None) -> Figure:
