@@ -106,3 +106,28 @@ def test_every_subpackage_is_packaged():
     listed = set(re.findall(r'"([\w.]+)"', block.group(1)))
     present = {".".join(p.parent.relative_to(SRC.parent).parts) for p in SRC.rglob("__init__.py")}
     assert present <= listed, sorted(present - listed)
+
+
+#: How a path outside the repository shows up in text: the sibling folder the
+#: repository was written beside, an absolute path of the machine it was built on.
+OUTSIDE = re.compile(r"\.\./shared|\bshared/paper\b|/work/|/home/\w+/|\bNOTES\.md\b")
+
+
+def tracked_text_files() -> list[Path]:
+    """Every text file git tracks (binary files, e.g. figures, skipped)."""
+    names = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True,
+                           check=True).stdout.split()
+    out = []
+    for name in names:
+        data = (ROOT / name).read_bytes() if (ROOT / name).is_file() else b""
+        if b"\0" not in data[:8192]:
+            out.append(ROOT / name)
+    return out
+
+
+def test_no_file_cites_a_path_outside_the_repository():
+    """No tracked file points at ../shared, a NOTES.md or a machine path: the repo stands alone."""
+    hits = [f"{p.relative_to(ROOT)}:{n}: {line.strip()}" for p in tracked_text_files()
+            for n, line in enumerate(p.read_text(errors="replace").splitlines(), 1)
+            if OUTSIDE.search(line) and p.name != "test_layout.py"]
+    assert not hits, "\n".join(hits)
