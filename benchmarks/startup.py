@@ -61,7 +61,8 @@ def measure(repeats: int, baseline: Path | None) -> dict[str, dict[str, object]]
         row: dict[str, object] = {"median_s": statistics.median(now), "runs_s": now}
         if base:
             row["baseline_median_s"] = statistics.median(base)
-            row["ratio_to_baseline"] = statistics.median(a / b for a, b in zip(now, base))
+            ratios = [a / b for a, b in zip(now, base, strict=True)]
+            row["ratio_to_baseline"] = statistics.median(ratios)
         if name in CEILINGS:
             row["ceiling_s"] = CEILINGS[name]
         rows[name] = row
@@ -85,6 +86,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--baseline", metavar="REF", help="git revision to compare against")
+    parser.add_argument("--out", type=Path, default=HERE, help="folder for startup.json/.md")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         src = None
@@ -101,10 +103,10 @@ def main() -> None:
                                 str(tree)], check=True)
     text = table(rows, args.baseline)
     print(text)
-    (HERE / "startup.json").write_text(json.dumps({"baseline": args.baseline,
+    (args.out / "startup.json").write_text(json.dumps({"baseline": args.baseline,
                                                    "repeats": args.repeats, "rows": rows},
                                                   indent=2) + "\n")
-    (HERE / "startup.md").write_text(f"# Start-up times\n\n`python benchmarks/startup.py "
+    (args.out / "startup.md").write_text(f"# Start-up times\n\n`python benchmarks/startup.py "
                                      f"--baseline {args.baseline} --repeats {args.repeats}`"
                                      f" (2 cores, fresh interpreter per run).\n\n{text}\n")
 

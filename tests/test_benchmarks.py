@@ -29,3 +29,13 @@ def test_quick_batch_benchmark_runs_and_compares_against_the_single_loop():
     assert "simulate_batch runs at" in out
     theta = float(out.split("theta ")[1].split(" rad")[0])
     assert theta <= 1e-12
+
+
+def test_startup_benchmark_measures_every_command(tmp_path):
+    """`benchmarks/startup.py --repeats 1` times import, --help and simulate (nothing asserted)."""
+    subprocess.run([sys.executable, str(BENCH.parent / "startup.py"), "--repeats", "1", "--out",
+                    str(tmp_path)], check=True, capture_output=True, text=True, timeout=300)
+    rows = json.loads((tmp_path / "startup.json").read_text())["rows"]
+    assert set(rows) == {"import ivsrc", "ivsrc --help", "ivsrc simulate (cold)"}
+    assert all(r["median_s"] > 0 for r in rows.values())
+    assert rows["ivsrc --help"]["ceiling_s"] == 0.3

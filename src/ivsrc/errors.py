@@ -27,6 +27,7 @@ __all__ = [
     "StateError",
     "ExecutorError",
     "DivergedError",
+    "MissingParameterError",
 ]
 
 

@@ -97,7 +97,7 @@ def inertia_pairs(robot: Robot, box: UncertaintySet | Sequence[tuple[str, Parame
                   nominal: ParameterSet | None, qs: list[np.ndarray]) -> list[InertiaPair]:
     """``(corner, theta, J_N(theta), J(theta))`` for every corner and configuration.
 
-    ``box`` is an :class:`UncertaintySet` (its corners) or labelled parameter sets.
+    ``box`` is an :class:`.UncertaintySet` (its corners) or labelled parameter sets.
     """
     nom = build_model(robot, nominal)
     nom_data = nom.createData()

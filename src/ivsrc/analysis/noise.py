@@ -44,7 +44,7 @@ from ..sim.simulate import simulate
 
 __all__ = ["NoiseGain", "noise_gain", "ObserverFactory", "make_observer"]
 
-#: Makes an observer for a controller: ``factory(nominal_model, h)``.
+#: Makes an observer for a controller, ``factory(nominal_model, h)``.
 ObserverFactory = Callable[[pin.Model, float], Observer]
 #: Size of the test impulse relative to the boundary layer: small enough that even the
 #: difference velocity's kick ``eps / h`` keeps ``|s|`` deep inside the boundary layer

@@ -53,10 +53,10 @@ __all__ = ["Dimension", "SweepSpec", "SweepResult", "sweep", "points", "run_draw
 #: ``kx1``, ``kx2`` and ``delta`` set that gain of every joint.
 DIMENSIONS = {"mass_error": "", "payload": "kg", "viscous": "N m s/rad", "coulomb": "N m",
               "h": "s", "noise_q": "rad", "kx1": "1/s", "kx2": "rad/s^2", "delta": "rad/s"}
-#: Dimensions that change the controller only: draws equal in every other one share
+#: Dimensions that change the controller only. Draws equal in every other one share
 #: the true model, and run as one batch (:func:`~ivsrc.sim.batch.simulate_batch`).
 CONTROLLER_DIMENSIONS = ("kx1", "kx2", "delta")
-#: Most draws of one batch (one task): larger batches cost less per draw, smaller
+#: Most draws of one batch (one task). Larger batches cost less per draw, smaller
 #: ones lose less work to a killed worker and share the work out more evenly.
 BATCH_DRAWS = 32
 #: Draws with their own true model go to a worker in tasks of ``count // CHUNK_SHARE``
@@ -424,7 +424,7 @@ class SweepResult:
         return cols
 
     def summary(self) -> dict[str, Any]:
-        """Per joint: quantiles of max |q - q_s*|, the worst draw, and counts.
+        """Per joint: quantiles of ``max |q - q_s*|``, the worst draw, and counts.
 
         Counted: draws over eps1, over their own theory bound (:func:`theory_bound`),
         and not settled.

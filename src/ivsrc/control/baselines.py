@@ -12,7 +12,7 @@ be as fast as the paper's surface 1.
   ``s(0) = lambda X1(0) != 0``: a reaching phase), the same boundary-layer
   switching ``kx1 s + kx2 s/(|s| + delta)`` and the same time-delay
   observer as IVSRC, so only the surface differs.
-- Integral SMC with ``X0(0) = 0`` is :class:`~ivsrc.controller.IVSRC` with
+- Integral SMC with ``X0(0) = 0`` is :class:`~ivsrc.control.controller.IVSRC` with
   ``zero_surface_start=False`` surfaces (:func:`integral_smc`).
 - :class:`PDGravity`: ``tau = Kp (qd - q) - Kd dq + g_N(q)``.
 - :class:`ComputedTorque`: ``tau = M_N(q) (Kp e + Kd de) + h_N(q, dq)`` on the

@@ -80,7 +80,7 @@ class Controller(ABC):
 
 
 def as_reference(target: _validate.ArrayLike | Reference, n: int) -> Reference:
-    """``target`` if it is a :class:`Reference` (of ``n`` joints), else a constant one.
+    """``target`` if it is a :class:`.Reference` (of ``n`` joints), else a constant one.
 
     Raises:
         ParameterError: the reference has another number of joints.

@@ -44,7 +44,7 @@ class LoopBank:
     """The loops of several joints as arrays (element-wise, so independent).
 
     Args:
-        surfaces: One :class:`IntegralSlidingSurface` per joint.
+        surfaces: One :class:`~ivsrc.control.surface.IntegralSlidingSurface` per joint.
         kx1: Linear switching gains ``kx1`` [1/s], > 0; scalar or per joint.
         kx2: Continuous switching gains ``kx2`` [rad/s^2], > 0.
         delta: Boundary-layer widths ``delta`` [rad/s], > 0.
@@ -175,7 +175,7 @@ class JointLoop:
     """One joint's IVSRC loop: surface, switching gains and integral state.
 
     Created on its own (``JointLoop(surface, kx1, kx2, delta, h)``) it owns a
-    one-joint bank; the loops of an :class:`~ivsrc.controller.IVSRC` are views
+    one-joint bank; the loops of an :class:`~ivsrc.control.controller.IVSRC` are views
     onto the controller's bank, so setting ``ctrl.loops[1].kx1`` changes that
     joint and no other.
 

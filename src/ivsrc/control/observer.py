@@ -105,7 +105,7 @@ class TimeDelayObserver(Observer):
 
     @property
     def inertial_model(self) -> pin.Model:
-        """The nominal model with gravity off: ``rnea(q, 0, x) = J_N(q) x`` on it."""
+        """The nominal model with gravity off, so that ``rnea(q, 0, x) = J_N(q) x`` on it."""
         return self._inertial
 
     @property

@@ -199,7 +199,7 @@ def predict_trajectory(surfaces: Sequence[IntegralSlidingSurface], theta0: _vali
     Args:
         surfaces: One surface per joint.
         theta0: Initial joint coordinates [rad], length n.
-        target: Reference ``qd`` [rad], length n, or any :class:`Reference`.
+        target: Reference ``qd`` [rad], length n, or any :class:`.Reference`.
         t: Times [s] from the start, >= 0.
         v0: Initial velocities [rad/s] (default zero).
 

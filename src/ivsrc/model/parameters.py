@@ -1,6 +1,6 @@
 """Parameter sets: the nominal model the controller believes, the true one the plant is.
 
-Both start from one :class:`~ivsrc.robot.Robot`. A :class:`ParameterSet`
+Both start from one :class:`~ivsrc.model.robot.Robot`. A :class:`ParameterSet`
 scales masses and rotational inertias (globally or per link) and adds point
 -mass payloads; :func:`build_model` applies it to a copy of the robot's model.
 The paper's "10 % modeling error" is ``ParameterSet(mass_scale=1.1)`` on the
@@ -126,7 +126,7 @@ class ParameterSet:
 _JOINT_FIELDS = {"viscous": "N m s/rad", "coulomb": "N m", "armature": "kg m^2"}
 #: Largest friction (N m s/rad, N m) and rotor inertia (kg m^2) a joint may be given.
 MAX_JOINT_VALUE = 1e6
-#: Largest relative mass error (true = nominal x (1 + e)): an arm 11 times its model.
+#: Largest relative mass error, true = nominal x (1 + e). An arm 11 times its model.
 MAX_MASS_ERROR = 10.0
 #: Largest payload [kg].
 MAX_PAYLOAD = 1e6

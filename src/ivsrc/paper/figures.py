@@ -78,7 +78,7 @@ def _designed_torques(rep: Reproduction) -> Figure:
     return plots.torques_figure(runs, styles=styles)
 
 
-#: File stem -> (caption, what draws it). The captions are the figures' titles: they go
+#: File stem -> (caption, what draws it). The captions are the figures' titles; they go
 #: into results.md and the docs, not into the images.
 FIGURES: dict[str, tuple[str, Callable[[Reproduction], Figure]]] = {
     "fig3_position_errors": (

@@ -96,7 +96,7 @@ SURFACES: dict[str, tuple[ParameterSet, float]] = {
 }
 CONTROLLERS = ("IVSRC (paper gains)", "IVSRC (designed gains)", "conventional SMC",
                "integral SMC, X0(0) = 0", "PD + gravity", "computed torque")
-#: The tracking scenario (beyond the paper): a quintic to the paper's target in
+#: The tracking scenario, beyond the paper. A quintic to the paper's target in
 #: TRACKING_RISE s plus a sine of TRACKING_SINE_DEG at TRACKING_HZ, sampled at TRACKING_H.
 TRACKING_RISE, TRACKING_SINE_DEG, TRACKING_HZ = 1.0, 20.0, 0.5
 TRACKING_H, TRACKING_DURATION = 0.001, 4.0
@@ -114,7 +114,7 @@ def tracking_reference() -> Reference:
                                             TRACKING_HZ))
 
 
-#: The baselines' outer loops: a double pole at -PAPER_POLE (Kp = p^2, Kd = 2 p).
+#: The baselines' outer loops, a double pole at -PAPER_POLE (Kp = p^2, Kd = 2 p).
 BASELINE_KP = PAPER_POLE**2
 BASELINE_KD = 2.0 * PAPER_POLE
 

@@ -15,15 +15,15 @@ parallel ABA uses its WORLD convention and ``pin.aba`` its LOCAL one, so
 accelerations differ in the last bits (about 1e-14 relative) and
 trajectories agree to 1e-12, not bit for bit (``tests/test_batch.py``).
 
-Only what the fast path covers is batched: a :class:`PinocchioPlant` with
+Only what the fast path covers is batched: a :class:`~ivsrc.sim.plant.PinocchioPlant` with
 ``nq == nv``, :class:`~ivsrc.control.controller.IVSRC` controllers with the
 paper's observer (``J_N`` at the measured configuration, one nominal model
 for all), the exact state, and the whole command applied or a
 :class:`~ivsrc.sim.actuator.TorqueLimit`. Anything else runs arm by arm
-through :func:`simulate`, with the same results. An arm whose command
+through :func:`~ivsrc.sim.simulate.simulate`, with the same results. An arm whose command
 reaches its torque limit (where the limit changes the motion and
 anti-windup re-seeds its loops) or whose state stops being finite is run
-again on its own: its result or error is exactly :func:`simulate`'s.
+again on its own: its result or error is exactly :func:`~ivsrc.sim.simulate.simulate`'s.
 """
 
 from __future__ import annotations
@@ -98,9 +98,9 @@ def simulate_batch(plant: Plant, controllers: Sequence[Controller],
         progress: Called as ``progress(k, K)`` every ``PROGRESS_EVERY`` samples.
 
     Returns:
-        One :class:`SimulationResult` per controller, in order; with
+        One :class:`~ivsrc.sim.result.SimulationResult` per controller, in order; with
         ``errors="keep"``, the :class:`~ivsrc.errors.IvsrcError` a loop raised
-        sits in its place. Each equals :func:`simulate` on its own to 1e-12
+        sits in its place. Each equals :func:`~ivsrc.sim.simulate.simulate` on its own to 1e-12
         (a batch of one loop too: the same arithmetic as a larger batch).
     """
     _check_parts(plant, controllers, actuator, errors, progress)

@@ -185,7 +185,7 @@ class MujocoPlant(Plant):
         """An MJCF file's model, its joints found by the robot's joint names.
 
         ``mass_scale`` multiplies every body's mass and rotational inertia (about its
-        centre of mass), as :attr:`~ivsrc.model.parameters.ParameterSet.mass_scale` does on the Pinocchio side.
+        centre of mass), as :attr:`.ParameterSet.mass_scale` does on the Pinocchio side.
         """
         mujoco = _mujoco()
         if not isinstance(path, (str, os.PathLike)):

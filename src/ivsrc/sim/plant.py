@@ -12,7 +12,7 @@ damping friction>``) acts on every stage::
     tau_joint = tau - b v - c tanh(v / v_c)
 
 with viscous ``b`` [N m s/rad], Coulomb ``c`` [N m] and the regularization
-velocity ``v_c`` [rad/s] (``COULOMB_VELOCITY``): ``tanh`` replaces the
+velocity ``v_c`` [rad/s] (:data:`COULOMB_VELOCITY`): ``tanh`` replaces the
 sign of ``v``, which has no value at rest, by a smooth curve that reaches
 76 % of ``c`` at ``|v| = v_c``. Near rest that is a viscous slope ``c/v_c``,
 stiff on a light link, so the plant splits each step into as many RK4

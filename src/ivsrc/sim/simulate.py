@@ -167,7 +167,7 @@ def _available_memory() -> int | None:
 
 def check_finite(robot: Robot, rec: Record, t: np.ndarray, rows: int,
                  sensor: Sensor | None) -> None:
-    """Raise :class:`DivergedError` if the true state of the first ``rows`` samples is infinite."""
+    """Raise :class:`.DivergedError` if the true state of the first ``rows`` samples is infinite."""
     bad = ~(np.isfinite(rec.theta[:rows]) & np.isfinite(rec.v[:rows]))
     if bad.any():
         k, j = np.argwhere(bad)[0]
@@ -244,7 +244,7 @@ def _reference(controller: Controller, t: np.ndarray, theta_pred: np.ndarray,
 def make_result(robot: Robot, controller: Controller, actuator: Actuator, t: np.ndarray,
                 rec: Record, substeps: int, start: np.ndarray,
                 settings: dict[str, Any] | None) -> SimulationResult:
-    """The :class:`SimulationResult` of a run: its record and the controller's prediction."""
+    """The :class:`.SimulationResult` of a run: its record and the controller's prediction."""
     pred = controller.prediction(t)
     if pred is None:
         theta_pred, v_pred = rec.theta.copy(), rec.v.copy()

@@ -298,7 +298,7 @@ def _finish(fig: Figure, title: str | None) -> Figure:
 
 def sweep_figures(columns: Mapping[str, Sequence[object]], joints: Sequence[str], *,
                   eps1_deg: float | None = None) -> dict[str, Figure]:
-    """A sweep's distribution of max |q - q_s*| per joint, and its scatter per swept parameter.
+    """A sweep's distribution of ``max |q - q_s*|`` per joint, and its scatter per swept parameter.
 
     Args:
         columns: The sweep's tidy table (``SweepResult.columns()``): ``draw``,
