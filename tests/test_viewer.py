@@ -2,20 +2,26 @@
 
 from __future__ import annotations
 
+import gc
+import io
 import os
 import signal
 import subprocess
 import sys
 import textwrap
 import time
+import urllib.request
+import weakref
 
 import meshcat
 import numpy as np
 import pinocchio as pin
 import psutil
 import pytest
+from conftest import interruptible
 
 import ivsrc
+import ivsrc.viz.viewer as viewer_module
 from ivsrc.cli import build_parser, main, run_simulate
 from ivsrc.viz.viewer import (
     GHOST_PATH,
@@ -370,3 +376,296 @@ def test_replay_needs_a_shown_result(two_link):
     """replay() before show() is a clear error."""
     with LiveViewer(two_link) as live, pytest.raises(ivsrc.ParameterError, match="show"):
         live.replay()
+
+
+def screenshot(browser) -> np.ndarray:
+    """The viewport as an RGB array [0-255], below meshcat's controls bar."""
+    from PIL import Image
+
+    png = browser.get_screenshot_as_png()
+    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=float)[30:]
+
+
+def changed_pixels(a: np.ndarray, b: np.ndarray) -> int:
+    """Pixels whose colour differs by more than 40 (of 255) in some channel.
+
+    Compared on the common area if the sizes differ (a canvas resized between them).
+    """
+    h, w = min(a.shape[0], b.shape[0]), min(a.shape[1], b.shape[1])
+    return int(np.sum(np.max(np.abs(a[:h, :w] - b[:h, :w]), axis=2) > 40))
+
+
+def data_url_image(url: str) -> np.ndarray:
+    """A ``data:image/png;base64,...`` URL as an RGB array [0-255]."""
+    import base64
+
+    from PIL import Image
+
+    png = base64.b64decode(url.split(",", 1)[1])
+    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=float)
+
+
+#: Pixels that must change in 0.5 s of motion (a page standing still changes none).
+MOVED_PIXELS = 500
+
+#: Injected before the page's own scripts (so that WebDriver round trips, which
+#: wait seconds behind ~0.5 s Panda frames in SwiftShader, do not blur the
+#: timing): grab the canvas (meshcat's capture_image: render, then read the
+#: frame) when the page reports ready (its ``ivsrcready`` event; a page without
+#: it: at the first frame after ``window.ivsrcReady``) and >= 0.5 s later; then
+#: again when the animation loops (mode "loop"; nothing if it has not within
+#: ``ms``), or ``ms`` after ready (mode "later"). ``window.ivsrcMotion``
+#: resolves to {start: [[png, t], [png, t]], again: ..., playing}, t being the
+#: animation time [s] of the frame.
+MOTION_JS = """
+window.ivsrcMotion = new Promise(function (done) {
+  var mode = "%(mode)s", ms = %(ms)f, result = {}, ready = 0, started = false;
+  function grab() { return [viewer.capture_image(), viewer.animator.time]; }
+  function pair(key, then) {
+    var first = grab();
+    setTimeout(function () { result[key] = [first, grab()]; then(); }, 500);
+  }
+  function finish() { result.playing = viewer.animator.playing; done(result); }
+  function again() {
+    if (mode === "later") {
+      setTimeout(function () { pair("again", finish); },
+                 Math.max(0, ready + ms - performance.now()));
+      return;
+    }
+    var seen = false;
+    viewer.animator.mixer.addEventListener("loop", function () {
+      if (seen) { return; }
+      seen = true;  // grab after this frame's update and render:
+      Promise.resolve().then(function () { pair("again", finish); });
+    });
+    setTimeout(function () { if (!seen) { seen = true; finish(); } }, ms);
+  }
+  function start() {
+    if (started) { return; }
+    started = true; ready = performance.now(); pair("start", again);
+  }
+  window.addEventListener("ivsrcready", start);
+  (function poll() {
+    if (window.ivsrcReady === true) { requestAnimationFrame(start); }
+    else { setTimeout(poll, 10); }
+  })();
+});
+"""
+
+
+def motion_after_ready(browser, path, mode: str, ms: float) -> dict:
+    """Open a recording with MOTION_JS injected; changed pixels and times of both pairs.
+
+    Returns:
+        ``{"start": (pixels, t_a, t_b), "again": (...) or None, "playing": bool}``
+        with the animation times [s] of the two frames.
+    """
+    script = browser.execute_cdp_cmd("Page.addScriptToEvaluateOnNewDocument",
+                                     {"source": MOTION_JS % {"mode": mode, "ms": ms}})
+    browser.set_script_timeout(180)
+    try:
+        browser.get(path.as_uri())
+        raw = browser.execute_async_script("window.ivsrcMotion.then(arguments[0]);")
+    finally:
+        browser.set_script_timeout(30)
+        browser.execute_cdp_cmd("Page.removeScriptToEvaluateOnNewDocument",
+                                {"identifier": script["identifier"]})
+    out = {"playing": raw["playing"], "again": None}
+    for key in ("start", "again"):
+        if key in raw:
+            (a, ta), (b, tb) = raw[key]
+            out[key] = (changed_pixels(data_url_image(a), data_url_image(b)), ta, tb)
+    return out
+
+
+@pytest.mark.browser
+@pytest.mark.parametrize("name", ["two_link", "panda"])
+def test_recording_plays_when_ready_and_loops(browser, recordings, name):
+    """After the page reports ready the robot moves, and still does a whole animation later.
+
+    Two frames 0.5 s apart differ right after ready (it starts when loaded)
+    and again one duration later (it loops); meshcat's play/pause/scrub stay.
+    """
+    _, _, rec = recordings[name]
+    moved = motion_after_ready(browser, rec.path, "loop", 1000.0 * rec.duration + 5000.0)
+    controls = browser.execute_script(
+        "return viewer.animator.folder.__folders['default'].__controllers.map(c => c.property)")
+    browser.get("about:blank")
+    print(f"{name}: (changed pixels, t_a [s], t_b [s]) after ready {moved['start']}, "
+          f"after the loop {moved['again']}")
+    assert moved["start"][1] < 0.1  # at its start when ready, not part-played while loading
+    assert moved["start"][0] > MOVED_PIXELS
+    assert moved["again"] is not None, "the animation did not loop"
+    assert moved["again"][0] > MOVED_PIXELS and moved["playing"]
+    assert {"play", "pause", "time"} <= set(controls)
+
+
+@pytest.mark.browser
+def test_recording_without_loop_plays_once(browser, two_link, two_link_case3, tmp_path):
+    """record(loop=False) plays from the ready page once, then stands still."""
+    rec = record(two_link_case3, two_link, tmp_path / "once.html", loop=False)
+    moved = motion_after_ready(browser, rec.path, "later", 1000.0 * rec.duration + 500.0)
+    browser.get("about:blank")
+    print(f"once: after ready {moved['start']}, after the end {moved['again']}")
+    assert moved["start"][0] > MOVED_PIXELS
+    assert moved["again"][0] == 0 and not moved["playing"]
+
+
+@pytest.mark.browser
+def test_cli_no_loop_records_an_animation_that_plays_once(browser, tmp_path, capsys):
+    """``ivsrc simulate --record F --no-loop``: the page plays once from ready, then stops."""
+    path = tmp_path / "cli_once.html"
+    assert main(["simulate", "--duration", "0.6", "--settle-tol", "90", "--record", str(path),
+                 "--no-loop"]) == 0
+    moved = motion_after_ready(browser, path, "later", 600.0 + 500.0)
+    browser.get("about:blank")
+    assert moved["start"][0] > MOVED_PIXELS
+    assert moved["again"][0] == 0 and not moved["playing"]
+
+
+def base_node(robot, rec) -> list[str]:
+    """Scene-tree path of the robot's base geometry (fixed to the world)."""
+    index = next(i for i, g in enumerate(robot.visual_model().geometryObjects)
+                 if g.parentJoint == 0)
+    return ["meshcat", *rec.nodes[index].split("/")]
+
+
+@pytest.mark.browser
+def test_floor_lies_under_the_robot_base(browser, page):
+    """The floor (/Grid) lies at the base's lowest point, under it, and is drawn around it.
+
+    In the scene it is level with the lowest point of the robot's base and spans
+    it; on screen it is drawn around and below the base's projected position.
+
+    meshcat's 20 m grid, whose lines pass behind the camera, was drawn as a strip
+    high above the base (docs/figures/viewer_panda.png before the fix).
+    """
+    robot, _, rec, _ = page
+    grid, base, pixel, size = browser.execute_script(f"""
+        var T = MeshCat.THREE;
+        viewer.scene.updateMatrixWorld(true);
+        var g = new T.Box3().setFromObject(viewer.scene_tree.find(['Grid']).object);
+        var b = new T.Box3().setFromObject(
+            viewer.scene_tree.find({base_node(robot, rec)!r}).object);
+        var c = b.getCenter(new T.Vector3()); c.y = b.min.y;
+        var p = c.clone().project(viewer.camera), el = viewer.renderer.domElement;
+        return [[g.min.toArray(), g.max.toArray()], [b.min.toArray(), b.max.toArray()],
+                [(p.x + 1) / 2 * el.clientWidth, (1 - p.y) / 2 * el.clientHeight],
+                [el.clientWidth, el.clientHeight]];""")
+    # three.js is y up: (x, y, z) there is the world's (x, -z, y).
+    grid_z, base_z = grid[1][1], base[0][1]
+    print(f"{robot.name}: floor z = {grid_z:.4f} m, lowest point of the base z = {base_z:.4f} m")
+    assert grid[0][1] == pytest.approx(grid[1][1], abs=1e-9)  # level
+    assert grid_z == pytest.approx(base_z, abs=1e-4)
+    assert grid[0][0] < base[0][0] and base[1][0] < grid[1][0]
+    assert grid[0][2] < base[0][2] and base[1][2] < grid[1][2]
+
+    hide = ["meshcat", "Axes"]
+    toggle = "".join(f"viewer.scene_tree.find({[p]!r}).object.visible = %s;" for p in hide)
+    try:
+        browser.execute_script(toggle.replace("%s", "false") + "viewer.set_dirty();")
+        time.sleep(0.4)
+        with_grid = screenshot(browser)
+        browser.execute_script("viewer.scene_tree.find(['Grid']).object.visible = false;"
+                               "viewer.set_dirty();")
+        time.sleep(0.4)
+        floor = np.max(np.abs(with_grid - screenshot(browser)), axis=2) > 30
+    finally:
+        browser.execute_script(toggle.replace("%s", "true")
+                               + "viewer.scene_tree.find(['Grid']).object.visible = true;"
+                               + "viewer.set_dirty();")
+    x, y = int(pixel[0]), int(pixel[1]) - 30  # screenshot() drops the top 30 rows
+    assert 0 < x < size[0] and 0 < y < floor.shape[0]
+    below = int(floor[y + 5:].sum())
+    around = int(floor[max(0, y - 40):y + 40, max(0, x - 60):x + 60].sum())
+    print(f"{robot.name}: floor pixels below the base {below}, around it {around}")
+    assert below > 0.5 * floor.sum() > 1000
+    assert around > 50
+
+
+def test_floor_height_is_the_lowest_point_of_the_base(two_link, panda):
+    """The floor height is the lowest point of the base's geometry.
+
+    two_link's base is a cylinder of radius 2 cm lying on its side about the
+    world origin, so 2 cm below it; Panda's link 0 stands on the origin.
+    """
+    assert viewer_module._floor_height(two_link) == pytest.approx(-0.02)
+    assert viewer_module._floor_height(panda) == pytest.approx(0.0, abs=1e-9)
+
+
+def test_live_server_survives_an_interrupt(tmp_path):
+    """An interrupt of the script's process group leaves the server alive and serving.
+
+    A notebook's interrupt or Ctrl-C is SIGINT to the process group; the server
+    runs in its own session. It still dies with the script.
+    """
+    script = tmp_path / "s.py"
+    script.write_text(textwrap.dedent("""
+        import os, signal, time, ivsrc
+        from ivsrc.viz.viewer import LiveViewer
+        live = LiveViewer(ivsrc.load_robot("two_link"))
+        try:
+            os.killpg(os.getpgid(0), signal.SIGINT)
+            time.sleep(10)
+            print("not interrupted", flush=True)
+        except KeyboardInterrupt:
+            print("interrupted", flush=True)
+        print(live.pid, live.url, flush=True)
+        time.sleep(60)
+    """))
+    # Its own session: the interrupt reaches the script (and the old server), not pytest.
+    proc = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True,
+                            start_new_session=True, preexec_fn=interruptible)
+    try:
+        assert proc.stdout.readline().strip() == "interrupted"
+        pid_text, url = proc.stdout.readline().split()
+        server = int(pid_text)
+        time.sleep(0.5)  # time enough for an interrupted server to exit
+        assert alive(server)
+        with urllib.request.urlopen(url, timeout=5) as response:
+            assert response.status == 200
+        proc.kill()
+        proc.wait()
+        deadline = time.monotonic() + 10
+        while alive(server) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert not alive(server)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        proc.stdout.close()
+
+
+def test_live_viewer_times_out_on_a_silent_server(two_link, monkeypatch):
+    """A silent, hanging server fails LiveViewer(timeout=1) in about 1 s, leaving no process.
+
+    The error is the library's (IvsrcError).
+    """
+    monkeypatch.setattr(viewer_module, "_SERVER_COMMAND",
+                        [sys.executable, "-c", "import time; time.sleep(60)"])
+    me = psutil.Process()
+    before = {c.pid for c in me.children(recursive=True)}
+    start = time.monotonic()
+    with pytest.raises(ivsrc.IvsrcError, match="did not start within 1 s"):
+        LiveViewer(two_link, timeout=1.0)
+    elapsed = time.monotonic() - start
+    print(f"timed out after {elapsed:.2f} s")
+    assert 1.0 <= elapsed < 3.0
+    assert {c.pid for c in me.children(recursive=True)} <= before
+
+
+def test_dropped_live_viewer_stops_its_server(two_link):
+    """A dropped LiveViewer is collected and its server stopped (weakref.finalize).
+
+    Nothing, such as an atexit registration, keeps it alive.
+    """
+    live = LiveViewer(two_link)
+    pid, ref = live.pid, weakref.ref(live)
+    del live
+    gc.collect()
+    assert ref() is None
+    deadline = time.monotonic() + 10
+    while alive(pid) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not alive(pid)

@@ -277,6 +277,9 @@ def _add_simulate(sub: argparse._SubParsersAction[_Parser]) -> None:
                      help="write a standalone HTML animation: robot and predicted ghost")
     sim.add_argument("--fps", type=float, default=30.0,
                      help="frame rate of the --record animation [1/s] [30]")
+    sim.add_argument("--no-loop", action="store_true",
+                     help="the --record animation plays once instead of looping (it starts "
+                          "when the page has loaded either way)")
     sim.add_argument("--strict", action="store_true",
                      help="refuse (exit 2) a run the sampled-loop check warns of, instead of "
                           "warning and running it")

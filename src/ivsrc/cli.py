@@ -637,6 +637,9 @@ def run_simulate(args: argparse.Namespace) -> tuple[SimulationResult, Robot]:
         fps = _validate.scalar("--fps", args.fps, unit="1/s", low=0.0)
         if fps * _validate.scalar("--h", args.h, unit="s", low=0.0) > 1.0 + 1e-9:
             raise ParameterError("--fps", fps, f"<= the sample rate 1/h = {1 / args.h:g} 1/s")
+    elif args.no_loop:
+        raise ParameterError("--no-loop", True, "given with --record (it says how the "
+                             "recording plays)")
     if args.substeps < 1:
         raise ParameterError("--substeps", args.substeps, "an integer >= 1")
     _mjcf_robot(args)
@@ -1133,7 +1136,7 @@ def _main_simulate(args: argparse.Namespace) -> int:
     if args.record:
         from .viz.viewer import record
 
-        rec = record(result, robot, args.record, fps=args.fps)
+        rec = record(result, robot, args.record, fps=args.fps, loop=not args.no_loop)
         print(f"wrote {rec.path} ({rec.size_bytes / 1e6:.1f} MB, {rec.frames} frames "
               f"at {rec.fps:g} fps)")
     if unsettled:

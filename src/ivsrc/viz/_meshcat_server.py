@@ -4,9 +4,17 @@ meshcat 0.3.2's ``ZMQWebSocketBridge`` binds its ZeroMQ socket to 127.0.0.1
 but calls tornado's ``Application.listen(port)`` without an address, which
 binds the web port on every interface. This bridge passes the address.
 
-The process also exits when its parent does (``PR_SET_PDEATHSIG`` is set by
-the parent at spawn; the parent-pid poll below covers other platforms), so
-an interrupted script or notebook kernel leaves no server behind.
+Binding to loopback matters because a meshcat server has no authentication:
+whoever reaches its ports can send scene commands to every connected viewer.
+
+The parent starts this process in its own session, so a SIGINT to the
+parent's process group (a notebook's interrupt, Ctrl-C) does not reach it.
+It exits when its parent does instead (``PR_SET_PDEATHSIG`` is set by the
+parent at spawn; the parent-pid poll below covers other platforms), so a
+killed script or notebook kernel leaves no server behind.
+
+After printing its two URLs it sends its standard output to ``/dev/null``:
+the parent stops reading the pipe then, and meshcat prints the odd message.
 """
 
 from __future__ import annotations
@@ -40,6 +48,9 @@ def main() -> None:
     bridge = LocalBridge(host=HOST)
     print(f"zmq_url={bridge.zmq_url}", flush=True)
     print(f"web_url={bridge.web_url}", flush=True)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+    os.close(devnull)
 
     def watch_parent() -> None:
         if os.getppid() != parent:

@@ -10,10 +10,35 @@ resampled from the control samples, with meshcat's own play/pause/scrub.
 - :func:`record` writes a standalone HTML file (viewer, meshes and
   animation embedded) that plays offline. It opens no port: the scene
   commands are captured by :class:`RecordingWindow` and rendered into the
-  page meshcat's server would build from the same template.
+  page meshcat's server would build from the same template. The animation
+  starts once the page has loaded and drawn its first frames (not while an
+  18 MB page is still being parsed), and loops unless ``loop=False``.
 - :class:`LiveViewer` serves the scene from a meshcat server that listens on
-  127.0.0.1 only and stops with :meth:`LiveViewer.close`, at interpreter
-  exit, or when the parent process dies.
+  127.0.0.1 only and stops with :meth:`LiveViewer.close`, when the viewer is
+  garbage-collected, at interpreter exit, or when the parent process dies.
+
+Why loopback only: a meshcat server has no authentication. Anyone who can
+reach its web port can open a websocket and send scene commands to every
+connected viewer (and anyone who can reach its ZeroMQ port can drive it the
+way this module does), so the server must not listen on an interface other
+machines can reach. meshcat 0.3.2's own bridge binds the web port on every
+interface; ``ivsrc.viz._meshcat_server`` binds both ports to 127.0.0.1.
+For a remote machine, forward the port over SSH (``ssh -L``) instead.
+
+The server runs in its own session (``start_new_session=True``, as meshcat's
+own launcher does): a notebook's "interrupt" or a terminal's Ctrl-C sends
+SIGINT to the whole foreground process group, which would otherwise stop
+the server too. Being outside that group, it still dies with its parent
+(``PR_SET_PDEATHSIG`` set before exec, and a parent-pid poll in the server).
+
+The floor: meshcat's ``/Grid`` is a 20 m ``GridHelper`` in the y-up three.js
+frame, rotated into the scene's x-y plane (world z = 0), so it does lie
+under the robots here. Seen from a camera standing *over* it, the grid's
+lines pass behind the camera, and WebGL renderers that clip such lines badly
+(headless Chromium's SwiftShader) draw only its far part, a strip high in
+the picture that looks like a floor above the robot seen edge-on. The scene
+replaces it by a floor sized to the robot's sweep (the camera stays outside
+it), at the height of the lowest point of the robot's base.
 
 Known meshcat 0.3.2 / pin 4.1.0 traps handled here: colour and opacity are
 ignored for ``.dae`` meshes, so the ghost's geometries drop their mesh path
@@ -27,17 +52,18 @@ nodes.
 
 from __future__ import annotations
 
-import atexit
 import base64
 import contextlib
 import ctypes
 import io
 import math
 import os
+import selectors
 import signal
 import subprocess
 import sys
 import time
+import weakref
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -68,6 +94,11 @@ GHOST_RGBA = (0.2, 0.8, 0.3, 0.35)
 #: Most frames one recording may have (an hour at 30 fps is 108 000).
 MAX_FRAMES = 200_000
 _VIEW = np.array([0.55, -0.75, 0.4])  # camera direction from the pivot (world, z up)
+#: The floor's half-width per radius of the robot's sweep (the record camera
+#: stands 2.6 radii from the sweep's centre, outside the floor).
+_FLOOR_REACH = 1.25
+#: Private seam (tests replace it): the command that starts the meshcat server.
+_SERVER_COMMAND = [sys.executable, "-u", "-m", "ivsrc.viz._meshcat_server"]
 
 
 def _y_up(p: np.ndarray) -> list[float]:
@@ -111,12 +142,19 @@ class RecordingWindow:
             else:
                 self.tree = SceneTree()
 
-    def static_html(self, camera: tuple[np.ndarray, np.ndarray] | None = None) -> str:
+    def static_html(self, camera: tuple[np.ndarray, np.ndarray] | None = None, *,
+                    play: bool = True) -> str:
         """The standalone page: meshcat's viewer script plus every scene command.
+
+        The page sets ``window.ivsrcReady`` (and dispatches an ``ivsrcready``
+        event on ``window``) once it has loaded and drawn its first frames;
+        with ``play`` it (re)starts the animation from its first frame at that
+        moment, so that no part of it plays unseen while the page loads.
 
         Args:
             camera: ``(pivot, position)`` [m, world frame] for the orbit
                 controls, or None to keep meshcat's.
+            play: Start the animation when the page is ready.
         """
         blobs = []
         for node in walk(self.tree):
@@ -134,7 +172,8 @@ class RecordingWindow:
             js = (f"viewer.controls.target.set({t[0]}, {t[1]}, {t[2]});\n"
                   f"viewer.camera.position.set({c[0]}, {c[1]}, {c[2]});\n"
                   "viewer.controls.update(); viewer.set_dirty();")
-        return _PAGE.format(script=script, commands=commands, camera=js)
+        start = "viewer.animator.reset(); viewer.animator.play();" if play else ""
+        return _PAGE.format(script=script, commands=commands, camera=js, start=start)
 
 
 _PAGE = """<!DOCTYPE html>
@@ -157,7 +196,17 @@ for (var i = 0; i < ivsrcCommands.length; i++) {{
   viewer.handle_command_bytearray(bytes);
 }}
 {camera}
-window.ivsrcReady = true;
+// Start when loaded: the first frames (shader compilation, mesh upload) are
+// drawn after "load", so wait two animation frames, then start the clock.
+window.addEventListener("load", function () {{
+  requestAnimationFrame(function () {{
+    requestAnimationFrame(function () {{
+      {start}
+      window.ivsrcReady = true;
+      window.dispatchEvent(new Event("ivsrcready"));
+    }});
+  }});
+}});
 </script>
 <style>
 body {{ margin: 0; }}
@@ -179,6 +228,57 @@ def _ghost_geometry(visual: pin.GeometryModel) -> pin.GeometryModel:
         g.meshColor = np.array(GHOST_RGBA)
         g.overrideMaterial = False
     return ghost
+
+
+def _floor_height(robot: Robot) -> float:
+    """World z [m] of the lowest point of the robot's base (its root's origin if no geometry).
+
+    The base is every visual geometry fixed to the world (Pinocchio's joint 0);
+    its lowest point is taken from the geometries' bounding boxes.
+    """
+    visual = robot.visual_model()
+    data, gdata = robot.model.createData(), pin.GeometryData(visual)
+    pin.forwardKinematics(robot.model, data, robot.q_ref)
+    pin.updateGeometryPlacements(robot.model, data, visual, gdata)
+    lows = []
+    for g, placement in zip(visual.geometryObjects, gdata.oMg, strict=True):
+        if g.parentJoint != 0 or g.geometry is None:
+            continue
+        g.geometry.computeLocalAABB()
+        box = g.geometry.aabb_local
+        corners = np.array([[x, y, z] for x in (box.min_[0], box.max_[0])
+                            for y in (box.min_[1], box.max_[1])
+                            for z in (box.min_[2], box.max_[2])])
+        lows.append(float(np.min(corners @ placement.rotation[2] + placement.translation[2])))
+    return min(lows) if lows else float(data.oMi[0].translation[2])
+
+
+def _floor_cell(half: float) -> float:
+    """The largest 1-2-5 cell size [m] that gives at least 10 cells per half-width [m]."""
+    exp = math.floor(math.log10(half / 10.0))
+    return max(c * 10.0 ** e for e in (exp - 1, exp) for c in (1.0, 2.0, 5.0)
+               if c * 10.0 ** e <= half / 10.0 * (1 + 1e-9))
+
+
+def _floor_lines(center: np.ndarray, half: float, z: float) -> mg.LineSegments:
+    """A square grid in the world x-y plane at height ``z`` [m], about ``center`` [m].
+
+    Lines through the world axes are darker (meshcat's grid colours).
+    """
+    cell = _floor_cell(half)
+    n = math.ceil(half / cell)
+    c = np.round(np.asarray(center[:2], dtype=float) / cell) * cell
+    points, colours = [], []
+    for axis in (0, 1):
+        for k in range(-n, n + 1):
+            u = c[axis] + k * cell
+            for v in (c[1 - axis] - n * cell, c[1 - axis] + n * cell):
+                p = np.array([0.0, 0.0, z])
+                p[axis], p[1 - axis] = u, v
+                points.append(p)
+                colours.append([0.27] * 3 if abs(u) < 1e-9 else [0.53] * 3)
+    return mg.LineSegments(mg.PointsGeometry(np.array(points).T, color=np.array(colours).T),
+                           mg.LineBasicMaterial(vertexColors=True))
 
 
 @dataclass(frozen=True)
@@ -308,8 +408,34 @@ class Scene:
         self.viewer["/Cameras/default/rotated/<object>"].set_property("position", _y_up(offset))
         return center, radius
 
-    def animate(self, result: SimulationResult, *, fps: float = 30.0) -> tuple[int, float]:
+    def place_floor(self, center: np.ndarray, radius: float) -> float:
+        """Replace meshcat's 20 m grid by a floor under the robot's base and its sweep.
+
+        The floor is a square of half-width ``1.25 radius`` about the sweep's
+        centre, in the world x-y plane at the lowest point of the base (see the
+        module docstring for why meshcat's grid looks like it floats).
+
+        Args:
+            center: Centre of the robot's sweep [m] (world frame).
+            radius: Radius of the sweep [m].
+
+        Returns:
+            The floor's height [m] (world z).
+        """
+        z = _floor_height(self.robot)
+        # /Grid is a child of the scene, whose frame is the world's (z up).
+        self.viewer["/Grid"].set_object(_floor_lines(center, _FLOOR_REACH * radius, z))
+        return z
+
+    def animate(self, result: SimulationResult, *, fps: float = 30.0, loop: bool = False,
+                play: bool = True) -> tuple[int, float]:
         """Key robot (``theta``) and ghost (``theta_pred``) into one animation.
+
+        Args:
+            result: The simulation to show.
+            fps: Frame rate [1/s].
+            loop: Repeat the animation forever (else play it once).
+            play: Start playing now (a recording's page starts it when loaded).
 
         Returns:
             ``(frames, duration [s])``.
@@ -342,7 +468,7 @@ class Scene:
                         frame[name].set_transform(viz.visual_data.oMg[i].homogeneous)
         self.display(self.robot.configuration(result.theta[0]),
                      self.robot.configuration(result.theta_pred[0]))
-        self.viewer.set_animation(anim, play=True, repetitions=1)
+        self.viewer.set_animation(anim, play=play, repetitions=math.inf if loop else 1)
         return frames, (frames - 1) / fps
 
 
@@ -385,8 +511,12 @@ def check_recording_path(path: str | os.PathLike[str]) -> Path:
 
 
 def record(result: SimulationResult, robot: Robot, path: str | os.PathLike[str], *,
-           fps: float = 30.0, traces: bool = True, target: bool = True) -> Recording:
+           fps: float = 30.0, traces: bool = True, target: bool = True,
+           loop: bool = True) -> Recording:
     """Write a standalone HTML recording of robot and ghost; no server, no port.
+
+    The animation starts when the page has loaded, and keeps meshcat's
+    controls (Open Controls -> Animations: play, pause, time to scrub).
 
     Args:
         result: The simulation (``theta`` drives the robot, ``theta_pred`` the ghost).
@@ -395,6 +525,7 @@ def record(result: SimulationResult, robot: Robot, path: str | os.PathLike[str],
         fps: Animation frame rate [1/s].
         traces: Draw the tip's actual and predicted paths.
         target: Mark the tip's target position.
+        loop: Play the animation over and over (False: once).
 
     Raises:
         OutputPathError: the file cannot be written.
@@ -411,7 +542,8 @@ def record(result: SimulationResult, robot: Robot, path: str | os.PathLike[str],
     if target:
         scene.add_target(result.target)
     center, radius = scene.frame_camera(result)
-    frames, duration = scene.animate(result, fps=fps)
+    scene.place_floor(center, radius)
+    frames, duration = scene.animate(result, fps=fps, loop=loop, play=False)
     distance = 2.6 * radius
     html = window.static_html(camera=(center, center + distance * _VIEW / np.linalg.norm(_VIEW)))
     write_text_atomic(out, html, name="path")
@@ -420,6 +552,7 @@ def record(result: SimulationResult, robot: Robot, path: str | os.PathLike[str],
 
 
 def _die_with_parent() -> None:  # pragma: no cover - runs in the child
+    """``preexec_fn``: SIGTERM this child when its parent dies (Linux)."""
     try:
         libc = ctypes.CDLL("libc.so.6", use_errno=True)
         libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
@@ -427,41 +560,98 @@ def _die_with_parent() -> None:  # pragma: no cover - runs in the child
         pass
 
 
+def _spawn_server() -> subprocess.Popen[bytes]:
+    """Start the server in its own session, tied to this process's life."""
+    linux = sys.platform.startswith("linux")
+    return subprocess.Popen(list(_SERVER_COMMAND), stdin=subprocess.DEVNULL,
+                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, bufsize=0,
+                            start_new_session=True,
+                            preexec_fn=_die_with_parent if linux else None)
+
+
+def _read_urls(proc: subprocess.Popen[bytes], timeout: float) -> dict[str, str]:
+    """The ``zmq_url=`` and ``web_url=`` lines the server prints, within ``timeout`` [s].
+
+    Reads the pipe through a selector with a deadline, so that a server that
+    hangs without printing (or without a newline) cannot block the caller.
+
+    Raises:
+        IvsrcError: no URLs before the deadline, or the server exited first.
+    """
+    assert proc.stdout is not None
+    deadline = time.monotonic() + timeout
+    urls: dict[str, str] = {}
+    buffer = b""
+    with selectors.DefaultSelector() as selector:
+        selector.register(proc.stdout, selectors.EVENT_READ)
+        while len(urls) < 2:
+            left = deadline - time.monotonic()
+            if left <= 0 or not selector.select(left):
+                raise IvsrcError(f"the meshcat server did not start within {timeout:g} s "
+                                 "(no URL printed)")
+            chunk = os.read(proc.stdout.fileno(), 4096)
+            if not chunk:
+                raise IvsrcError("the meshcat server exited before printing its URL "
+                                 f"(exit status {proc.wait()})")
+            *lines, buffer = (buffer + chunk).split(b"\n")
+            for line in lines:
+                key, _, value = line.decode("utf-8", "replace").strip().partition("=")
+                if key in ("zmq_url", "web_url"):
+                    urls[key] = value
+    return urls
+
+
+def _stop_server(proc: subprocess.Popen[bytes]) -> None:
+    """Terminate the server (kill it after 5 s) and close its pipe."""
+    if proc.poll() is None:
+        proc.terminate()
+        try:
+            proc.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    if proc.stdout is not None:
+        proc.stdout.close()
+
+
 class LiveViewer:
     """A meshcat server on 127.0.0.1 with robot and ghost, for scripts and notebooks.
 
-    Use as a context manager, or call :meth:`close`; the server also stops at
-    interpreter exit and when this process dies.
+    Use as a context manager, or call :meth:`close`; the server also stops
+    when the viewer is garbage-collected, at interpreter exit and when this
+    process dies. It runs in its own session, so a notebook's interrupt
+    (SIGINT to the kernel's process group) does not stop it.
 
     Args:
         robot: The robot to show.
         ghost: Whether to add the ghost.
-        timeout: Seconds to wait for the server to start.
+        timeout: Seconds [s] to wait for the server to start.
+
+    Raises:
+        IvsrcError: the server did not print its URLs within ``timeout``.
     """
 
     def __init__(self, robot: Robot, *, ghost: bool = True, timeout: float = 20.0) -> None:
         self.robot = robot
-        self._proc: subprocess.Popen[str] | None = subprocess.Popen(
-            [sys.executable, "-u", "-m", "ivsrc.viz._meshcat_server"],
-            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
-            preexec_fn=_die_with_parent if sys.platform.startswith("linux") else None)
-        atexit.register(self.close)
-        urls: dict[str, str] = {}
-        deadline = time.monotonic() + timeout
-        assert self._proc.stdout is not None
-        while len(urls) < 2:
-            line = self._proc.stdout.readline()
-            if not line or time.monotonic() > deadline:
-                self.close()
-                raise IvsrcError("the meshcat server did not start (no URL printed)")
-            key, _, value = line.strip().partition("=")
-            if key in ("zmq_url", "web_url"):
-                urls[key] = value
+        timeout = _validate.scalar("timeout", timeout, unit="s", low=0.0)
+        proc = _spawn_server()
+        self._proc: subprocess.Popen[bytes] | None = proc
+        # Holds the process, not the viewer: a dropped viewer is collected
+        # (and its server stopped); pending finalizers also run at exit.
+        self._finalizer = weakref.finalize(self, _stop_server, proc)
+        try:
+            urls = _read_urls(proc, timeout)
+        except BaseException:
+            self.close()
+            raise
+        # The server sends its later output to /dev/null; the pipe is no longer needed.
+        assert proc.stdout is not None
+        proc.stdout.close()
         self.zmq_url, self.url = urls["zmq_url"], urls["web_url"]
         with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL
             self.viewer = meshcat.Visualizer(zmq_url=self.zmq_url)
         self.scene = Scene(robot, self.viewer, ghost=ghost)
-        self.scene.frame_camera()
+        self.scene.place_floor(*self.scene.frame_camera())
         self._last: tuple[SimulationResult, float] | None = None
 
     @property
@@ -476,7 +666,7 @@ class LiveViewer:
             self.scene.add_traces(result)
         if target:
             self.scene.add_target(result.target)
-        self.scene.frame_camera(result)
+        self.scene.place_floor(*self.scene.frame_camera(result))
         self.scene.animate(result, fps=fps)
         self._last = (result, fps)
 
@@ -489,26 +679,11 @@ class LiveViewer:
 
     def close(self) -> None:
         """Stop the server (idempotent)."""
-        proc, self._proc = self._proc, None
-        if proc is None:
-            return
-        if proc.poll() is None:
-            proc.terminate()
-            try:
-                proc.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
-        if proc.stdout is not None:
-            proc.stdout.close()
+        self._proc = None
+        self._finalizer()
 
     def __enter__(self) -> LiveViewer:
         return self
 
     def __exit__(self, *exc: object) -> None:
         self.close()
-
-    def __del__(self) -> None:
-        self.close()
-
-
