@@ -303,7 +303,7 @@ def test_cli_sweep_writes_tables_and_plots(tmp_path, capsys):
 
 
 #: The smallest sweep: every link's mass within +-10 %.
-BOX = ["--mass-uncertainty", "0.1"]
+MU_BOX = ["--mass-uncertainty", "0.1"]
 
 BAD = [
     (["--mass-uncertainty", "0.2", "0.1"], "--mass-uncertainty must be LOW HIGH with LOW <= HIGH"),
@@ -327,10 +327,10 @@ BAD = [
      "--link-mass-error must be a link named once"),
     (["--link-mass-error", "nolink", "0", "0.1"], "--link-mass-error must be a link or joint"),
     (["--h-range", "0.001", "0.9", "--duration", "0.5"], "--h-range must be < --duration"),
-    ([*BOX, "--target-deg", "1000", "0"], "--target-deg must be inside joint"),
+    ([*MU_BOX, "--target-deg", "1000", "0"], "--target-deg must be inside joint"),
     (["--mass-uncertainty", "0.1", "--grid", "2", "--draws", "5"],
      "--draws must be left out with --grid"),
-    ([*BOX, "--workers", "2"], "--workers must be given with --executor process"),
+    ([*MU_BOX, "--workers", "2"], "--workers must be given with --executor process"),
     (["--mass-uncertainty", "0.1", "--dask", "local"], "--dask must be given with --executor dask"),
     (["--mass-uncertainty", "0.1", "--joints", "nope"], "--joints must name 1-DOF joints"),
     (["--mass-uncertainty", "0.1", "--resume"], "--resume must be a folder a sweep wrote"),
@@ -367,7 +367,7 @@ def test_cli_sweep_ctrl_c_exits_130_and_resumes(tmp_path):
         time.sleep(0.1)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130 and err.strip().splitlines() == ["ivsrc: interrupted"]
+    assert proc.returncode == 130 and err.strip().splitlines() == ["ivsrc: interrupted"], err
     kept = record.read_text().count("\n")
     done = subprocess.run([*cmd, "--resume"], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr

@@ -678,6 +678,10 @@ def sweep(spec: SweepSpec, out: str | os.PathLike[str] | None = None, *,
     pts = points(spec)
     todo = tasks(spec, pts, [i for i in range(spec.count) if i not in done])
     pool = executor or SerialExecutor()
+    if isinstance(pool, SerialExecutor):
+        # It runs a task at submission: a window of one records each draw as it ends,
+        # so a Ctrl-C loses only the draw that was running.
+        window = 1
     computed: list[int] = []
     pending: set[Future[Any]] = set()
     it = iter(todo)
