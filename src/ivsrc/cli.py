@@ -626,13 +626,8 @@ def _gains(args: argparse.Namespace) -> dict[str, Any]:
     return {"kx1": args.kx1, "kx2": args.kx2, "delta": args.delta}
 
 
-def run_simulate(args: argparse.Namespace) -> tuple[SimulationResult, Robot]:
-    """Build everything ``ivsrc simulate`` describes and run it; returns result and robot.
-
-    Raises:
-        InfeasibleError: the predicted motion violates a limit (without --allow-infeasible).
-    """
-    _check_outputs(args, {"--json": args.json, "--record": args.record})
+def _check_record(args: argparse.Namespace) -> None:
+    """--fps and --no-loop: given with --record, and a frame rate the samples can feed."""
     if args.record:
         fps = _validate.scalar("--fps", args.fps, unit="1/s", low=0.0)
         if fps * _validate.scalar("--h", args.h, unit="s", low=0.0) > 1.0 + 1e-9:
@@ -640,6 +635,16 @@ def run_simulate(args: argparse.Namespace) -> tuple[SimulationResult, Robot]:
     elif args.no_loop:
         raise ParameterError("--no-loop", True, "given with --record (it says how the "
                              "recording plays)")
+
+
+def run_simulate(args: argparse.Namespace) -> tuple[SimulationResult, Robot]:
+    """Build everything ``ivsrc simulate`` describes and run it; returns result and robot.
+
+    Raises:
+        InfeasibleError: the predicted motion violates a limit (without --allow-infeasible).
+    """
+    _check_outputs(args, {"--json": args.json, "--record": args.record})
+    _check_record(args)
     if args.substeps < 1:
         raise ParameterError("--substeps", args.substeps, "an integer >= 1")
     _mjcf_robot(args)
