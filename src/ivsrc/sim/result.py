@@ -316,7 +316,8 @@ class SimulationResult:
 
         Degrees for angles (metres for a prismatic joint), N m for torques; the torque
         limit is drawn dashed where there is one. Built with matplotlib's object API, so
-        no global backend state changes; in a notebook the figure displays itself.
+        no global backend state changes; in Jupyter the figure displays as a cell's value
+        once the inline backend is on (``%matplotlib inline``, or any ``pyplot`` import).
         """
         from matplotlib.figure import Figure
 
