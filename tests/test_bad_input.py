@@ -183,6 +183,7 @@ CLI = [
  (["reproduce", "--out", "/no/such/dir/out"], "is in a folder that does not exist"),
  (["reproduce"], "the following arguments are required: --out"),
  (["simulate", "--no-loop"], "--no-loop must be given with --record"),
+ (["simulate", "--fps", "10"], "--fps must be given with --record"),
  (["reproduce", "--out", "{tmp}/r", "--dpi", "0"], "--dpi must be an integer from 10 to 1200, got 0"),
  (["reproduce", "--out", "{tmp}/r", "--format", "bmp"], "argument --format: invalid choice: 'bmp'"),
  (["bogus"], "invalid choice"),

@@ -5,6 +5,7 @@ from __future__ import annotations
 import importlib.metadata
 import json
 import math
+import re
 import subprocess
 import sys
 
@@ -89,9 +90,10 @@ def test_a_robot_other_than_the_papers_needs_a_motion(command, robot, tmp_path, 
         else []
     assert main([command, "--robot", robot, *extra]) == 2
     err = capsys.readouterr().err.strip().splitlines()
+    give = "--target-deg" if command == "sweep" else \
+        "--target-deg, --via-deg waypoints or a --sine-deg scan"  # sweep has only targets
     assert err == [f"ivsrc: error: --target-deg is needed: {robot} has no default motion "
-                   "(only two_link has one, the paper's); give --target-deg, --via-deg "
-                   "waypoints or a --sine-deg scan"]
+                   f"(only two_link has one, the paper's); give {give}"]
     assert not (tmp_path / "s").exists()
 
 
@@ -144,3 +146,32 @@ def test_mass_uncertainty_is_the_design_box(tmp_path, capsys):
     assert data["settings"]["mass_uncertainty"] == [0.1] and "mass_error" not in data["settings"]
     assert [c.split()[0] for c in data["corners"]] == ["mass_error=-0.1", "mass_error=+0",
                                                       "mass_error=+0.1"]
+
+
+def test_a_joint_subset_of_two_link_needs_a_motion(capsys):
+    """two_link's default motion moves both joints: a --joints subset needs its own."""
+    assert main(["simulate", "--joints", "joint2"]) == 2
+    assert "two_link's default motion (the paper's) moves both its joints, not a --joints " \
+           "subset" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv", [["--mass-uncertainty", "0.1"], ["--target-deg", "5"],
+                                  ["--duration", "2"], ["--payload", "1"]])
+def test_design_without_a_robot_refuses_what_it_would_ignore(argv, capsys):
+    """design evaluates the theorems only without --robot: robot and motion flags exit 2."""
+    assert main(["design", *argv]) == 2
+    assert f"{argv[0]} must be used with --robot" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("command", ["design", "check"])
+@pytest.mark.parametrize("values, message", [
+    (["-0.1"], r"--mass-uncertainty must be in \[0, 1\) as one value E"),
+    (["1e9"], r"--mass-uncertainty must be in \[0, 1\) as one value E"),
+    (["0.2", "0.1"], "--mass-uncertainty must be a \\(low, high\\) pair with low <= high"),
+    (["0", "1e300"], "--mass-uncertainty must be <= 10"),
+])
+def test_a_bad_box_names_mass_uncertainty(command, values, message, capsys):
+    """A bad box is refused naming --mass-uncertainty, never the library's --mass-error."""
+    assert main([command, "--robot", "two_link", "--mass-uncertainty", *values]) == 2
+    err = capsys.readouterr().err
+    assert re.search(message, err) and "--mass-error" not in err, err

@@ -72,7 +72,8 @@ def test_save_figure_writes_each_format(run, tmp_path, fmt, magic):
 @pytest.mark.parametrize("kwargs, message", [({"fmt": "bmp"}, "fmt must be one of png, svg"),
                                              ({"dpi": 0}, "dpi must be an integer from 10"),
                                              ({"dpi": 72.5}, "dpi must be an integer"),
-                                             ({"dpi": True}, "dpi must be an integer")])
+                                             ({"dpi": True}, "dpi must be an integer"),
+                                             ({"fmt": "svg"}, r"suffix names \(png\)")])
 def test_save_figure_refuses_a_bad_format_or_resolution(run, tmp_path, kwargs, message):
     """A format outside png/svg/pdf or a dpi outside 10-1200 is a ParameterError; no file."""
     with pytest.raises(ivsrc.ParameterError, match=message):

@@ -108,6 +108,18 @@ def test_figures_carry_no_baked_title_and_results_md_has_every_caption(reproduct
         assert (tmp_path / "o" / f"{stem}.svg").read_bytes().startswith(b"<?xml")
 
 
+def test_a_symlink_among_the_outputs_is_refused_before_anything_is_written(reproduction,
+                                                                           tmp_path):
+    """A symlink at one figure's name: OutputPathError, and nothing else lands in out."""
+    out = tmp_path / "trap"
+    out.mkdir()
+    (out / "fig_tracking.svg").symlink_to(tmp_path / "victim")
+    with pytest.raises(ivsrc.OutputPathError, match="fig_tracking.svg' is a symbolic link"):
+        write_reproduction(reproduction, out, fmt="svg", dpi=50)
+    assert [p.name for p in out.iterdir()] == ["fig_tracking.svg"]
+    assert not (tmp_path / "victim").exists()
+
+
 def test_unwritable_out_is_clear(reproduction, tmp_path):
     """An output folder under a file is an OutputPathError naming the parameter ``out``."""
     blocker = tmp_path / "file"

@@ -107,7 +107,7 @@ def test_npz_keeps_absent_optional_arrays_absent(tmp_path):
     assert back.theta_d is None and back.torque_limit is None and back.prismatic is None
 
 
-@pytest.mark.parametrize("content", [b"", b"not a zip", None])
+@pytest.mark.parametrize("content", [b"", b"not a zip", b"PK\x03\x04truncated", None])
 def test_from_npz_of_a_file_it_did_not_write_is_a_parameter_error(tmp_path, content):
     """A missing file, an empty one or another format: ParameterError naming ``path``."""
     path = tmp_path / "x.npz"
@@ -116,6 +116,37 @@ def test_from_npz_of_a_file_it_did_not_write_is_a_parameter_error(tmp_path, cont
     with pytest.raises(ivsrc.ParameterError, match="path must be an .npz file that "
                                                    "SimulationResult.to_npz wrote"):
         ivsrc.SimulationResult.from_npz(path)
+
+
+def _npz_with(tmp_path, two_link, change):
+    """A result's npz with entries replaced by ``change(arrays)`` (to_npz wrote no such file)."""
+    _run_with_everything(two_link).to_npz(tmp_path / "good.npz")
+    with np.load(tmp_path / "good.npz") as data:
+        arrays = {k: data[k] for k in data.files}
+    arrays.update(change(arrays))
+    np.savez(tmp_path / "bad.npz", **arrays)
+    return tmp_path / "bad.npz"
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda a: {"theta": a["theta"][:5]}, r"theta has shape \(5, 2\)"),
+    (lambda a: {"theta": np.full_like(a["theta"], np.nan)}, "theta is not finite"),
+    (lambda a: {"t": a["t"].astype(str)}, "t is not numeric"),
+    (lambda a: {"t": np.zeros_like(a["t"])}, "time axis t is not finite and increasing"),
+    (lambda a: {"meta": np.array("[1, 2]")}, "its format is None"),
+    (lambda a: {"meta": np.array('{"format": 2}')}, "its format is 2"),
+], ids=["rows", "nan", "strings", "time", "meta-list", "format"])
+def test_from_npz_refuses_inconsistent_contents(tmp_path, two_link, change, message):
+    """Arrays that disagree in shape, kind or finiteness, or another format: ParameterError."""
+    with pytest.raises(ivsrc.ParameterError, match=message):
+        ivsrc.SimulationResult.from_npz(_npz_with(tmp_path, two_link, change))
+
+
+def test_from_npz_of_a_single_array_file_is_a_parameter_error(tmp_path):
+    """An .npy (one array, not an archive) is refused, not a TypeError."""
+    np.save(tmp_path / "one.npy", np.zeros(3))
+    with pytest.raises(ivsrc.ParameterError, match="a single array"):
+        ivsrc.SimulationResult.from_npz(tmp_path / "one.npy")
 
 
 def test_from_npz_of_another_npz_names_what_is_missing(tmp_path):

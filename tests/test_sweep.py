@@ -322,7 +322,7 @@ BAD = [
     (["--mass-uncertainty", "0.1", "--workers", "0", "--executor", "process"],
      "--workers must be an integer >= 1"),
     (["--draws", "3"], "--mass-uncertainty must be given, or another swept parameter"),
-    (["--mass-uncertainty", "1.5"], "--mass-uncertainty must be under 1 in size as one value"),
+    (["--mass-uncertainty", "1.5"], "--mass-uncertainty must be in [0, 1) as one value"),
     (["--link-mass-error", "link1", "0", "0.1", "--link-mass-error", "link1", "0", "0.2"],
      "--link-mass-error must be a link named once"),
     (["--link-mass-error", "nolink", "0", "0.1"], "--link-mass-error must be a link or joint"),
@@ -517,3 +517,19 @@ def test_cli_sweep_where_every_draw_fails_exits_3(tmp_path, capsys):
                  "--executor", "serial", "--out", str(tmp_path / "f"), "--no-progress"])
     out = capsys.readouterr().out
     assert code == 3 and "every draw failed" in out
+
+
+def test_a_ctrl_c_inside_a_draw_stops_the_sweep_instead_of_becoming_a_row(monkeypatch):
+    """A KeyboardInterrupt wrapped in a SystemError (numba's) is re-raised, not recorded."""
+    import ivsrc.analysis.sweep as sweep_module
+
+    def interrupted_draw(*args, **kwargs):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as exc:
+            raise SystemError("a compiled kernel returned a result with an error set") from exc
+
+    monkeypatch.setattr(sweep_module, "_simulate", interrupted_draw)
+    s = spec()
+    with pytest.raises(KeyboardInterrupt):
+        sweep_module.run_draw(s, 0, sweep_module.points(s)[0].tolist())

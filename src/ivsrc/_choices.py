@@ -9,7 +9,7 @@ floor: this module imports nothing.
 from __future__ import annotations
 
 __all__ = ["COULOMB_VELOCITY", "DEFAULT_MARGIN", "EXECUTORS", "FIGURE_DPI", "FIGURE_FORMATS",
-           "INTEGRATORS", "PLANTS", "VELOCITY_SOURCES"]
+           "INTEGRATORS", "PLANTS", "RECORD_FPS", "VELOCITY_SOURCES"]
 
 #: Default regularization velocity ``v_c`` of Coulomb friction [rad/s].
 COULOMB_VELOCITY = 0.01
@@ -23,6 +23,8 @@ INTEGRATORS = ("rk4", "implicitfast")
 PLANTS = ("pinocchio", "mujoco")
 #: How the drive obtains the velocity (:mod:`ivsrc.sim.joint_sensor`).
 VELOCITY_SOURCES = ("measured", "difference")
+#: Frame rate of a recording's animation [1/s] (``ivsrc simulate --record``).
+RECORD_FPS = 30.0
 #: File formats of saved figures (:func:`ivsrc.viz.plots.save_figure`).
 FIGURE_FORMATS = ("png", "svg", "pdf")
 #: Resolution of saved raster figures [dots per inch].

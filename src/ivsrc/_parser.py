@@ -24,6 +24,7 @@ from ._choices import (
     FIGURE_FORMATS,
     INTEGRATORS,
     PLANTS,
+    RECORD_FPS,
     VELOCITY_SOURCES,
 )
 from .constants import (
@@ -275,8 +276,8 @@ def _add_simulate(sub: argparse._SubParsersAction[_Parser]) -> None:
                           "--robot)")
     sim.add_argument("--record", metavar="HTML",
                      help="write a standalone HTML animation: robot and predicted ghost")
-    sim.add_argument("--fps", type=float, default=30.0,
-                     help="frame rate of the --record animation [1/s] [30]")
+    sim.add_argument("--fps", type=float,
+                     help=f"frame rate of the --record animation [1/s] [{RECORD_FPS:g}]")
     sim.add_argument("--no-loop", action="store_true",
                      help="the --record animation plays once instead of looping (it starts "
                           "when the page has loaded either way)")

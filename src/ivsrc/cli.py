@@ -24,6 +24,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from . import _validate
+from ._choices import RECORD_FPS
 from ._io import check_distinct, check_folder, check_writable, write_text_atomic
 from ._joint_order import JointOrder
 from ._parser import (
@@ -90,6 +91,7 @@ from .errors import (
     MissingParameterError,
     ParameterError,
     ShapeError,
+    interrupted,
 )
 from .model.parameters import (
     MAX_MASS_ERROR,
@@ -144,10 +146,10 @@ def _plant_factory(args: argparse.Namespace) -> PlantFactory | None:
 def _range(flag: str, values: list[float], symmetric: bool) -> tuple[float, float]:
     if len(values) == 1:
         v = values[0]
-        if symmetric and not abs(v) < 1.0:
-            raise ParameterError(flag, v, "under 1 in size as one value e (it sweeps [-e, e]); "
+        if symmetric and not 0.0 <= v < 1.0:
+            raise ParameterError(flag, v, "in [0, 1) as one value E (it sweeps [-E, E]); "
                                  "LOW HIGH for a wider, one-sided range")
-        return (-abs(v), abs(v)) if symmetric else (0.0, v)
+        return (-v, v) if symmetric else (0.0, v)
     if len(values) == 2:
         return (values[0], values[1])
     raise ShapeError(flag, (2,), (len(values),))
@@ -343,9 +345,12 @@ def _start_and_target(args: argparse.Namespace, robot: Robot) -> tuple[np.ndarra
     paper = args.robot == PAPER_ROBOT and robot.nv == len(PAPER_TARGET)
     if not paper and args.target_deg is None and not getattr(args, "via_deg", None) \
             and getattr(args, "sine_deg", None) is None:
-        raise MissingParameterError("--target-deg", f"{args.robot} has no default motion "
-                                    f"(only {PAPER_ROBOT} has one, the paper's); give "
-                                    "--target-deg, --via-deg waypoints or a --sine-deg scan")
+        why = (f"{PAPER_ROBOT}'s default motion (the paper's) moves both its joints, not "
+               "a --joints subset" if args.robot == PAPER_ROBOT else
+               f"{args.robot} has no default motion (only {PAPER_ROBOT} has one, the paper's)")
+        give = ("give --target-deg, --via-deg waypoints or a --sine-deg scan"
+                if hasattr(args, "via_deg") else "give --target-deg")
+        raise MissingParameterError("--target-deg", f"{why}; {give}")
     q0 = ((np.array(PAPER_Q0) if paper else robot.theta_ref) if args.q0_deg is None
           else _coordinates("--q0-deg", args.q0_deg, robot))
     if args.target_deg is not None:
@@ -629,12 +634,15 @@ def _gains(args: argparse.Namespace) -> dict[str, Any]:
 def _check_record(args: argparse.Namespace) -> None:
     """--fps and --no-loop: given with --record, and a frame rate the samples can feed."""
     if args.record:
+        args.fps = RECORD_FPS if args.fps is None else args.fps
         fps = _validate.scalar("--fps", args.fps, unit="1/s", low=0.0)
         if fps * _validate.scalar("--h", args.h, unit="s", low=0.0) > 1.0 + 1e-9:
             raise ParameterError("--fps", fps, f"<= the sample rate 1/h = {1 / args.h:g} 1/s")
-    elif args.no_loop:
-        raise ParameterError("--no-loop", True, "given with --record (it says how the "
-                             "recording plays)")
+        return
+    for flag, value in (("--no-loop", args.no_loop or None), ("--fps", args.fps)):
+        if value is not None:
+            raise ParameterError(flag, value, "given with --record (it says how the "
+                                 "recording plays)")
 
 
 def run_simulate(args: argparse.Namespace) -> tuple[SimulationResult, Robot]:
@@ -799,11 +807,33 @@ def _needs_robot(args: argparse.Namespace) -> None:
              ("--delay-samples", args.delay_samples or None),
              ("--dropout", args.dropout or None),
              ("--observer", None if args.observer == "tde" else args.observer),
-             ("--fit-limits", args.fit_limits or None)]
+             ("--fit-limits", args.fit_limits or None), *_given_motion_and_box(args)]
     for flag, value in given:
         if value is not None:
             raise ParameterError(flag, value, "used with --robot (without it design evaluates "
                                  "Theorems 1 and 2 for the given numbers only)")
+
+
+#: The robot, motion and box flags ``design`` uses only with --robot.
+_ROBOT_FLAGS = ("--joints", "--package-dir", "--q0-deg", "--target-deg", "--via-deg",
+                "--segment-time", "--limits", "--max-vel", "--max-acc", "--max-jerk",
+                "--sine-deg", "--sine-hz", "--gravity", "--payload-frame", "--torque-limit",
+                "--no-torque-limit", "--mass-uncertainty", "--payload", "--samples", "--plant",
+                "--mujoco-integrator", "--allow-outside-limits", "--margin", "--bound",
+                "--duration", "--substeps", "--observer-bandwidth", "--disturbance-bandwidth",
+                "--seed")
+
+
+def _given_motion_and_box(args: argparse.Namespace) -> list[tuple[str, Any]]:
+    """The flags of :data:`_ROBOT_FLAGS` that differ from a bare ``ivsrc design``."""
+    bare = vars(parse(["design"]))
+    dest = {"--mass-uncertainty": "mass_error"}
+    out = []
+    for flag in _ROBOT_FLAGS:
+        key = dest.get(flag, flag[2:].replace("-", "_"))
+        if getattr(args, key) != bare[key]:
+            out.append((flag, getattr(args, key)))
+    return out
 
 
 def _check_outputs(args: argparse.Namespace, outputs: dict[str, str | None]) -> None:
@@ -817,7 +847,13 @@ def _check_outputs(args: argparse.Namespace, outputs: dict[str, str | None]) -> 
 
 
 def _interval(flag: str, values: list[float]) -> float | tuple[float, float]:
+    """One value (``--mass-uncertainty E``: [-E, E]; ``--payload m``: [0, m]) or LOW HIGH."""
     if len(values) == 1:
+        high = 1.0 if flag == "--mass-uncertainty" else math.inf
+        if not 0.0 <= values[0] < high:
+            raise ParameterError(flag, values[0], "in [0, 1) as one value E (the box [-E, +E]); "
+                                 "LOW HIGH for a wider, one-sided interval" if high == 1.0
+                                 else ">= 0 and finite as one value m (the box [0, m])")
         return values[0]
     if len(values) == 2:
         return (values[0], values[1])
@@ -1074,12 +1110,10 @@ def _bar(disable: bool) -> tuple[Progress, Callable[[], None]]:
 
 def run_reproduce(args: argparse.Namespace) -> list[str]:
     """``ivsrc reproduce``: every run, then the files; returns the paths written."""
-    from .paper.report import write_reproduction
+    from .paper.report import check_reproduction_out, write_reproduction
     from .paper.reproduce import reproduce
-    from .viz.plots import check_figure_format
 
-    check_folder(args.out, "--out")  # before the runs, not after them
-    check_figure_format(args.fmt, args.dpi)
+    check_reproduction_out(args.out, args.fmt, args.dpi)  # before the runs, not after them
     progress, close = _bar(args.no_progress)
     try:
         result = reproduce(with_design=not args.no_design, progress=progress)
@@ -1090,26 +1124,19 @@ def run_reproduce(args: argparse.Namespace) -> list[str]:
     return [str(p) for p in paths]
 
 
-def _interrupted(exc: BaseException) -> bool:
-    """Whether a KeyboardInterrupt is among ``exc``'s causes."""
-    seen: set[int] = set()
-    cause: BaseException | None = exc
-    while cause is not None and id(cause) not in seen:
-        if isinstance(cause, KeyboardInterrupt):
-            return True
-        seen.add(id(cause))
-        cause = cause.__cause__ or cause.__context__
-    return False
+def _error_line(exc: IvsrcError, command: str | None = None) -> str:
+    """The one line for ``exc``, naming the flag where a library parameter is one.
 
-
-def _error_line(exc: IvsrcError) -> str:
-    """The one line for ``exc``, naming the flag where a library parameter is one."""
+    In ``design``, ``check`` and ``sweep`` the library's ``mass_error`` is the box's
+    ``--mass-uncertainty``; in ``simulate`` it is ``--mass-error``.
+    """
     text = str(exc)
     name = getattr(exc, "name", None)
     if not isinstance(name, str):  # errors without a parameter name still start with it
         name = text.split(" ", 1)[0]
-    if name in FLAGS and text.startswith(name + " "):
-        text = FLAGS[name] + text[len(name):]
+    flags = FLAGS if command == "simulate" else {**FLAGS, "mass_error": "--mass-uncertainty"}
+    if name in flags and text.startswith(name + " "):
+        text = flags[name] + text[len(name):]
     return f"ivsrc: error: {text}"
 
 
@@ -1210,13 +1237,13 @@ def run_args(args: argparse.Namespace) -> int:
     try:
         return _COMMANDS[args.command](args)
     except DivergedError as exc:
-        print(_error_line(exc), file=sys.stderr)
+        print(_error_line(exc, args.command), file=sys.stderr)
         return EXIT_NOT_SETTLED
     except ExecutorError as exc:
-        print(_error_line(exc), file=sys.stderr)
+        print(_error_line(exc, args.command), file=sys.stderr)
         return EXIT_EXECUTOR
     except IvsrcError as exc:
-        print(_error_line(exc), file=sys.stderr)
+        print(_error_line(exc, args.command), file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         # Ctrl-C: one line, the shell's status for SIGINT; files are written whole or not at all.
@@ -1225,7 +1252,7 @@ def run_args(args: argparse.Namespace) -> int:
     except SystemError as exc:
         # A Ctrl-C that lands inside a compiled kernel's call surfaces as a SystemError
         # whose cause is the KeyboardInterrupt (numba); it is still an interruption.
-        if not _interrupted(exc):
+        if not interrupted(exc):
             raise
         print("ivsrc: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED

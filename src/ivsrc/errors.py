@@ -28,6 +28,7 @@ __all__ = [
     "ExecutorError",
     "DivergedError",
     "MissingParameterError",
+    "interrupted",
 ]
 
 
@@ -236,6 +237,24 @@ class OutputPathError(IvsrcError, ValueError):
         self.name = name
         self.path = path
         super().__init__(f"{name} must be a writable {what}, {path!r} {reason}")
+
+
+def interrupted(exc: BaseException) -> bool:
+    """Whether a KeyboardInterrupt is among ``exc``'s causes.
+
+    A Ctrl-C that lands inside a compiled kernel's call surfaces as a SystemError
+    whose cause is the KeyboardInterrupt (numba): it is still an interruption, and
+    code that turns an Exception into a result (a failed sweep draw) must not
+    swallow it.
+    """
+    seen: set[int] = set()
+    cause: BaseException | None = exc
+    while cause is not None and id(cause) not in seen:
+        if isinstance(cause, KeyboardInterrupt):
+            return True
+        seen.add(id(cause))
+        cause = cause.__cause__ or cause.__context__
+    return False
 
 
 def _show(value: Any) -> str:

@@ -42,7 +42,7 @@ import numpy as np
 
 from .. import _validate
 from .._io import check_folder, write_text_atomic
-from ..errors import ExecutorError, IvsrcError, ParameterError
+from ..errors import ExecutorError, IvsrcError, ParameterError, interrupted
 
 __all__ = ["Dimension", "SweepSpec", "SweepResult", "sweep", "points", "run_draw", "run_draws",
            "theory_bound", "Task", "tasks", "DIMENSIONS", "CONTROLLER_DIMENSIONS",
@@ -232,6 +232,8 @@ def run_draw(spec: SweepSpec, index: int, values: Sequence[float]) -> dict[str, 
     try:
         metrics = _simulate(spec, robot, params, index)
     except Exception as exc:  # a draw that fails does not stop the sweep: it is a row
+        if interrupted(exc):
+            raise KeyboardInterrupt from exc
         return {"draw": index, "params": params, "error": _error_text(exc)}
     return {"draw": index, "params": params, "error": "", **metrics}
 
@@ -264,6 +266,8 @@ def run_draws(spec: SweepSpec, indices: Sequence[int], values: Sequence[Sequence
                 PinocchioPlant(robot, truth), [parts[i][3] for i in good], start,
                 spec.duration, actuator=actuator, errors="keep")
         except Exception as exc:
+            if interrupted(exc):
+                raise KeyboardInterrupt from exc
             runs = [exc] * len(good)
         by_draw = dict(zip(indices, params, strict=True))
         for i, res in zip(good, runs, strict=True):

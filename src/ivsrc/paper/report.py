@@ -18,7 +18,7 @@ from ..viz.plots import DEFAULT_DPI, check_figure_format
 from .figures import FIGURES, paper_figures
 from .reproduce import Reproduction
 
-__all__ = ["results_markdown", "write_reproduction"]
+__all__ = ["results_markdown", "write_reproduction", "check_reproduction_out"]
 
 
 def _fmt(values: list[float | None] | None, digits: int = 3) -> str:
@@ -57,6 +57,26 @@ def results_markdown(rep: Reproduction, fmt: str = "png") -> str:
     return "\n".join(lines)
 
 
+def check_reproduction_out(out: str | os.PathLike[str], fmt: str = "png",
+                           dpi: int = DEFAULT_DPI) -> Path:
+    """Refuse, before any run, an ``out`` the reproduction could not fill whole.
+
+    Every file it will write (results.json, results.md, one per figure) must be a
+    new path or a regular file: a symlink, a folder or a device at one of those
+    names would only be found after the runs, with some files already moved in.
+
+    Raises:
+        OutputPathError: ``out`` or one of its files cannot be written.
+        ParameterError: ``fmt`` or ``dpi`` is not valid.
+    """
+    check_figure_format(fmt, dpi)
+    folder = check_folder(out, "out")
+    for name in ("results.json", "results.md", *(f"{stem}.{fmt}" for stem in FIGURES)):
+        if folder.is_dir():
+            check_writable(folder / name, "out")
+    return folder
+
+
 def write_reproduction(rep: Reproduction, out: str | os.PathLike[str],
                        progress: Progress | None = None, *, fmt: str = "png",
                        dpi: int = DEFAULT_DPI) -> list[Path]:
@@ -78,8 +98,7 @@ def write_reproduction(rep: Reproduction, out: str | os.PathLike[str],
         OutputPathError: ``out`` cannot be created or written.
         ParameterError: ``fmt`` or ``dpi`` is not valid.
     """
-    check_figure_format(fmt, dpi)
-    folder = check_folder(out, "out")
+    folder = check_reproduction_out(out, fmt, dpi)
     parent = folder.parent if str(folder.parent) else Path(".")
     with tempfile.TemporaryDirectory(prefix=f".{folder.name}.", dir=parent) as tmp:
         staged = _write_all(rep, Path(tmp), progress, fmt, dpi)

@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import zipfile
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -291,23 +292,38 @@ class SimulationResult:
 
     @classmethod
     def from_npz(cls, path: str | os.PathLike[str]) -> SimulationResult:
-        """Read a result :meth:`to_npz` wrote.
+        """Read a result :meth:`to_npz` wrote, checking its arrays agree with each other.
 
         Raises:
-            ParameterError: ``path`` is not such a file (missing, not an ``.npz``, an
-                array or the format version missing).
+            ParameterError: ``path`` is not such a file: missing, not an ``.npz``
+                archive, an entry or the format version missing, or arrays whose shapes
+                or values disagree (a time axis that is not finite and increasing).
         """
+        def refuse(why: str) -> ParameterError:
+            return ParameterError("path", os.fspath(path), "an .npz file that "
+                                  f"SimulationResult.to_npz wrote (format {NPZ_FORMAT}); {why}")
         try:
-            with np.load(path, allow_pickle=False) as data:
+            data = np.load(path, allow_pickle=False)
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+            raise refuse(f"it cannot be read as one ({type(exc).__name__})") from None
+        if not isinstance(data, np.lib.npyio.NpzFile):
+            raise refuse("it holds a single array (.npy), not an archive")
+        with data:
+            missing = [k for k in ("meta", *_ARRAYS) if k not in data.files]
+            if missing:
+                raise refuse(f"it has no {', '.join(missing)}")
+            try:
                 meta = json.loads(str(data["meta"]))
-                if meta.get("format") != NPZ_FORMAT:
-                    raise KeyError("format")
                 fields: dict[str, Any] = {k: data[k] for k in _ARRAYS}
-                fields.update({k: data[k] if k in data else None for k in _OPTIONAL})
-        except (OSError, ValueError, KeyError, EOFError) as exc:
-            raise ParameterError("path", os.fspath(path), "an .npz file that "
-                                 f"SimulationResult.to_npz wrote (format {NPZ_FORMAT}); "
-                                 f"reading it failed: {exc}") from None
+                fields.update({k: data[k] if k in data.files else None for k in _OPTIONAL})
+            except (ValueError, TypeError) as exc:
+                raise refuse(f"an entry does not read ({exc.__class__.__name__})") from None
+        if not isinstance(meta, dict) or meta.get("format") != NPZ_FORMAT:
+            got = meta.get("format") if isinstance(meta, dict) else None
+            raise refuse(f"its format is {got!r}")
+        problem = _npz_problem(fields, meta)
+        if problem:
+            raise refuse(problem)
         return cls(joint_names=tuple(meta["joint_names"]), settings=meta["settings"],
                    segment_starts=tuple(tuple(x) for x in meta["segment_starts"]), **fields)
 
@@ -347,3 +363,30 @@ class SimulationResult:
                 ax.grid(alpha=0.3)
         axes[0, 0].legend(fontsize="small")
         return fig
+
+
+def _npz_problem(fields: dict[str, Any], meta: dict[str, Any]) -> str:
+    """What is inconsistent in a read result ('' if nothing): kinds, shapes, the time axis."""
+    t = fields["t"]
+    names = meta.get("joint_names")
+    if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+        return "its joint_names are not a list of names"
+    if not all(k in meta for k in ("settings", "segment_starts")):
+        return "its meta lacks settings or segment_starts"
+    shapes = {"t": (t.shape[0],) if t.ndim == 1 else None, "target": (len(names),),
+              "torque_limit": (len(names),), "prismatic": (len(names),)}
+    for key, value in fields.items():
+        if value is None:
+            continue
+        if value.dtype.kind not in "fiub":
+            return f"{key} is not numeric (dtype {value.dtype})"
+        want = shapes.get(key, (t.shape[0] if t.ndim == 1 else -1, len(names)))
+        if value.shape != want:
+            return f"{key} has shape {value.shape}, not {want} (samples x joints)"
+    if t.size and (not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0)):
+        return "its time axis t is not finite and increasing"
+    # s is NaN for controllers without a surface; the motion itself is always finite.
+    for key in ("theta", "v", "tau", "theta_pred", "v_pred", "target"):
+        if not np.all(np.isfinite(fields[key])):
+            return f"{key} is not finite"
+    return ""

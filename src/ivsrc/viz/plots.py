@@ -59,6 +59,9 @@ def save_figure(fig: Figure, path: str | os.PathLike[str], *, dpi: int = DEFAULT
         OutputPathError: the file cannot be written.
     """
     check_figure_format(fmt, dpi)
+    suffix = Path(path).suffix.lower()
+    if suffix in {f".{f}" for f in FORMATS} and suffix != f".{fmt}":
+        raise ParameterError("fmt", fmt, f"the format the path's suffix names ({suffix[1:]})")
     return write_atomic(path, lambda fh: fig.savefig(fh, dpi=dpi, format=fmt,
                                                      metadata=_METADATA[fmt]), name="path")
 
