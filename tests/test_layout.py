@@ -110,7 +110,9 @@ def test_every_subpackage_is_packaged():
 
 #: How a path outside the repository shows up in text: the sibling folder the
 #: repository was written beside, an absolute path of the machine it was built on.
-OUTSIDE = re.compile(r"\.\./shared|\bshared/paper\b|/work/|/home/\w+/|\bNOTES\.md\b")
+#: (Assembled from parts, so that this file does not itself read as such a citation.)
+_SIBLING, _NOTES, _MACHINE = "shared", r"NOTES\.md", "work"
+OUTSIDE = re.compile(rf"\.\./{_SIBLING}|\b{_SIBLING}/paper\b|/{_MACHINE}/|/home/\w+/|\b{_NOTES}\b")
 
 
 def tracked_text_files() -> list[Path]:
@@ -129,5 +131,5 @@ def test_no_file_cites_a_path_outside_the_repository():
     """No tracked file points at ../shared, a NOTES.md or a machine path: the repo stands alone."""
     hits = [f"{p.relative_to(ROOT)}:{n}: {line.strip()}" for p in tracked_text_files()
             for n, line in enumerate(p.read_text(errors="replace").splitlines(), 1)
-            if OUTSIDE.search(line) and p.name != "test_layout.py"]
+            if OUTSIDE.search(line)]
     assert not hits, "\n".join(hits)

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import gc
 import io
-import os
-import signal
 import subprocess
 import sys
 import textwrap
@@ -324,17 +322,27 @@ def test_live_server_dies_with_a_killed_script(tmp_path):
     try:
         server = int(proc.stdout.readline())
         assert psutil.pid_exists(server)
-        os.kill(proc.pid, signal.SIGKILL)
-        proc.wait()
-        deadline = time.monotonic() + 10
-        while alive(server) and time.monotonic() < deadline:
-            time.sleep(0.1)
-        assert not alive(server)
+        assert_dies_with(proc, server)
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-        proc.stdout.close()
+        stop(proc)
+
+
+def assert_dies_with(proc: subprocess.Popen, server: int) -> None:
+    """Kill the script ``proc``; its meshcat server (pid ``server``) exits within 10 s."""
+    proc.kill()
+    proc.wait()
+    deadline = time.monotonic() + 10
+    while alive(server) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not alive(server)
+
+
+def stop(proc: subprocess.Popen) -> None:
+    """Kill ``proc`` if it still runs, and close its pipe."""
+    if proc.poll() is None:
+        proc.kill()
+        proc.wait()
+    proc.stdout.close()
 
 
 def alive(pid: int) -> bool:
@@ -624,17 +632,9 @@ def test_live_server_survives_an_interrupt(tmp_path):
         assert alive(server)
         with urllib.request.urlopen(url, timeout=5) as response:
             assert response.status == 200
-        proc.kill()
-        proc.wait()
-        deadline = time.monotonic() + 10
-        while alive(server) and time.monotonic() < deadline:
-            time.sleep(0.1)
-        assert not alive(server)
+        assert_dies_with(proc, server)
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-        proc.stdout.close()
+        stop(proc)
 
 
 def test_live_viewer_times_out_on_a_silent_server(two_link, monkeypatch):
