@@ -128,7 +128,7 @@ def tracked_text_files() -> list[Path]:
 
 
 def test_no_file_cites_a_path_outside_the_repository():
-    """No tracked file points at ../shared, a NOTES.md or a machine path: the repo stands alone."""
+    """No tracked file points at a folder beside the repository or a machine path."""
     hits = [f"{p.relative_to(ROOT)}:{n}: {line.strip()}" for p in tracked_text_files()
             for n, line in enumerate(p.read_text(errors="replace").splitlines(), 1)
             if OUTSIDE.search(line)]
