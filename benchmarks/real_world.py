@@ -25,7 +25,6 @@ import numpy as np
 
 import ivsrc
 import ivsrc.sim.plant as plant_module
-from ivsrc._io import write_text_atomic
 from ivsrc.constants import (
     PAPER_EPS1,
     PAPER_GAINS,
@@ -34,6 +33,7 @@ from ivsrc.constants import (
     PAPER_Q0,
     PAPER_TARGET,
 )
+from ivsrc.outputs import write_text_atomic
 
 DEG = 180.0 / math.pi
 FRICTION = {"viscous": 0.5, "coulomb": 1.0}

@@ -23,11 +23,11 @@ from pathlib import Path
 import numpy as np
 
 import ivsrc
-from ivsrc._io import write_text_atomic
 from ivsrc.constants import PAPER_H, PAPER_TARGET
 from ivsrc.control.baselines import ComputedTorque, PDGravity
 from ivsrc.control.jerk_limited import JerkLimitedReference
 from ivsrc.control.reference import QuinticReference
+from ivsrc.outputs import write_text_atomic
 
 sys.path.insert(0, str(Path(__file__).parent))
 from chain import chain_urdf  # noqa: E402
@@ -161,7 +161,7 @@ def memory_benchmark(quick: bool) -> dict:
     duration = 1.0 if quick else 10.0
     code = f"""
 import resource, sys, numpy as np, ivsrc
-from ivsrc.viz.viewer import record
+from ivsrc.viz.recording import record
 p = ivsrc.load_robot("panda"); q0 = p.theta_ref
 c = ivsrc.IVSRC(p, q0 + np.array({PANDA_MOVES.tolist()}),
                 surfaces=ivsrc.surfaces_from_poles(6, 7), h=0.001)

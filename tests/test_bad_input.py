@@ -28,10 +28,17 @@ CLI = [
  (S + ["--pole", "inf"], "--pole must be finite"),
  (S + ["--pole", "abc"], "invalid float value"),
  (S + ["--pole", "6", "6", "6"], r"--pole must have shape \(2,\)"),
- (S + ["--kx1", "0"], "--kx1 must be > 0"),
- (S + ["--kx1", "-1"], "--kx1 must be > 0"),
+ (S + ["--kx1", "-1"], "--kx1 must be >= 0"),
+ (S + ["--controller", "pd", "--kx1", "5"], "--kx1 must be given with --controller ivsrc"),
+ (S + ["--controller", "ct", "--switching", "linear"], "--switching must be given with"),
  (S + ["--kx1", "nan"], "--kx1 must be finite"),
- (S + ["--kx2", "0"], "--kx2 must be > 0"),
+ (S + ["--kx2", "-2"], "--kx2 must be >= 0"),
+ (S + ["--controller", "pd", "--observer", "filtered"], "--observer must be left out with controller 'pd'"),
+ (S + ["--controller", "nope"], "invalid choice"),
+ (["simulate", "--scenario", "{tmp}/none.toml"], "--scenario must be an existing scenario file"),
+ (["simulate", "--scenario", "{tmp}/garbage.urdf"], "--scenario must be a readable TOML or JSON scenario"),
+ (["simulate", "--scenario", "{tmp}/bad.toml"], "scenario.nope must be one of robot"),
+ (["simulate", "--scenario", "{tmp}/good.toml", "--kx1", "5"], "--kx1 must be left out with --scenario"),
  (S + ["--kx2", "1", "2", "3"], r"--kx2 must have shape \(2,\)"),
  (S + ["--delta", "-0.05"], "--delta must be > 0"),
  (S + ["--delta", "inf"], "--delta must be finite"),
@@ -215,7 +222,10 @@ def _twice_same_t():
 
 
 def _gain():
-    return ivsrc.noise_gain(R, PAPER_TARGET, surfaces=SURF)
+    return ivsrc.noise_gain(ivsrc.Scenario(), PAPER_TARGET)
+
+
+SC = ivsrc.Scenario()
 
 
 API = [
@@ -232,11 +242,12 @@ API = [
  (lambda: ivsrc.load_robot("two_link", reference=[0]), SH, "reference must have shape"),
  # IVSRC
  (lambda: ivsrc.IVSRC("two_link", PAPER_TARGET, surfaces=SURF), T, "robot must be an ivsrc.Robot"),
- (lambda: ivsrc.IVSRC(R, PAPER_TARGET, surfaces=None), E, "surfaces"),
+ (lambda: ivsrc.IVSRC(R, PAPER_TARGET, surfaces=[]), E, "surfaces"),
  (lambda: ivsrc.IVSRC(R, PAPER_TARGET, surfaces="abc"), E, "surfaces"),
  (lambda: ctrl(kx1="20"), P, r"kx1 must be an array of 2 real numbers \[1/s\], not text"),
  (lambda: ctrl(h="PAPER_H"), P, "h must be a real number"),
- (lambda: ctrl(kx1=-1), P, "kx1 must be > 0"),
+ (lambda: ctrl(kx1=-1), P, "kx1 must be >= 0"),
+ (lambda: ctrl(observer=ivsrc.TimeDelayObserver(R.model, 0.001)), P, "observer must be one for the controller's h = 0.002 s"),
  (lambda: ctrl(kx2=[1, 2, 3]), SH, "kx2 must have shape"),
  (lambda: ctrl(delta=float("nan")), P, "delta must be finite"),
  (lambda: ctrl(h=0), P, "h must be > 0"),
@@ -316,21 +327,54 @@ API = [
  (lambda: ivsrc.SwitchedPlant([(0.0, plant()), (0.0, plant())]), P, "increasing order"),
  (lambda: ivsrc.SwitchedPlant([(0.0, plant()), (1.0, ivsrc.PinocchioPlant(ivsrc.load_robot("ur5")))]), P, "one robot"),
  # noise gain
- (lambda: ivsrc.noise_gain(None, [0, 0], surfaces=SURF), T, "robot must be an ivsrc.Robot"),
- (lambda: ivsrc.noise_gain(R, [0, 0], surfaces=SURF, observer=5), T, "observer must be a callable"),
- (lambda: ivsrc.noise_gain(R, [0, 0], surfaces=SURF, observer=lambda m, h: None), T, "result is an ivsrc.Observer"),
- (lambda: ivsrc.noise_gain(R, [0, 0], surfaces=SURF, velocity="x"), P, "velocity must be 'measured'"),
- (lambda: ivsrc.noise_gain(R, [0], surfaces=SURF), SH, "theta must have shape"),
+ (lambda: ivsrc.noise_gain(None, [0, 0]), T, "scenario must be an ivsrc.Scenario"),
+ (lambda: ivsrc.noise_gain(SC, [0]), SH, "theta must have shape"),
+ (lambda: ivsrc.JointSensorSpec(velocity="x"), P, "sensor.velocity must be 'measured'"),
  (lambda: _gain().torque_noise(noise_q=1e300), P, "noise must be small enough"),
  (lambda: _gain().torque_noise(noise_v=-1), P, "noise_v must be >= 0"),
+ # scenarios and their parts
+ (lambda: ivsrc.Scenario(robot="two_link"), T, "robot must be an ivsrc.RobotSpec"),
+ (lambda: ivsrc.Scenario(controller="ivsrc"), T, "controller must be an ivsrc ControllerSpec"),
+ (lambda: ivsrc.Scenario(observer=ivsrc.TimeDelayObserver(R.model, PAPER_H)), T, "observer must be an ivsrc ObserverSpec"),
+ (lambda: ivsrc.Scenario(sensor=None), T, "sensor must be an ivsrc SensorSpec"),
+ (lambda: ivsrc.Scenario(truth=3), T, "truth must be an ivsrc.ParameterSet or ParameterSchedule"),
+ (lambda: ivsrc.Scenario(h=0), P, "h must be > 0"),
+ (lambda: ivsrc.Scenario(seed=-1), P, "seed must be an integer >= 0"),
+ (lambda: ivsrc.Scenario(paths="here"), T, "paths must be a list of folders"),
+ (lambda: ivsrc.Scenario(robot=ivsrc.RobotSpec("panda")).build(), E, "reference is needed: panda has no default motion"),
+ (lambda: ivsrc.Scenario(theta0=(0.0,)).build(), SH, "theta0 must have shape"),
+ (lambda: ivsrc.Scenario.from_dict({"nope": 1}), P, "scenario.nope must be one of robot"),
+ (lambda: ivsrc.Scenario.from_dict({"controller": {"kind": "nope"}}), P, "controller.kind must be one of"),
+ (lambda: ivsrc.Scenario.from_dict({"controller": {"kind": "ivsrc", "kx9": 1}}), P, "controller must be the fields of IVSRCSpec"),
+ (lambda: ivsrc.Scenario.from_dict({"plant": {"kind": "no_such_module:Plant"}}), P, "an importable module:attribute"),
+ (lambda: ivsrc.Scenario.from_dict({"plant": {"kind": "ivsrc:IVSRCSpec"}}), T, "plant.kind must be a plant"),
+ (lambda: ivsrc.Scenario(reference=ivsrc.FunctionReference(lambda t: ([0, 0], [0, 0], [0, 0]), 2)).to_dict(), P, "reference.fn must be what a scenario file can hold"),
+ (lambda: ivsrc.IVSRCSpec(kx1=-1), P, "controller.kx1 must be >= 0"),
+ (lambda: ivsrc.IVSRCSpec(poles=0), P, "controller.poles must be > 0"),
+ (lambda: ivsrc.IVSRCSpec(switching="bang"), P, "switching must be 'paper' or 'linear'"),
+ (lambda: ivsrc.IVSRCSpec(switching=3), T, "controller.switching must be a switching law"),
+ (lambda: ivsrc.controller_spec("nope"), P, "controller must be one of ivsrc"),
+ (lambda: ivsrc.controller_spec("pd", kx1=1), P, "settings that PDSpec has"),
+ (lambda: ivsrc.FilteredObserverSpec(bandwidth=0), P, "observer.bandwidth must be > 0"),
+ (lambda: ivsrc.TorqueLimitSpec(limit=-1), P, "actuator.limit must be > 0"),
+ (lambda: ivsrc.MujocoPlantSpec(mjcf=3), T, "plant.mjcf must be an MJCF file's path"),
+ (lambda: ivsrc.PinocchioPlantSpec(coulomb_velocity=0), P, "plant.coulomb_velocity must be > 0"),
+ (lambda: ivsrc.JointSensorSpec(delay_samples=-1), P, "sensor.delay_samples must be an integer >= 0"),
+ (lambda: ivsrc.ParameterSchedule(()), P, "truth.phases must be a non-empty list"),
+ (lambda: ivsrc.ParameterSchedule(((1.0, ivsrc.ParameterSet()),)), P, "start times from 0"),
+ (lambda: ivsrc.RobotSpec(name=3), T, "robot.name must be a robot name"),
+ (lambda: ivsrc.RobotSpec(joints="joint1"), T, "robot.joints must be a list of names"),
+ (lambda: ivsrc.register_robot("two_link", R.urdf_path), P, "name must be not a built-in name"),
+ (lambda: ivsrc.register_robot("mine", "/no/such.urdf"), P, "urdf must be an existing file"),
  # design and feasibility
- (lambda: ivsrc.design(R, [0, 0], PAPER_TARGET, surfaces=SURF, eps1=0), P, "eps1 must be > 0"),
- (lambda: ivsrc.design(R, [0, 0], PAPER_TARGET, surfaces=SURF, eps1=0.01, bound="loose"), P, "bound must be"),
- (lambda: ivsrc.design(R, [0, 0], PAPER_TARGET, surfaces=SURF, eps1=0.01, sensor="x"), T, "sensor must be an ivsrc.Sensor"),
- (lambda: ivsrc.design(R, [0, 0], PAPER_TARGET, surfaces=SURF, eps1=0.01, observer=3), T, "observer must be a callable"),
- (lambda: ivsrc.check_feasibility(R, [0, 0], PAPER_TARGET, surfaces=SURF, h=1e-9), P, "duration must be <="),
- (lambda: ivsrc.check_feasibility(R, [0, 0], PAPER_TARGET, surfaces=SURF, torque_limit=[1, 2, 3]), SH, "torque_limit must have shape"),
- (lambda: ivsrc.check_feasibility(R, [0, 0], PAPER_TARGET, surfaces=SURF, coulomb_velocity=0), P, "coulomb_velocity must be > 0"),
+ (lambda: ivsrc.design(SC, eps1=0), P, "eps1 must be > 0"),
+ (lambda: ivsrc.design(SC, eps1=0.01, bound="loose"), P, "bound must be"),
+ (lambda: ivsrc.design(SC, eps1=0.01, uncertainty="box"), T, "uncertainty must be an ivsrc.UncertaintySet"),
+ (lambda: ivsrc.design(ivsrc.Scenario(controller=ivsrc.CTSpec()), eps1=0.01), P, "controller must be ivsrc"),
+ (lambda: ivsrc.check_feasibility(ivsrc.Scenario(h=1e-9)), P, "duration must be <="),
+ (lambda: ivsrc.check_feasibility(ivsrc.Scenario(actuator=ivsrc.TorqueLimitSpec((1.0, 2.0, 3.0)))), SH, "actuator.limit must have shape"),
+ (lambda: ivsrc.check_feasibility(SC, eps1=-1), P, "eps1 must be > 0"),
+ (lambda: ivsrc.fit_surfaces(SC, margin=2), P, "margin must be <= 0.999"),
  (lambda: ivsrc.TorqueLimit([-1, 1]), P, "must be > 0"),
  # sampled loop
  (lambda: sampled_loop.boundary(-1.0, 0.001, 12, 36), P, "rho must be > 0"),
@@ -358,6 +402,8 @@ def files(tmp_path_factory):
     (tmp / "garbage.urdf").write_text("not xml")
     (tmp / "afolder").mkdir()
     (tmp / "mine.urdf").write_text(R.urdf_path.read_text())
+    (tmp / "bad.toml").write_text("nope = 1\n")
+    (tmp / "good.toml").write_text("h = 0.002\n")
     return tmp
 
 

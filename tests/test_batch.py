@@ -63,8 +63,8 @@ def test_a_moving_reference_is_sampled_across_table_chunks_as_the_single_loop_do
     samples = 2 * batch_module.REFERENCE_CHUNK + 40
     duration = samples * PAPER_H
     start = two_link.theta_ref
-    ref = SumReference(QuinticReference([0.0, duration], [start, start + 0.4]),
-                       SineReference([0.05, 0.02], 2.0))
+    ref = SumReference((QuinticReference([0.0, duration], [start, start + 0.4]),
+                        SineReference([0.05, 0.02], 2.0)))
     plant = ivsrc.PinocchioPlant(two_link)
     res = simulate_batch(plant, _loops(two_link, 3, ref), start, duration)
     alone = _alone(plant, _loops(two_link, 3, ref), start, duration)

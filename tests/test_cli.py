@@ -126,7 +126,7 @@ def test_prints_table(capsys):
 BAD = [
     (["--pole", "-6"], "pole must be > 0"),
     (["--pole", "0"], "pole must be > 0"),
-    (["--kx1", "0"], "kx1 must be > 0"),
+    (["--kx1", "-1"], "kx1 must be >= 0"),
     (["--delta", "-0.05"], "delta must be > 0"),
     (["--h", "0"], "h must be > 0"),
     (["--h", "nan"], "h must be finite"),
@@ -175,13 +175,12 @@ def test_process_prints_no_traceback(args):
 @pytest.mark.parametrize("flag", ["--json", "--record"])
 def test_unwritable_output_fails_before_simulating(tmp_path, monkeypatch, flag):
     """An output into a missing folder fails before the simulation is even built."""
-    import ivsrc.cli
+    import ivsrc.cli.simulate
 
-    def no_simulation(*args, **kwargs):
-        raise AssertionError("simulated before checking the output path")
+    def no_scenario(*args, **kwargs):
+        raise AssertionError("read the scenario before checking the output path")
 
-    monkeypatch.setattr(ivsrc.cli, "simulate", no_simulation)
-    monkeypatch.setattr(ivsrc.cli, "IVSRC", no_simulation)
+    monkeypatch.setattr(ivsrc.cli.simulate, "read", no_scenario)
     assert main(["simulate", flag, str(tmp_path / "a" / "b.out")]) == 2
 
 
@@ -646,7 +645,7 @@ def test_differenced_velocity_is_not_analysed(tmp_path):
     out = tmp_path / "v.json"
     main(["simulate", "--velocity", "difference", "--duration", "0.3", "--json", str(out)])
     loop = json.loads(out.read_text())["settings"]["sampled_loop"]
-    assert loop == {"analysed": False, "why": "--velocity difference adds a lag the check "
+    assert loop == {"analysed": False, "why": "a differenced velocity adds a lag the check "
                     "does not model", "warning": None}
 
 

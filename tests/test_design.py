@@ -51,8 +51,8 @@ def test_observer_check_reports_worst_case(two_link):
 
 def test_observer_fails_when_nominal_is_far_too_heavy(two_link):
     """A nominal 2.5x heavier than the truth has rho = 2.5: the design refuses, saying why."""
-    rep = design(two_link, [0, 0], TARGET, surfaces=ivsrc.surfaces_from_poles(6, 2),
-                 eps1=math.radians(0.2), nominal=ivsrc.ParameterSet(mass_scale=2.5), samples=10)
+    rep = design(ivsrc.Scenario(nominal=ivsrc.ParameterSet(mass_scale=2.5)),
+                 eps1=math.radians(0.2), samples=10)
     assert not rep.ok and rep.kx1 is None
     assert "observer condition fails" in rep.problems[0]
 
@@ -113,9 +113,7 @@ def test_disturbance_estimate_recovers_known_n1():
 
 @pytest.fixture(scope="module")
 def paper_design():
-    robot = ivsrc.load_robot("two_link")
-    return design(robot, [0, 0], TARGET, surfaces=ivsrc.surfaces_from_poles(6, 2),
-                  eps1=math.radians(0.2), uncertainty=PAPER_BOX, samples=100)
+    return design(ivsrc.Scenario(), eps1=math.radians(0.2), uncertainty=PAPER_BOX, samples=100)
 
 
 def test_paper_design_meets_eps1_on_case3(paper_design, two_link):
@@ -160,8 +158,9 @@ def test_panda_design_certified_eta_covers_every_corner(panda):
     box = UncertaintySet(mass_error=0.1, payload=1.0)
     target = np.deg2rad([20, -25, 20, -110, 20, 110, 60])
     surfaces = ivsrc.surfaces_from_poles(6, 7)
-    rep = design(panda, panda.theta_ref, target, surfaces=surfaces, eps1=math.radians(0.015),
-                 uncertainty=box, samples=20, duration=2.0)
+    scenario = ivsrc.Scenario(robot=ivsrc.RobotSpec("panda"), reference=ivsrc.ConstantReference(
+        target), duration=2.0)
+    rep = design(scenario, eps1=math.radians(0.015), uncertainty=box, samples=20)
     assert rep.ok and min(j.sampled.slope_h for j in rep.joints) > 1.0
     _sampled_eta_covers_every_corner(panda, rep, surfaces, box, panda.theta_ref, target, 2.0)
 
@@ -174,9 +173,8 @@ def test_paper_gains_miss_case3(paper_design):
 
 def test_infeasible_accuracy_says_what_fails(two_link):
     """An accuracy no gain reaches at this h returns no gains and names joint and remedy."""
-    rep = design(two_link, [0, 0], TARGET, surfaces=ivsrc.surfaces_from_poles(6, 2),
-                 eps1=math.radians(0.01), uncertainty=UncertaintySet(payload=(1.0, 1.0)),
-                 samples=10, duration=1.0)
+    rep = design(ivsrc.Scenario(duration=1.0), eps1=math.radians(0.01),
+                 uncertainty=UncertaintySet(payload=(1.0, 1.0)), samples=10)
     assert not rep.ok and rep.kx1 is None
     assert any("smaller h" in p for p in rep.problems)
     assert all(d[1] > math.radians(0.01) for d in rep.deviations.values())
@@ -184,13 +182,23 @@ def test_infeasible_accuracy_says_what_fails(two_link):
 
 @pytest.mark.parametrize("bad,match", [({"eps1": 0.0}, "eps1 must be > 0"),
                                        ({"bound": "loose"}, "bound must be"),
-                                       ({"h": -1.0}, "h must be > 0")])
-def test_design_rejects_bad_input(two_link, bad, match):
+                                       ({"samples": -1}, "samples must be an integer >= 0")])
+def test_design_rejects_bad_input(bad, match):
     """Bad design inputs raise ParameterError naming the parameter."""
-    kwargs = dict(surfaces=ivsrc.surfaces_from_poles(6, 2), eps1=math.radians(0.2))
+    kwargs = dict(eps1=math.radians(0.2))
     kwargs.update(bad)
     with pytest.raises(ivsrc.ParameterError, match=match):
-        design(two_link, [0, 0], TARGET, **kwargs)
+        design(ivsrc.Scenario(), **kwargs)
+
+
+@pytest.mark.parametrize("controller, match", [
+    (ivsrc.PDSpec(), "controller must be ivsrc"),
+    (ivsrc.IVSRCSpec(switching="linear"), "controller.switching must be 'paper'"),
+])
+def test_design_says_which_controller_it_designs(controller, match):
+    """design chooses IVSRC's gains for the paper's law: any other controller is refused."""
+    with pytest.raises(ivsrc.ParameterError, match=match):
+        design(ivsrc.Scenario(controller=controller), eps1=math.radians(0.2), samples=5)
 
 
 def test_no_stable_slope_is_said_as_such(two_link):
@@ -198,8 +206,7 @@ def test_no_stable_slope_is_said_as_such(two_link):
 
     It does not blame the observer condition, which holds.
     """
-    rep = design(two_link, [0, 0], TARGET, surfaces=ivsrc.surfaces_from_poles(6, 2),
-                 eps1=math.radians(0.2), uncertainty=UncertaintySet(mass_error=0.1),
-                 samples=10, sensor=ivsrc.JointSensor(two_link, delay_samples=1))
+    rep = design(ivsrc.Scenario(sensor=ivsrc.JointSensorSpec(delay_samples=1)),
+                 eps1=math.radians(0.2), uncertainty=UncertaintySet(mass_error=0.1), samples=10)
     assert not rep.ok and rep.observer.weighted_ok and rep.rounds == 0
     assert any("unstable at every switching slope" in p for p in rep.problems), rep.problems

@@ -3,29 +3,58 @@
 from __future__ import annotations
 
 import runpy
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 import ivsrc
+from ivsrc import testing
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+#: The loop's part classes (and their specs) an example may extend.
+PART_BASES = (ivsrc.Reference, ivsrc.ReferenceSpec, ivsrc.Observer, ivsrc.ObserverSpec,
+              ivsrc.Plant, ivsrc.PlantSpec, ivsrc.Sensor, ivsrc.SensorSpec, ivsrc.Actuator,
+              ivsrc.ActuatorSpec, ivsrc.Controller, ivsrc.ControllerSpec)
+#: Scripts that use the parts the others define (they define none of their own).
+USERS = {"sweep_custom_part"}
 
 
 def load(name: str) -> dict:
-    return runpy.run_path(str(EXAMPLES / f"{name}.py"))
+    sys.path.insert(0, str(EXAMPLES))  # the examples import one another, as a user's folder does
+    try:
+        return runpy.run_path(str(EXAMPLES / f"{name}.py"))
+    finally:
+        sys.path.remove(str(EXAMPLES))
 
 
-def test_examples_define_their_parts_outside_the_package():
-    """Each example subclasses one of the loop's parts in its own file, not in ivsrc."""
-    parts = {"custom_sensor": ("EncoderSensor", ivsrc.Sensor),
-             "custom_reference": ("SineReference", ivsrc.Reference),
-             "custom_observer": ("LowPassTimeDelayObserver", ivsrc.Observer)}
-    assert {p.stem for p in EXAMPLES.glob("*.py")} == set(parts)
-    for name, (cls, base) in parts.items():
-        defined = load(name)[cls]
-        assert issubclass(defined, base) and not defined.__module__.startswith("ivsrc")
+def parts_of(name: str) -> list[type]:
+    """The part classes an example script defines itself (not ivsrc's, not imported)."""
+    found = load(name)
+    return [v for v in found.values() if isinstance(v, type) and issubclass(v, PART_BASES)
+            and v.__module__ == "<run_path>"]
+
+
+@pytest.mark.parametrize("name", sorted(p.stem for p in EXAMPLES.glob("*.py")))
+def test_each_example_defines_its_parts_outside_the_package(name):
+    """Every example script defines at least one part of the loop itself (or uses the others')."""
+    if name in USERS:
+        assert not parts_of(name)
+    else:
+        assert parts_of(name), f"{name}.py defines no part"
+
+
+@pytest.mark.parametrize("kind, check", [
+    ("reference", lambda part, robot: testing.check_reference(part, robot)),
+    ("observer", lambda part, robot: testing.check_observer(part, robot)),
+    ("plant", lambda part, robot: testing.check_plant(part, robot)),
+    ("actuator", lambda part, robot: testing.check_actuator(part, robot)),
+])
+def test_the_examples_parts_pass_their_checkers(two_link, kind, check):
+    """The example scenario's own reference, observer, plant and drive pass ivsrc.testing."""
+    scenario = ivsrc.read_scenario(EXAMPLES / "custom_scenario.toml")
+    assert check(getattr(scenario, kind), two_link) is not None
 
 
 def test_custom_reference_is_tracked_as_predicted(capsys):
@@ -61,3 +90,20 @@ def test_custom_observer_filter_trades_lag_for_smoothness(bandwidth):
     mod = load("custom_observer")
     slow, fast = mod["run"](bandwidth, duration=1.0), mod["run"](np.inf, duration=1.0)
     assert np.all(slow.max_deviation > 2 * fast.max_deviation)
+
+
+def test_custom_plant_is_felt_and_followed(two_link):
+    """Springs of 1 N m/rad move the torque; the arm still keeps within 0.05 deg of q_s*."""
+    spring = load("custom_plant")["main"]()
+    plain = ivsrc.Scenario(truth=ivsrc.ParameterSet.from_errors(mass_error=0.1)).run()
+    assert np.max(np.abs(spring.tau - plain.tau)) > 0.5
+    assert np.all(np.rad2deg(spring.max_deviation) < 0.05)
+
+
+def test_custom_actuator_limits_the_slew_rate():
+    """The drive limits the cold start (some samples limited); no step exceeds rate x h."""
+    mod = load("custom_actuator")
+    res = mod["main"]()
+    rate = mod["SlewLimitSpec"]().rate
+    assert res.saturated.any()
+    assert np.all(np.abs(np.diff(res.tau, axis=0)) <= rate * (res.t[1] - res.t[0]) + 1e-9)

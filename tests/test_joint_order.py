@@ -1,13 +1,11 @@
-"""``ivsrc._joint_order``: the permutation between ``--joints`` as given and the model's order."""
+"""``ivsrc.cli.order``: the permutation between ``--joints`` as given and the model's order."""
 
 from __future__ import annotations
-
-from argparse import Namespace
 
 from hypothesis import given
 from hypothesis import strategies as st
 
-from ivsrc._joint_order import JointOrder
+from ivsrc.cli.order import JointOrder
 
 MODEL = ("a", "b", "c")
 
@@ -31,10 +29,15 @@ def test_values_land_on_their_joint():
 def test_broadcast_values_are_left_alone():
     """One value for every joint (or a wrong length, left for validation) is not permuted."""
     order = JointOrder(["c", "a", "b"], MODEL)
-    args = Namespace(pole=[5.0], kx1=[1.0, 2.0], via_deg=[[3.0, 1.0, 2.0]], max_vel=None)
-    order.reorder_args(args)
-    assert args.pole == [5.0] and args.kx1 == [1.0, 2.0]
-    assert args.via_deg == [[1.0, 2.0, 3.0]] and args.max_vel is None
+    assert order.to_model([5.0]) == [5.0] and order.to_model([1.0, 2.0]) == [1.0, 2.0]
+    assert order.to_model([3.0, 1.0, 2.0]) == [1.0, 2.0, 3.0]
+
+
+def test_the_recorded_scenario_is_left_in_the_models_order():
+    """A document's scenario is the run itself: it keeps the model's order, to run again."""
+    order = JointOrder(["c", "a", "b"], MODEL)
+    out = order.document({"kx1": [1, 2, 3], "scenario": {"controller": {"kx1": [1, 2, 3]}}})
+    assert out["kx1"] == [3, 1, 2] and out["scenario"] == {"controller": {"kx1": [1, 2, 3]}}
 
 
 def test_document_permutes_named_keys_only():

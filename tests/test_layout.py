@@ -115,15 +115,29 @@ _SIBLING, _NOTES, _MACHINE = "shared", r"NOTES\.md", "work"
 OUTSIDE = re.compile(rf"\.\./{_SIBLING}|\b{_SIBLING}/paper\b|/{_MACHINE}/|/home/\w+/|\b{_NOTES}\b")
 
 
+#: What a plain copy of the tree holds that is not the project's own (outputs, installs, caches).
+NOT_OURS = {".git", ".venv", "build", "dist", "__pycache__", ".pytest_cache", ".ruff_cache",
+            ".mypy_cache", ".hypothesis", "notebook_output", "_build", "out"}
+
+
 def tracked_text_files() -> list[Path]:
-    """Every text file git tracks (binary files, e.g. figures, skipped)."""
-    names = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True,
-                           check=True).stdout.split()
+    """Every text file of the project: git's list in a checkout, else the tree's own files.
+
+    Binary files (figures) are skipped; in a plain copy (no git), installs, caches and
+    outputs are left out by name.
+    """
+    listed = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True)
+    if listed.returncode == 0 and (ROOT / ".git").exists():
+        paths = [ROOT / name for name in listed.stdout.split()]
+    else:
+        paths = [p for p in ROOT.rglob("*") if p.is_file() and not NOT_OURS.intersection(
+            p.relative_to(ROOT).parts) and not p.name.endswith(".egg-info")
+            and ".egg-info" not in str(p)]
     out = []
-    for name in names:
-        data = (ROOT / name).read_bytes() if (ROOT / name).is_file() else b""
+    for path in paths:
+        data = path.read_bytes() if path.is_file() else b""
         if b"\0" not in data[:8192]:
-            out.append(ROOT / name)
+            out.append(path)
     return out
 
 
@@ -133,3 +147,68 @@ def test_no_file_cites_a_path_outside_the_repository():
             for n, line in enumerate(p.read_text(errors="replace").splitlines(), 1)
             if OUTSIDE.search(line)]
     assert not hits, "\n".join(hits)
+
+
+def test_the_project_files_are_found_without_git(tmp_path):
+    """In a plain copy of the tree (no .git), the file list is the tree's own files."""
+    import shutil
+
+    copy = tmp_path / "copy"
+    shutil.copytree(ROOT, copy, ignore=shutil.ignore_patterns(*NOT_OURS, "*.egg-info"))
+    code = ("import sys; sys.path.insert(0, 'tests'); import test_layout as t; "
+            "print(len(t.tracked_text_files()))")
+    run = subprocess.run([sys.executable, "-c", code], cwd=copy, capture_output=True, text=True,
+                         timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert int(run.stdout) > 100 and not (copy / ".git").exists()
+
+
+CLI = SRC / "cli"
+#: The parser's modules, which the command line may import though their names are private.
+PARSER = {"ivsrc._parser", "ivsrc._choices"}
+MAX_CLI_LINES = 300
+
+
+def _cli_imports() -> list[tuple[str, str, str]]:
+    """``(file, module, name)`` of every import of ivsrc in the command line's package."""
+    out = []
+    for path in CLI.glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module and \
+                    node.module.split(".")[0] == "ivsrc":
+                out += [(path.name, node.module, a.name) for a in node.names]
+            elif isinstance(node, ast.Import):
+                out += [(path.name, a.name, "") for a in node.names
+                        if a.name.split(".")[0] == "ivsrc"]
+    return out
+
+
+def test_the_cli_imports_the_public_api_and_the_parser_only():
+    """cli/ reaches no private module or name of ivsrc but the parser's (relative: its own)."""
+    bad = [f"{f}: from {m} import {n}" for f, m, n in _cli_imports()
+           if m not in PARSER and (any(part.startswith("_") for part in m.split("."))
+                                    or n.startswith("_"))]
+    assert _cli_imports() and not bad, bad
+
+
+def test_no_cli_module_is_over_300_lines():
+    """Each command's module maps flags, calls the library and formats: at most 300 lines."""
+    long = {p.name: n for p in CLI.glob("*.py") if (n := len(p.read_text().splitlines())) >
+            MAX_CLI_LINES}
+    assert not long, long
+
+
+def test_the_cli_writes_no_attribute_of_its_arguments():
+    """``args`` is read, never written (no ``args.x = ...`` and no setattr(args, ...))."""
+    bad = []
+    for path in CLI.glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            targets = node.targets if isinstance(node, ast.Assign) else (
+                [node.target] if isinstance(node, (ast.AugAssign, ast.AnnAssign)) else [])
+            bad += [f"{path.name}:{node.lineno}" for t in targets
+                    if isinstance(t, ast.Attribute) and isinstance(t.value, ast.Name)
+                    and t.value.id == "args"]
+            if isinstance(node, ast.Call) and getattr(node.func, "id", "") == "setattr" and \
+                    isinstance(node.args[0], ast.Name) and node.args[0].id == "args":
+                bad.append(f"{path.name}:{node.lineno}")
+    assert not bad, bad

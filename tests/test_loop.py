@@ -98,10 +98,10 @@ def test_vector_and_scalar_commands_agree():
         np.testing.assert_allclose(out, each, rtol=1e-12)
 
 
-@pytest.mark.parametrize("name,value", [("kx1", 0.0), ("kx2", -1.0), ("delta", 0.0),
+@pytest.mark.parametrize("name,value", [("kx1", -1e-9), ("kx2", -1.0), ("delta", 0.0),
                                         ("h", -PAPER_H), ("kx1", float("nan"))])
-def test_non_positive_gains_rejected(name, value):
-    """kx1, kx2, delta and h must be > 0 and finite."""
+def test_negative_gains_rejected(name, value):
+    """kx1 and kx2 must be >= 0, delta and h > 0, all finite."""
     kwargs = dict(kx1=PAPER_KX1, kx2=PAPER_KX2, delta=PAPER_DELTA, h=PAPER_H)
     kwargs[name] = value
     with pytest.raises(ivsrc.ParameterError, match=f"{name} must be"):

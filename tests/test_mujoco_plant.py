@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -120,8 +121,6 @@ def test_cli_simulate_on_mujoco_prints_the_readme_table_and_says_so(tmp_path, ca
 @pytest.mark.parametrize(("args", "message"), [
     (["simulate", "--mujoco-integrator", "rk4"],
      "--mujoco-integrator must be given with --plant mujoco"),
-    (["simulate", "--plant", "mujoco", "--payload-at", "1", "1"],
-     "--payload-at must be left out with --plant mujoco"),
     (["simulate", "--plant", "mujoco", "--coulomb", "1"],
      "--coulomb must be left out with the MuJoCo plant"),
     (["design", "--robot", "two_link", "--mujoco-integrator", "implicitfast"],
@@ -167,7 +166,7 @@ def test_cli_simulate_an_mjcf_arm_end_to_end_holds_the_prediction(tmp_path, caps
 
 @pytest.mark.parametrize(("args", "message"), [
     (["--mjcf", str(ARM3), "--robot", "panda"], "--robot must be left out with --mjcf"),
-    (["--mjcf", str(ARM3), "--payload", "1"], "--payload must be left out with --mjcf"),
+    (["--mjcf", str(ARM3), "--payload", "1"], "--payload must be left out with an MJCF plant"),
     (["--mjcf", "urdf/two_link.urdf"], "--mjcf must be an MJCF file"),
 ])
 def test_cli_mjcf_conflicts_exit_2(capsys, args, message):
@@ -177,42 +176,50 @@ def test_cli_mjcf_conflicts_exit_2(capsys, args, message):
     assert code == 2 and message in err[-1]
 
 
+def test_a_mujoco_plant_switches_its_parameters_as_pinocchio_does(two_link):
+    """A payload picked up at 1 s: MuJoCo's switched plant follows Pinocchio's to 1e-4 deg."""
+    truth = ivsrc.ParameterSchedule(((0.0, ivsrc.ParameterSet()),
+                                     (1.0, ivsrc.ParameterSet.from_errors(payload=1.0))))
+    base = ivsrc.Scenario(truth=truth, duration=2.0)
+    mj = dataclasses.replace(base, plant=ivsrc.MujocoPlantSpec()).run()
+    pn = base.run()
+    np.testing.assert_allclose(np.rad2deg(mj.theta), np.rad2deg(pn.theta), atol=1e-4)
+    assert np.rad2deg(pn.max_deviation).max() > 0.01  # the payload was felt
+
+
 def test_design_on_mujoco_corners_finds_the_same_gains(two_link):
     """design(plant=MujocoPlant.from_robot) on case 3's box: Pinocchio's gains and deviations.
 
     The engines agree on every corner (deviations to 1e-14 rad).
     """
     box = ivsrc.UncertaintySet(mass_error=0.1, payload=1.0)
-    surfaces = ivsrc.surfaces_from_poles(6.0, 2)
     eps1 = np.deg2rad(0.2)
-    ref = ivsrc.design(two_link, PAPER_Q0, PAPER_TARGET, surfaces=surfaces, eps1=eps1,
-                       uncertainty=box)
-    mj = ivsrc.design(two_link, PAPER_Q0, PAPER_TARGET, surfaces=surfaces, eps1=eps1,
-                      uncertainty=box, plant=MujocoPlant.from_robot)
+    ref = ivsrc.design(ivsrc.Scenario(), eps1=eps1, uncertainty=box)
+    mj = ivsrc.design(ivsrc.Scenario(plant=ivsrc.MujocoPlantSpec()), eps1=eps1, uncertainty=box)
     assert mj.ok and mj.kx1 == ref.kx1 and mj.delta == ref.delta
     for corner, dev in ref.deviations.items():
         np.testing.assert_allclose(mj.deviations[corner], dev, rtol=0, atol=1e-14)
 
 
-def test_design_refuses_a_plant_that_is_not_a_factory(two_link):
-    """plant='mujoco' (a string, not a factory): PartError naming plant."""
-    with pytest.raises(ivsrc.PartError, match="plant must be a factory"):
-        ivsrc.design(two_link, PAPER_Q0, PAPER_TARGET, surfaces=ivsrc.surfaces_from_poles(6.0, 2),
-                     eps1=0.01, plant="mujoco")
+def test_a_scenario_refuses_a_plant_that_is_not_a_spec():
+    """plant='mujoco' (a string, not a plant's spec): PartError naming plant."""
+    with pytest.raises(ivsrc.PartError, match="plant must be an ivsrc PlantSpec"):
+        ivsrc.Scenario(plant="mujoco")
 
 
 def test_a_sweep_on_mujoco_gives_the_pinocchio_rows_and_is_not_batched():
     """SweepSpec(plant='mujoco'): each row within 1e-9 deg of Pinocchio's; no batch tasks."""
     from ivsrc.analysis.sweep import Dimension, SweepSpec, points, sweep, tasks
 
-    args = dict(robot="two_link", target=tuple(PAPER_TARGET), theta0=tuple(PAPER_Q0),
-                dimensions=(Dimension("kx1", 10.0, 40.0),), draws=3, duration=0.4, h=PAPER_H)
-    mj, pn = SweepSpec(plant="mujoco", **args), SweepSpec(**args)
+    args = dict(dimensions=(Dimension("kx1", 10.0, 40.0),), draws=3)
+    base = ivsrc.Scenario(duration=0.4, h=PAPER_H)
+    mj = SweepSpec(scenario=dataclasses.replace(base, plant=ivsrc.MujocoPlantSpec()), **args)
+    pn = SweepSpec(scenario=base, **args)
     assert not any(t.batched for t in tasks(mj, points(mj), range(3)))
     for a, b in zip(sweep(mj).records, sweep(pn).records, strict=True):
         np.testing.assert_allclose(a["max_deviation_deg"], b["max_deviation_deg"], atol=1e-9)
-    with pytest.raises(ivsrc.ParameterError, match="plant must be 'pinocchio' or 'mujoco'"):
-        SweepSpec(plant="bullet", **args)
+    with pytest.raises(ivsrc.ParameterError, match="plant.integrator must be 'rk4' or"):
+        ivsrc.MujocoPlantSpec(integrator="bullet")
 
 
 def test_without_mujoco_the_plant_says_how_to_install_it(two_link, monkeypatch):

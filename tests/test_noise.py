@@ -22,9 +22,18 @@ def _factory(bandwidth):
     return lambda model, h: FilteredTimeDelayObserver(model, h, bandwidth)
 
 
+def _scenario(bandwidth, velocity="measured", h=H, robot="two_link"):
+    """The paper's controller at h, with the filtered observer below an infinite bandwidth."""
+    observer = (ivsrc.TDEObserverSpec() if math.isinf(bandwidth)
+                else ivsrc.FilteredObserverSpec(bandwidth))
+    sensor = ivsrc.PerfectSensor() if velocity == "measured" else ivsrc.JointSensorSpec(
+        velocity=velocity)
+    return ivsrc.Scenario(robot=ivsrc.RobotSpec(robot), h=h, observer=observer, sensor=sensor,
+                          controller=ivsrc.IVSRCSpec(poles=PAPER_POLE, **PAPER_GAINS))
+
+
 def _gain(robot, bandwidth, velocity="measured"):
-    return noise_gain(robot, PAPER_TARGET, surfaces=ivsrc.surfaces_from_poles(PAPER_POLE, 2),
-                      h=H, observer=_factory(bandwidth), velocity=velocity, **PAPER_GAINS)
+    return noise_gain(_scenario(bandwidth, velocity), PAPER_TARGET)
 
 
 @pytest.mark.parametrize("bandwidth", [math.inf, 20.0])
@@ -45,8 +54,7 @@ def test_gain_predicts_simulated_torque_noise_of_white_velocity_noise(two_link,
 def test_paper_gain_grows_with_the_sample_rate(two_link):
     """The paper's observer differentiates the velocity: halving h about doubles its gain."""
     g1 = _gain(two_link, math.inf).velocity[0, 0]
-    g2 = noise_gain(two_link, PAPER_TARGET, surfaces=ivsrc.surfaces_from_poles(PAPER_POLE, 2),
-                    h=H / 2, **PAPER_GAINS).velocity[0, 0]
+    g2 = noise_gain(_scenario(math.inf, h=H / 2), PAPER_TARGET).velocity[0, 0]
     assert 1.7 < g2 / g1 < 2.3
 
 
@@ -84,8 +92,6 @@ def test_continuous_joints_get_the_same_gain_as_revolute_ones():
            / "double_pendulum_description" / "urdf")
     gains = []
     for name in ("double_pendulum.urdf", "double_pendulum_continuous.urdf"):
-        robot = ivsrc.load_robot(str(erd / name))
-        gains.append(noise_gain(robot, [0.3, -0.2], surfaces=ivsrc.surfaces_from_poles(6.0, 2),
-                                h=H).position)
+        gains.append(noise_gain(_scenario(math.inf, robot=str(erd / name)), [0.3, -0.2]).position)
     assert gains[0][0, 0] > 0
     np.testing.assert_allclose(gains[1], gains[0], rtol=1e-3)

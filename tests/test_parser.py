@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import importlib.metadata
 import json
 import math
@@ -90,10 +91,9 @@ def test_a_robot_other_than_the_papers_needs_a_motion(command, robot, tmp_path, 
         else []
     assert main([command, "--robot", robot, *extra]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    give = "--target-deg" if command == "sweep" else \
-        "--target-deg, --via-deg waypoints or a --sine-deg scan"  # sweep has only targets
     assert err == [f"ivsrc: error: --target-deg is needed: {robot} has no default motion "
-                   f"(only two_link has one, the paper's); give {give}"]
+                   "(only two_link has one, the paper's); give --target-deg, --via-deg "
+                   "waypoints or a --sine-deg scan"]
     assert not (tmp_path / "s").exists()
 
 
@@ -175,3 +175,20 @@ def test_a_bad_box_names_mass_uncertainty(command, values, message, capsys):
     assert main([command, "--robot", "two_link", "--mass-uncertainty", *values]) == 2
     err = capsys.readouterr().err
     assert re.search(message, err) and "--mass-error" not in err, err
+
+
+def _options(command: str) -> set[str]:
+    sub = build_parser()._subparsers._group_actions[0].choices[command]
+    return {o for a in sub._actions for o in a.option_strings if a.help != argparse.SUPPRESS}
+
+
+@pytest.mark.parametrize("command", ["design", "check", "sweep"])
+def test_every_command_takes_simulates_flags_or_says_why_not(command):
+    """Each scenario command has every flag of simulate, or NOT_ON states why it lacks it."""
+    from ivsrc._parser import NOT_ON
+
+    mine, reasons = _options(command), NOT_ON.get(command, {})
+    lacking = sorted(f for f in _options("simulate") - mine if f not in reasons)
+    assert not lacking, f"{command} lacks {lacking} without a stated reason"
+    stale = sorted(f for f in reasons if f in mine or f not in _options("simulate"))
+    assert not stale, f"NOT_ON says {command} lacks {stale}, but it has them (or simulate not)"

@@ -179,3 +179,25 @@ def test_bad_coulomb_velocity_is_refused(two_link):
     """coulomb_velocity must be > 0."""
     with pytest.raises(ivsrc.ParameterError, match="coulomb_velocity must be > 0"):
         ivsrc.PinocchioPlant(two_link, coulomb_velocity=0.0)
+
+
+def test_the_stiffness_cache_tells_apart_arms_locked_at_other_poses():
+    """Two Panda reductions locked at different poses: each plant gets its own arm's rate.
+
+    The cache is keyed by the robot's identity, its locked pose included (a cache keyed by
+    the controlled joints' reference alone gave the first arm's rate to the second).
+    """
+    import ivsrc.sim.plant as plant_module
+
+    full = ivsrc.load_robot("panda")
+    joints = ["panda_joint5", "panda_joint7"]  # joint 6, between them, is locked
+    a = ivsrc.load_robot("panda", joints=joints)
+    pose = np.array(full._q_full, dtype=float)
+    pose[full._full_model.idx_qs[full._full_model.getJointId("panda_joint6")]] = 0.3
+    b = ivsrc.load_robot("panda", joints=joints, reference=pose)
+    assert np.array_equal(a.q_ref, b.q_ref) and a.identity != b.identity
+    friction = ivsrc.ParameterSet(coulomb=0.2)
+    first, second = (ivsrc.PinocchioPlant(r, friction).stiffness_rate for r in (a, b))
+    plant_module._RATES.clear()
+    fresh = ivsrc.PinocchioPlant(b, friction).stiffness_rate
+    assert second == fresh and first != fresh

@@ -102,7 +102,7 @@ REFERENCES = {
     "constant": ivsrc.ConstantReference([0.5, -0.3]),
     "quintic": QuinticReference([0.0, 0.8, 1.5], [[0, 0], [0.6, -0.4], [0.2, 0.3]]),
     "sine": SINE,
-    "sum": SumReference(QuinticReference([0.0, 1.0], [[0, 0], [1.0, -0.5]]), SINE),
+    "sum": SumReference((QuinticReference([0.0, 1.0], [[0, 0], [1.0, -0.5]]), SINE)),
     "function": FunctionReference(lambda t: (np.array([np.sin(t), t**2]),
                                              np.array([np.cos(t), 2 * t]),
                                              np.array([-np.sin(t), 2.0])), 2),

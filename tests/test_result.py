@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import ivsrc
-from ivsrc._io import write_text_atomic
+from ivsrc.outputs import write_text_atomic
 
 
 def synthetic(q: np.ndarray, target: np.ndarray) -> ivsrc.SimulationResult:

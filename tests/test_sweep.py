@@ -39,12 +39,26 @@ BOX = (Dimension("mass_error", -0.1, 0.1), Dimension("payload", 0.0, 1.0))
 ROOT = Path(__file__).resolve().parents[1]
 
 
+#: What ``spec(...)`` passes to the SweepSpec itself, and to its scenario's controller.
+SWEEP_FIELDS = ("dimensions", "draws", "method", "grid", "seed", "eps1", "payload_frame")
+CONTROLLER_FIELDS = ("poles", "kx1", "kx2", "delta")
+
+
 def spec(**kw) -> SweepSpec:
-    """A small two_link sweep of case 3's box: short runs, so the suite stays fast."""
-    args = dict(robot="two_link", target=tuple(PAPER_TARGET), theta0=(0.0, 0.0),
-                dimensions=BOX, draws=6, duration=0.4, h=PAPER_H, eps1=math.radians(0.2))
-    args.update(kw)
-    return SweepSpec(**args)
+    """A small two_link sweep of case 3's box: short runs, so the suite stays fast.
+
+    Keywords are the sweep's, its controller's, or its scenario's (``robot`` a name).
+    """
+    sweep_args: dict = dict(dimensions=BOX, draws=6, eps1=math.radians(0.2))
+    controller: dict = {}
+    scenario: dict = dict(theta0=(0.0, 0.0), duration=0.4, h=PAPER_H,
+                          reference=ivsrc.ConstantReference(np.array(PAPER_TARGET)))
+    for key, value in kw.items():
+        target = (sweep_args if key in SWEEP_FIELDS else controller if key in CONTROLLER_FIELDS
+                  else scenario)
+        target[key] = ivsrc.RobotSpec(value) if key == "robot" else value
+    scenario["controller"] = ivsrc.IVSRCSpec(**controller)
+    return SweepSpec(scenario=ivsrc.Scenario(**scenario), **sweep_args)
 
 
 @pytest.mark.parametrize("method", ["uniform", "lhs"])
@@ -310,8 +324,8 @@ BAD = [
     (["--mass-uncertainty", "0", "11"], "--mass-uncertainty must be <= 10"),
     (["--payload", "-1", "1"], "--payload must be >= 0"),
     (["--h-range", "0", "0.01"], "--h-range must be > 0"),
-    (["--kx1-range", "0", "40"], "--kx1-range must be > 0"),
-    (["--kx1-range", "10"], "--kx1-range must be LOW HIGH: one value v sweeps [0, v]"),
+    (["--kx1-range", "-1", "40"], "--kx1-range must be >= 0"),
+    (["--delta-range", "0.1"], "--delta-range must be LOW HIGH: one value v sweeps [0, v]"),
     (["--kx1-range", "10", "30", "--kx1", "99"], "--kx1 must be left out with --kx1-range"),
     (["--mass-uncertainty", "0.1", "--payload", "0", "1", "--viscous", "0", "1", "--coulomb", "0",
       "1", "--grid", "40"], "--grid must be at most 1000000"),
@@ -457,11 +471,12 @@ def test_every_draw_keeps_within_its_own_theory_bound(tmp_path):
     assert "theory_bound_deg" in (tmp_path / "t" / "sweep.csv").read_text().splitlines()[0]
 
 
-def test_gain_dimensions_must_stay_above_zero():
-    """Dimension('kx1' | 'kx2' | 'delta' | 'h', ...) refuses a range reaching 0 or below."""
-    for name in ("kx1", "kx2", "delta", "h"):
-        with pytest.raises(ivsrc.ParameterError, match=f"{name} low must be > 0"):
+def test_gain_dimensions_must_stay_in_their_domain():
+    """kx1 and kx2 may reach 0 (time-delay control), delta and h must stay above it."""
+    for name, bound in (("kx1", ">= 0"), ("kx2", ">= 0"), ("delta", "> 0"), ("h", "> 0")):
+        with pytest.raises(ivsrc.ParameterError, match=f"{name} low must be {bound}"):
             Dimension(name, -1.0, 1.0)
+    assert Dimension("kx1", 0.0, 1.0).low == 0.0
 
 
 def test_a_batch_whose_start_is_wrong_gives_each_draw_its_row():
@@ -521,7 +536,7 @@ def test_cli_sweep_where_every_draw_fails_exits_3(tmp_path, capsys):
 
 def test_a_ctrl_c_inside_a_draw_stops_the_sweep_instead_of_becoming_a_row(monkeypatch):
     """A KeyboardInterrupt wrapped in a SystemError (numba's) is re-raised, not recorded."""
-    import ivsrc.analysis.sweep as sweep_module
+    import ivsrc.analysis.sweep.draw as draw_module
 
     def interrupted_draw(*args, **kwargs):
         try:
@@ -529,7 +544,7 @@ def test_a_ctrl_c_inside_a_draw_stops_the_sweep_instead_of_becoming_a_row(monkey
         except KeyboardInterrupt as exc:
             raise SystemError("a compiled kernel returned a result with an error set") from exc
 
-    monkeypatch.setattr(sweep_module, "_simulate", interrupted_draw)
+    monkeypatch.setattr(draw_module, "_metrics", interrupted_draw)
     s = spec()
     with pytest.raises(KeyboardInterrupt):
-        sweep_module.run_draw(s, 0, sweep_module.points(s)[0].tolist())
+        draw_module.run_draw(s, 0, points(s)[0].tolist())

@@ -19,18 +19,14 @@ import pytest
 from conftest import interruptible
 
 import ivsrc
-import ivsrc.viz.viewer as viewer_module
-from ivsrc.cli import build_parser, main, run_simulate
-from ivsrc.viz.viewer import (
-    GHOST_PATH,
-    ROBOT_PATH,
-    LiveViewer,
-    Recording,
-    RecordingWindow,
-    Scene,
-    record,
-    trajectories,
-)
+import ivsrc.viz.scene as scene_module
+import ivsrc.viz.server as server_module
+from ivsrc._parser import build_parser
+from ivsrc.cli import main
+from ivsrc.cli.simulate import run as run_simulate
+from ivsrc.viz.recording import Recording, RecordingWindow, record
+from ivsrc.viz.scene import GHOST_PATH, ROBOT_PATH, Scene, trajectories
+from ivsrc.viz.server import LiveViewer
 
 PANDA_MOVES = np.array([0.5, 0.4, -0.6, 0.3, 0.7, -0.5, 0.8])
 
@@ -42,7 +38,8 @@ PANDA_ARGS = ["simulate", "--robot", "panda", "--target-deg", "30", "-20", "-35"
 
 def cli_run(args: list[str]):
     """The result and robot `ivsrc simulate ARGS` computes (same code path as the CLI)."""
-    return run_simulate(build_parser().parse_args(args))
+    result, flags = run_simulate(build_parser().parse_args(args))
+    return result, flags.robot
 
 
 @pytest.fixture(scope="module")
@@ -176,7 +173,7 @@ def test_ghost_has_its_own_tinted_material(panda):
     import umsgpack
     from meshcat.servers.tree import find_node
 
-    from ivsrc.viz.viewer import GHOST_RGBA, Scene
+    from ivsrc.viz.scene import GHOST_RGBA, Scene
 
     window = RecordingWindow()
     scene = Scene(panda, meshcat.Visualizer(window=window))
@@ -313,7 +310,7 @@ def test_live_server_dies_with_a_killed_script(tmp_path):
     script = tmp_path / "s.py"
     script.write_text(textwrap.dedent("""
         import sys, time, ivsrc
-        from ivsrc.viz.viewer import LiveViewer
+        from ivsrc.viz.server import LiveViewer
         live = LiveViewer(ivsrc.load_robot("two_link"))
         print(live.pid, flush=True)
         time.sleep(60)
@@ -597,8 +594,8 @@ def test_floor_height_is_the_lowest_point_of_the_base(two_link, panda):
     two_link's base is a cylinder of radius 2 cm lying on its side about the
     world origin, so 2 cm below it; Panda's link 0 stands on the origin.
     """
-    assert viewer_module._floor_height(two_link) == pytest.approx(-0.02)
-    assert viewer_module._floor_height(panda) == pytest.approx(0.0, abs=1e-9)
+    assert scene_module._floor_height(two_link) == pytest.approx(-0.02)
+    assert scene_module._floor_height(panda) == pytest.approx(0.0, abs=1e-9)
 
 
 def test_live_server_survives_an_interrupt(tmp_path):
@@ -610,7 +607,7 @@ def test_live_server_survives_an_interrupt(tmp_path):
     script = tmp_path / "s.py"
     script.write_text(textwrap.dedent("""
         import os, signal, time, ivsrc
-        from ivsrc.viz.viewer import LiveViewer
+        from ivsrc.viz.server import LiveViewer
         live = LiveViewer(ivsrc.load_robot("two_link"))
         try:
             os.killpg(os.getpgid(0), signal.SIGINT)
@@ -642,7 +639,7 @@ def test_live_viewer_times_out_on_a_silent_server(two_link, monkeypatch):
 
     The error is the library's (IvsrcError).
     """
-    monkeypatch.setattr(viewer_module, "_SERVER_COMMAND",
+    monkeypatch.setattr(server_module, "_SERVER_COMMAND",
                         [sys.executable, "-c", "import time; time.sleep(60)"])
     me = psutil.Process()
     before = {c.pid for c in me.children(recursive=True)}

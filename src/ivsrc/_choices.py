@@ -8,11 +8,20 @@ floor: this module imports nothing.
 
 from __future__ import annotations
 
-__all__ = ["COULOMB_VELOCITY", "DEFAULT_MARGIN", "EXECUTORS", "FIGURE_DPI", "FIGURE_FORMATS",
+__all__ = ["CONTROLLERS", "COULOMB_VELOCITY", "DEFAULT_MARGIN", "DEFAULT_OBSERVER_BANDWIDTH",
+           "OBSERVERS", "SWITCHING", "EXECUTORS", "FIGURE_DPI", "FIGURE_FORMATS",
            "INTEGRATORS", "PLANTS", "RECORD_FPS", "VELOCITY_SOURCES"]
 
 #: Default regularization velocity ``v_c`` of Coulomb friction [rad/s].
 COULOMB_VELOCITY = 0.01
+#: Velocity filter bandwidth of the filtered observer without one given [Hz].
+DEFAULT_OBSERVER_BANDWIDTH = 20.0
+#: The controllers a scenario or ``--controller`` can name (:mod:`ivsrc.control.registry`).
+CONTROLLERS = ("ivsrc", "ismc", "smc", "pd", "ct")
+#: The observers ``--observer`` can name.
+OBSERVERS = ("tde", "filtered")
+#: The switching laws ``--switching`` can name (:mod:`ivsrc.control.switching`).
+SWITCHING = ("paper", "linear", "saturated")
 #: Fraction of every limit :func:`ivsrc.analysis.feasibility.fit_surfaces` keeps free.
 DEFAULT_MARGIN = 0.1
 #: Executor kinds by name (:mod:`ivsrc.analysis.executors`).

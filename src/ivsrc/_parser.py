@@ -5,6 +5,12 @@ Building this parser imports no numpy, SciPy, numba or Pinocchio, so ``ivsrc
 itself (:mod:`ivsrc.cli`) is imported only once the flags have parsed. The
 help is plain text: one line per flag, units in brackets, defaults last in
 brackets.
+
+Every command that runs or judges a closed loop (``simulate``, ``design``,
+``check``, ``sweep``) takes the same scenario flags, added here by the same
+functions, because each maps them to the same :class:`ivsrc.Scenario`; where
+a command lacks one of ``simulate``'s flags, :data:`NOT_ON` says why (a test
+walks the parser and holds every command to it).
 """
 
 from __future__ import annotations
@@ -17,14 +23,18 @@ from typing import NoReturn
 
 from . import __version__
 from ._choices import (
+    CONTROLLERS,
     COULOMB_VELOCITY,
     DEFAULT_MARGIN,
+    DEFAULT_OBSERVER_BANDWIDTH,
     EXECUTORS,
     FIGURE_DPI,
     FIGURE_FORMATS,
     INTEGRATORS,
+    OBSERVERS,
     PLANTS,
     RECORD_FPS,
+    SWITCHING,
     VELOCITY_SOURCES,
 )
 from .constants import (
@@ -39,8 +49,8 @@ from .constants import (
     PAPER_ROBOT,
 )
 
-__all__ = ["build_parser", "parse", "EXIT_STATUS", "EXIT_BAD_INPUT", "EXIT_INTERRUPTED",
-           "DEFAULT_OBSERVER_BANDWIDTH"]
+__all__ = ["build_parser", "parse", "defaults", "EXIT_STATUS", "EXIT_BAD_INPUT", "EXIT_INTERRUPTED",
+           "DEFAULT_OBSERVER_BANDWIDTH", "NOT_ON", "SCENARIO_COMMANDS"]
 
 #: What ``ivsrc --help`` says first.
 DESCRIPTION = """\
@@ -73,8 +83,35 @@ EXIT_STATUS = """exit status:
 
 #: Exit status after Ctrl-C (128 + SIGINT, as a shell reports it).
 EXIT_INTERRUPTED = 130
-#: Velocity filter bandwidth of ``--observer filtered`` without ``--observer-bandwidth`` [Hz].
-DEFAULT_OBSERVER_BANDWIDTH = 20.0
+#: The commands that map their flags to a scenario.
+SCENARIO_COMMANDS = ("simulate", "design", "check", "sweep")
+_NO_RECORDING = "it writes no animation (ivsrc simulate --record animates a run)"
+_SIMULATES_NOTHING = "check simulates nothing: it evaluates the prediction before the motion"
+_BOX = "it takes a box of true arms instead: --mass-uncertainty, --payload"
+#: Per command, the flags of ``simulate`` it does not take, and why.
+NOT_ON: dict[str, dict[str, str]] = {
+    "design": {"--mass-error": _BOX, "--payload-at": _BOX, "--record": _NO_RECORDING,
+               "--fps": _NO_RECORDING, "--no-loop": _NO_RECORDING,
+               "--strict": "design keeps its gains under the sampled-loop limit itself",
+               "--allow-infeasible": "design refuses no motion (--fit-limits fits the limits)"},
+    "check": {"--mass-error": _BOX, "--payload-at": _BOX, "--record": _NO_RECORDING,
+              "--fps": _NO_RECORDING, "--no-loop": _NO_RECORDING,
+              **{flag: _SIMULATES_NOTHING for flag in (
+                  "--encoder-counts", "--velocity", "--noise-q", "--noise-v", "--delay-samples",
+                  "--dropout", "--seed", "--observer", "--observer-bandwidth",
+                  "--disturbance-bandwidth", "--frozen-inertia", "--plant",
+                  "--mujoco-integrator", "--mjcf", "--substeps", "--strict",
+                  "--allow-infeasible", "--settle-tol")}},
+    "sweep": {"--mass-error": "a sweep varies it: --mass-uncertainty",
+              "--payload-at": "a sweep varies the payload: --payload",
+              "--noise-v": "a sweep varies the position noise (--noise-q); the velocity's is "
+                           "not swept",
+              "--record": _NO_RECORDING, "--fps": _NO_RECORDING, "--no-loop": _NO_RECORDING,
+              "--json": "a sweep writes its tables and summary.json into --out",
+              "--strict": "a sweep refuses no draw: each runs, its row says what happened",
+              "--allow-infeasible": "a sweep refuses no draw: each runs, its row says what "
+                                    "happened"},
+}
 
 
 class _Parser(argparse.ArgumentParser):
@@ -82,8 +119,15 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def _add_motion(p: argparse.ArgumentParser, *, robot_default: str | None) -> None:
-    """Flags shared by ``simulate`` and ``design``: robot, motion, surface, sampling."""
+def _per_joint(p: argparse.ArgumentParser, flag: str, help: str, **kw: object) -> None:
+    p.add_argument(flag, nargs="+", type=float, help=help, **kw)  # type: ignore[arg-type]
+
+
+def _add_robot(p: argparse.ArgumentParser, *, robot_default: str | None) -> None:
+    """The robot: a name or a file, its joints, its meshes, its gravity, or a scenario file."""
+    p.add_argument("--scenario", metavar="FILE",
+                   help="the whole run from a scenario file (.toml, or the JSON an ivsrc "
+                        "--json wrote); no other scenario flag with it")
     p.add_argument("--robot", default=robot_default,
                    help="robot name (two_link, panda, ur5, ...) or URDF path"
                         + (f" [{robot_default}]" if robot_default else ""))
@@ -93,14 +137,23 @@ def _add_motion(p: argparse.ArgumentParser, *, robot_default: str | None) -> Non
                         "reference")
     p.add_argument("--package-dir", action="append", default=None, metavar="DIR",
                    help="folder resolving package:// URIs (repeatable)")
-    p.add_argument("--q0-deg", nargs="+", type=float, metavar="DEG",
-                   help="initial joint angles [deg], one per joint or one for all (metres for "
-                        "prismatic joints; default: 0 on two_link, else the robot's "
-                        "reference)")
-    p.add_argument("--target-deg", nargs="+", type=float, metavar="DEG",
-                   help="target joint angles [deg], one per joint or one for all (metres for "
-                        "prismatic joints); needed on every robot but two_link, whose default "
-                        "is the paper's 90 -60 (or give --via-deg or --sine-deg)")
+    p.add_argument("--gravity", type=float, default=None,
+                   help="gravity [m/s^2] (default 9.8 on two_link, else 9.81)")
+    if not p.prog.endswith("check"):
+        p.add_argument("--mjcf", metavar="FILE",
+                       help="an arm that exists in MJCF: the controller's model from "
+                            "Pinocchio's MJCF parser, the plant MuJoCo's own model of the file "
+                            "(instead of --robot)")
+
+
+def _add_motion(p: argparse.ArgumentParser) -> None:
+    """The start and the reference: a target, waypoints (quintic or jerk-limited), a sine."""
+    _per_joint(p, "--q0-deg", "initial joint angles [deg], one per joint or one for all "
+               "(metres for prismatic joints; default: 0 on two_link, else the robot's "
+               "reference)", metavar="DEG")
+    _per_joint(p, "--target-deg", "target joint angles [deg], one per joint or one for all "
+               "(metres for prismatic joints); needed on every robot but two_link, whose "
+               "default is the paper's 90 -60 (or give --via-deg or --sine-deg)", metavar="DEG")
     p.add_argument("--via-deg", nargs="+", type=float, action="append", metavar="DEG",
                    help="a waypoint [deg], one value per joint; repeat for more (the last, or "
                         "--target-deg, is the goal); needs --segment-time or --limits")
@@ -109,43 +162,52 @@ def _add_motion(p: argparse.ArgumentParser, *, robot_default: str | None) -> Non
     p.add_argument("--limits", action="store_true",
                    help="waypoints joined by time-optimal jerk-limited segments (ruckig) under "
                         "the URDF velocity limits, --max-acc and --max-jerk")
-    p.add_argument("--max-vel", nargs="+", type=float, metavar="V",
-                   help="velocity limit of --limits [rad/s] (default: the URDF's)")
-    p.add_argument("--max-acc", nargs="+", type=float, default=[5.0], metavar="A",
-                   help="acceleration limit of --limits [rad/s^2] [5]")
-    p.add_argument("--max-jerk", nargs="+", type=float, default=[50.0], metavar="J",
-                   help="jerk limit of --limits [rad/s^3] [50]")
-    p.add_argument("--sine-deg", nargs="+", type=float, metavar="DEG",
-                   help="add a sine of this amplitude [deg] on top of the motion (scanning)")
+    _per_joint(p, "--max-vel", "velocity limit of --limits [rad/s] (default: the URDF's)",
+               metavar="V")
+    _per_joint(p, "--max-acc", "acceleration limit of --limits [rad/s^2] [5]", default=[5.0],
+               metavar="A")
+    _per_joint(p, "--max-jerk", "jerk limit of --limits [rad/s^3] [50]", default=[50.0],
+               metavar="J")
+    _per_joint(p, "--sine-deg", "add a sine of this amplitude [deg] on top of the motion "
+               "(scanning)", metavar="DEG")
     p.add_argument("--sine-hz", type=float, default=0.5, help="frequency of --sine-deg [Hz] [0.5]")
-    p.add_argument("--pole", nargs="+", type=float, default=[PAPER_POLE],
-                   help=f"{GAIN_HELP['pole']} [1/s] [{PAPER_POLE:g}]")
-    p.add_argument("--kx1", nargs="+", type=float, default=[PAPER_KX1],
-                   help=f"{GAIN_HELP['kx1']} [1/s] [{PAPER_KX1:g}]")
-    p.add_argument("--kx2", nargs="+", type=float, default=[PAPER_KX2],
-                   help=f"{GAIN_HELP['kx2']} [rad/s^2] [{PAPER_KX2:g}]")
-    p.add_argument("--delta", nargs="+", type=float, default=[PAPER_DELTA],
-                   help=f"{GAIN_HELP['delta']} [rad/s] [{PAPER_DELTA:g}]")
+
+
+def _add_controller(p: argparse.ArgumentParser, *, defaults: bool = True) -> None:
+    """The controller, its surfaces and its switching gains (a sweep's gains have no default)."""
+    p.add_argument("--controller", choices=CONTROLLERS, default=None,
+                   help="the controller: IVSRC, integral SMC with X0(0) = 0 (ismc), "
+                        "conventional SMC (smc), PD + gravity (pd) or computed torque (ct), "
+                        "each tuned to --pole and scored against IVSRC's prediction [ivsrc]")
+    for flag, default, unit in (("--pole", PAPER_POLE, "1/s"), ("--kx1", PAPER_KX1, "1/s"),
+                                ("--kx2", PAPER_KX2, "rad/s^2"),
+                                ("--delta", PAPER_DELTA, "rad/s")):
+        extra = "" if defaults else "; per joint or one for all"
+        p.add_argument(flag, nargs="+", type=float, default=[default] if defaults else None,
+                       help=f"{GAIN_HELP[flag[2:]]}{extra} [{unit}] [{default:g}]")
+    p.add_argument("--switching", choices=SWITCHING, default=None,
+                   help="IVSRC's switching term: the paper's kx1 s + kx2 s/(|s| + delta), "
+                        "linear of the same slope, or kx1 s + kx2 sat(s/delta) [paper]")
+
+
+def _add_sampling(p: argparse.ArgumentParser) -> None:
     p.add_argument("--h", type=float, default=PAPER_H, help=f"sample time [s] [{PAPER_H:g}]")
     p.add_argument("--duration", type=float, default=PAPER_DURATION,
                    help=f"simulated time [s] [{PAPER_DURATION:g}]")
-    p.add_argument("--substeps", type=int, default=1, help="RK4 steps per sample [1]")
-    p.add_argument("--gravity", type=float, default=None,
-                   help="gravity [m/s^2] (default 9.8 on two_link, else 9.81)")
-    p.add_argument("--payload-frame", default=None,
-                   help="frame carrying the payload (default: the robot's tip frame)")
-    p.add_argument("--json", metavar="PATH", help="write the results as JSON")
-    limits = p.add_mutually_exclusive_group()
-    limits.add_argument("--torque-limit", nargs="+", type=float, metavar="NM",
-                        help="torque limit per joint [N m] (one value or one per joint; "
-                             "default: the URDF's effort limits, none where it has none)")
-    limits.add_argument("--no-torque-limit", action="store_true",
-                        help="no torque limit (an ideal actuator)")
+    if not p.prog.endswith("check"):
+        p.add_argument("--substeps", type=int, default=1, help="RK4 steps per sample [1]")
 
 
-def _add_outside(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--allow-outside-limits", action="store_true",
-                   help="accept a start or reference outside the URDF's position limits")
+def _add_truth(p: argparse.ArgumentParser) -> None:
+    """``simulate``'s true arm: one mass error, one payload (or a schedule), friction."""
+    p.add_argument("--mass-error", type=float, default=0.0,
+                   help="true masses and inertias = nominal x (1 + e) [0]")
+    p.add_argument("--payload", type=float, default=0.0,
+                   help="unknown payload [kg] at the tip of the last link [0]")
+    p.add_argument("--payload-at", nargs=2, type=float, action="append", metavar=("T", "KG"),
+                   help="from the first sample at or after T [s] the payload is KG [kg] "
+                        "(0 drops it); repeatable; the controller is not told")
+    _add_joint_physics(p, box=False)
 
 
 def _add_box(p: argparse.ArgumentParser) -> None:
@@ -175,42 +237,40 @@ def _refuse_mass_error(p: argparse.ArgumentParser) -> None:
                    help=argparse.SUPPRESS)
 
 
-def _add_joint_physics(p: argparse.ArgumentParser, *, box: bool) -> None:
+def _add_joint_physics(p: argparse.ArgumentParser, *, box: bool, sweep: bool = False) -> None:
     """Friction and rotor inertia of the true arm (in the box: from 0 up to the value)."""
-    span = "the box spans 0 to this" if box else "the true arm's"
-    p.add_argument("--viscous", nargs="+", type=float, metavar="B",
-                   help=f"viscous friction [N m s/rad], one value or one per joint ({span}; "
-                        "default: the URDF's <dynamics damping>)")
-    p.add_argument("--coulomb", nargs="+", type=float, metavar="C",
-                   help=f"Coulomb friction [N m], one value or one per joint ({span}; "
-                        "default: the URDF's <dynamics friction>)")
-    p.add_argument("--armature", nargs="+", type=float, metavar="I",
-                   help="rotor inertia [kg m^2] of the true arm, one value or one per joint "
-                        "(default: none; the controller does not know it)")
-    if not box:
-        p.add_argument("--coulomb-velocity", type=float, default=COULOMB_VELOCITY, metavar="V",
-                       help="velocity [rad/s] over which Coulomb friction rises, c tanh(v / V) "
-                            f"[{COULOMB_VELOCITY:g}]")
+    if not sweep:
+        span = "the box spans 0 to this" if box else "the true arm's"
+        _per_joint(p, "--viscous", f"viscous friction [N m s/rad], one value or one per joint "
+                   f"({span}; default: the URDF's <dynamics damping>)", metavar="B")
+        _per_joint(p, "--coulomb", f"Coulomb friction [N m], one value or one per joint "
+                   f"({span}; default: the URDF's <dynamics friction>)", metavar="C")
+    _per_joint(p, "--armature", "rotor inertia [kg m^2] of the true arm, one value or one per "
+               "joint (default: none; the controller does not know it)", metavar="I")
+    p.add_argument("--coulomb-velocity", type=float, default=COULOMB_VELOCITY, metavar="V",
+                   help="velocity [rad/s] over which Coulomb friction rises, c tanh(v / V) "
+                        f"[{COULOMB_VELOCITY:g}]")
 
 
-def _add_sensor_and_observer(p: argparse.ArgumentParser) -> None:
-    """What the controller measures, and how it filters it (``simulate`` and ``design``)."""
-    p.add_argument("--encoder-counts", nargs="+", type=float, metavar="N",
-                   help="encoder counts per revolution (per metre on prismatic joints), one "
-                        "value or one per joint (default: exact positions)")
+def _add_sensor_and_observer(p: argparse.ArgumentParser, *, sweep: bool = False) -> None:
+    """What the controller measures, and how it filters it."""
+    _per_joint(p, "--encoder-counts", "encoder counts per revolution (per metre on prismatic "
+               "joints), one value or one per joint (default: exact positions)", metavar="N")
     p.add_argument("--velocity", choices=VELOCITY_SOURCES, default="measured",
                    help="velocity measured (plus --noise-v) or by backward difference of the "
                         "measured positions [measured]")
-    p.add_argument("--noise-q", nargs="+", type=float, default=[0.0], metavar="RAD",
-                   help="std of Gaussian position noise [rad], one value or one per joint [0]")
-    p.add_argument("--noise-v", nargs="+", type=float, default=[0.0], metavar="RAD_S",
-                   help="std of Gaussian velocity noise [rad/s], one value or one per joint [0]")
+    if not sweep:
+        _per_joint(p, "--noise-q", "std of Gaussian position noise [rad], one value or one per "
+                   "joint [0]", default=[0.0], metavar="RAD")
+        _per_joint(p, "--noise-v", "std of Gaussian velocity noise [rad/s], one value or one "
+                   "per joint [0]", default=[0.0], metavar="RAD_S")
     p.add_argument("--delay-samples", type=int, default=0, metavar="K",
                    help="samples between measurement and use [0]")
     p.add_argument("--dropout", type=float, default=0.0, metavar="RATE",
                    help="probability that a sample is lost (the last is held) [0]")
-    p.add_argument("--seed", type=int, default=0, help="seed of the noise and dropouts [0]")
-    p.add_argument("--observer", choices=("tde", "filtered"), default="tde",
+    if not sweep:
+        p.add_argument("--seed", type=int, default=0, help="seed of the noise and dropouts [0]")
+    p.add_argument("--observer", choices=OBSERVERS, default="tde",
                    help="the paper's time-delay observer, or one with a filtered velocity and "
                         "disturbance estimate (docs/sensors.md) [tde]")
     p.add_argument("--observer-bandwidth", type=float, metavar="HZ",
@@ -218,6 +278,49 @@ def _add_sensor_and_observer(p: argparse.ArgumentParser) -> None:
                         f"[{DEFAULT_OBSERVER_BANDWIDTH:g}]")
     p.add_argument("--disturbance-bandwidth", type=float, metavar="HZ",
                    help="disturbance filter bandwidth of --observer filtered [Hz] [none]")
+    p.add_argument("--frozen-inertia", action="store_true",
+                   help="freeze J_N at q0 instead of evaluating it at each sample")
+
+
+def _add_plant(p: argparse.ArgumentParser) -> None:
+    """--plant and --mujoco-integrator: which engine simulates the arm."""
+    p.add_argument("--plant", choices=PLANTS,
+                   help="the engine that simulates the arm: Pinocchio's ABA with ivsrc's RK4, "
+                        "or MuJoCo (extra 'mujoco') [pinocchio; mujoco with --mjcf]")
+    p.add_argument("--mujoco-integrator", choices=INTEGRATORS,
+                   help="MuJoCo's integrator, with --plant mujoco [rk4]")
+
+
+def _add_limits(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--payload-frame", default=None,
+                   help="frame carrying the payload (default: the robot's tip frame)")
+    limits = p.add_mutually_exclusive_group()
+    limits.add_argument("--torque-limit", nargs="+", type=float, metavar="NM",
+                        help="torque limit per joint [N m] (one value or one per joint; "
+                             "default: the URDF's effort limits, none where it has none)")
+    limits.add_argument("--no-torque-limit", action="store_true",
+                        help="no torque limit (an ideal actuator)")
+    p.add_argument("--allow-outside-limits", action="store_true",
+                   help="accept a start or reference outside the URDF's position limits")
+    if not p.prog.endswith("check"):
+        p.add_argument("--settle-tol", nargs="+", type=float, metavar="DEG",
+                       help="final error [deg] above which a run did not settle (exit 3); one "
+                            "value or one per joint (default: the larger of 0.1 deg and 1 %% "
+                            "of the joint's move)")
+
+
+def _add_scenario(p: argparse.ArgumentParser, *, robot_default: str | None) -> None:
+    """The flags every scenario command shares (sweep adds its own physics and sensor)."""
+    _add_robot(p, robot_default=robot_default)
+    _add_motion(p)
+    _add_controller(p, defaults=not p.prog.endswith("sweep"))
+    _add_sampling(p)
+    _add_limits(p)
+    if not p.prog.endswith(("check", "sweep")):
+        _add_plant(p)
+        _add_sensor_and_observer(p)
+    if not p.prog.endswith("sweep"):
+        p.add_argument("--json", metavar="PATH", help="write the results as JSON")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -231,6 +334,15 @@ def build_parser() -> argparse.ArgumentParser:
     _add_check_and_reproduce(sub)
     _add_sweep(sub)
     return parser
+
+
+def defaults(command: str) -> dict[str, object]:
+    """Every flag's default of ``command``, by its attribute name (what "not given" reads as)."""
+    parser = build_parser()
+    commands = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    sub = commands.choices[command]
+    return {a.dest: a.default for a in sub._actions
+            if a.dest != "help" and a.help != argparse.SUPPRESS}
 
 
 def parse(argv: Sequence[str] | None = None) -> argparse.Namespace:
@@ -251,29 +363,14 @@ def parse(argv: Sequence[str] | None = None) -> argparse.Namespace:
 def _add_simulate(sub: argparse._SubParsersAction[_Parser]) -> None:
     sim = sub.add_parser(
         "simulate", help="simulate IVSRC on an arm and report the deviation from the prediction",
-        description="Simulate IVSRC on a URDF arm. Defaults reproduce the paper's case 1 on "
-                    f"{PAPER_ROBOT}: q0 = 0, target (90, -60) deg, double pole "
-                    f"{PAPER_POLE:g}, kx1 = {PAPER_KX1:g}, kx2 = {PAPER_KX2:g}, delta = "
+        description="Simulate IVSRC (or --controller) on a URDF arm. Defaults reproduce the "
+                    f"paper's case 1 on {PAPER_ROBOT}: q0 = 0, target (90, -60) deg, double "
+                    f"pole {PAPER_POLE:g}, kx1 = {PAPER_KX1:g}, kx2 = {PAPER_KX2:g}, delta = "
                     f"{PAPER_DELTA:g}, h = {PAPER_H * 1e3:g} ms, {PAPER_DURATION:g} s. Any "
                     "other robot (a name or a URDF path) needs its motion: --target-deg, "
                     "--via-deg or --sine-deg.")
-    _add_motion(sim, robot_default=PAPER_ROBOT)
-    sim.add_argument("--mass-error", type=float, default=0.0,
-                     help="true masses and inertias = nominal x (1 + e) [0]")
-    sim.add_argument("--payload", type=float, default=0.0,
-                     help="unknown payload [kg] at the tip of the last link [0]")
-    sim.add_argument("--payload-at", nargs=2, type=float, action="append", metavar=("T", "KG"),
-                     help="from the first sample at or after T [s] the payload is KG [kg] "
-                          "(0 drops it); repeatable; the controller is not told")
-    _add_joint_physics(sim, box=False)
-    _add_sensor_and_observer(sim)
-    sim.add_argument("--frozen-inertia", action="store_true",
-                     help="freeze J_N at q0 instead of evaluating it at each sample")
-    _add_plant(sim)
-    sim.add_argument("--mjcf", metavar="FILE",
-                     help="an arm that exists in MJCF: the controller's model from Pinocchio's "
-                          "MJCF parser, the plant MuJoCo's own model of the file (instead of "
-                          "--robot)")
+    _add_scenario(sim, robot_default=PAPER_ROBOT)
+    _add_truth(sim)
     sim.add_argument("--record", metavar="HTML",
                      help="write a standalone HTML animation: robot and predicted ghost")
     sim.add_argument("--fps", type=float,
@@ -286,33 +383,18 @@ def _add_simulate(sub: argparse._SubParsersAction[_Parser]) -> None:
                           "warning and running it")
     sim.add_argument("--allow-infeasible", action="store_true",
                      help="simulate even if the predicted motion violates a limit of the arm")
-    _add_outside(sim)
-    sim.add_argument("--settle-tol", nargs="+", type=float, metavar="DEG",
-                     help="final error [deg] above which the run did not settle (exit 3); one "
-                          "value or one per joint (default: the larger of 0.1 deg and 1 %% of "
-                          "the joint's move)")
-
-
-def _add_plant(p: argparse.ArgumentParser) -> None:
-    """--plant and --mujoco-integrator: which engine simulates the arm."""
-    p.add_argument("--plant", choices=PLANTS,
-                   help="the engine that simulates the arm: Pinocchio's ABA with ivsrc's RK4, "
-                        "or MuJoCo (extra 'mujoco') [pinocchio" +
-                        ("; mujoco with --mjcf]" if p.prog.endswith("simulate") else "]"))
-    p.add_argument("--mujoco-integrator", choices=INTEGRATORS,
-                   help="MuJoCo's integrator, with --plant mujoco [rk4]")
 
 
 def _add_design(sub: argparse._SubParsersAction[_Parser]) -> None:
     des = sub.add_parser(
         "design", help="Theorems 1 and 2, and gains for a prescribed accuracy",
         description="Without --robot: evaluate Theorems 1 and 2 for the given numbers. With "
-                    "--robot: find per-joint kx1, kx2, delta that keep max |q - q_s*| <= "
-                    "epsilon1 over every corner of the uncertainty set (--mass-uncertainty, "
-                    "--payload), and report every check. --kx1/--kx2/--delta are the "
-                    "starting gains.")
-    _add_motion(des, robot_default=None)
-    _add_outside(des)
+                    "--robot (or --scenario): find per-joint kx1, kx2, delta that keep "
+                    "max |q - q_s*| <= epsilon1 over every corner of the uncertainty set "
+                    "(--mass-uncertainty, --payload), and report every check. --kx1/--kx2/"
+                    "--delta are the starting gains; design chooses IVSRC's gains (the "
+                    "paper's switching law).")
+    _add_scenario(des, robot_default=None)
     des.add_argument("--epsilon1-deg", type=float, default=math.degrees(PAPER_EPS1),
                      help=f"prescribed accuracy eps1 [deg] [{math.degrees(PAPER_EPS1):g}]")
     des.add_argument("--kappa", type=float, default=None,
@@ -321,8 +403,6 @@ def _add_design(sub: argparse._SubParsersAction[_Parser]) -> None:
                      help="bound on the resultant disturbance |n1| [rad/s^2], without --robot "
                           f"[{PAPER_N:g}]")
     _add_box(des)
-    _add_sensor_and_observer(des)
-    _add_plant(des)
     des.add_argument("--fit-limits", action="store_true",
                      help="first choose the fastest double poles (one time scale for all "
                           "joints) whose predicted motion keeps --margin of every limit")
@@ -341,7 +421,7 @@ def _add_check_and_reproduce(sub: argparse._SubParsersAction[_Parser]) -> None:
                     "(inverse dynamics on every corner of the uncertainty box, plus the "
                     "switching term's share) against the URDF's position, velocity and effort "
                     "limits. Exit status 0 when every limit holds, 1 when one does not.")
-    _add_motion(chk, robot_default=PAPER_ROBOT)
+    _add_scenario(chk, robot_default=PAPER_ROBOT)
     _add_box(chk)
     chk.add_argument("--epsilon1-deg", type=float, default=math.degrees(PAPER_EPS1),
                      help="prescribed accuracy eps1 [deg], for the switching share "
@@ -364,30 +444,16 @@ def _add_check_and_reproduce(sub: argparse._SubParsersAction[_Parser]) -> None:
 def _add_sweep(sub: argparse._SubParsersAction[_Parser]) -> None:
     sw = sub.add_parser(
         "sweep", help="robustness sweep: many simulations over an uncertainty box",
-        description="Simulate IVSRC on every point of an uncertainty box (seeded random "
-                    "draws, a Latin hypercube or a grid), on a process pool or a Dask "
+        description="Simulate the scenario on every point of an uncertainty box (seeded "
+                    "random draws, a Latin hypercube or a grid), on a process pool or a Dask "
                     "cluster, and write sweep.csv, sweep.parquet and summary.json into --out. "
                     "Each finished draw is recorded at once; --resume continues an "
                     "interrupted sweep. Ranges: LOW HIGH, or one value (E: [-E, E] for "
                     "--mass-uncertainty, [0, v] otherwise).")
-    sw.add_argument("--robot", default=PAPER_ROBOT, help=f"robot name or URDF path "
-                    f"[{PAPER_ROBOT}]")
-    sw.add_argument("--joints", nargs="+", metavar="NAME", help="controlled joints, in any "
-                    "order (per-joint values and the table follow it)")
-    sw.add_argument("--q0-deg", nargs="+", type=float, metavar="DEG", help="start [deg]")
-    sw.add_argument("--target-deg", nargs="+", type=float, metavar="DEG", help="target [deg]")
-    sw.add_argument("--duration", type=float, default=PAPER_DURATION, help="simulated time "
-                    f"per draw [s] [{PAPER_DURATION:g}]")
-    sw.add_argument("--h", type=float, default=PAPER_H, help=f"sample time [s] [{PAPER_H:g}]")
-    for flag, default, unit in (("--pole", PAPER_POLE, "1/s"), ("--kx1", PAPER_KX1, "1/s"),
-                                ("--kx2", PAPER_KX2, "rad/s^2"),
-                                ("--delta", PAPER_DELTA, "rad/s")):
-        # No default here: a gain that is swept (--kx1-range) must not also be given.
-        sw.add_argument(flag, nargs="+", type=float,
-                        help=f"{GAIN_HELP[flag[2:]]}; per joint or one for all [{unit}] "
-                             f"[{default:g}]")
-    sw.add_argument("--payload-frame", help="frame carrying the payload [the tip frame]")
+    _add_scenario(sw, robot_default=PAPER_ROBOT)
     _add_plant(sw)
+    _add_sensor_and_observer(sw, sweep=True)
+    _add_joint_physics(sw, box=False, sweep=True)
     _refuse_mass_error(sw)
     for flag, what in (("--mass-uncertainty", "relative mass error of every link"),
                        ("--payload", "payload [kg]"), ("--viscous", "viscous friction "
@@ -400,6 +466,9 @@ def _add_sweep(sub: argparse._SubParsersAction[_Parser]) -> None:
         sw.add_argument(flag, nargs="+", type=float, metavar="X", help=f"sweep the {what}")
     sw.add_argument("--link-mass-error", nargs=3, action="append", metavar=("LINK", "LOW",
                     "HIGH"), help="sweep one link's relative mass error (repeatable)")
+    sw.add_argument("--dimension", nargs=3, action="append", metavar=("FIELD", "LOW", "HIGH"),
+                    help="sweep any field of the scenario by its path, e.g. controller.kx1 "
+                         "or reference.frequency, a part of yours included (repeatable)")
     _add_sweep_run(sw)
 
 
@@ -425,8 +494,4 @@ def _add_sweep_run(sw: argparse.ArgumentParser) -> None:
                     "--out: only the missing draws run")
     sw.add_argument("--plot", action="store_true", help="also write the deviation's "
                     "distribution per joint and its scatter against the swept parameters")
-    sw.add_argument("--allow-outside-limits", action="store_true",
-                    help="accept a start or target outside the URDF's position limits")
     sw.add_argument("--no-progress", action="store_true", help="no progress bar")
-
-

@@ -62,7 +62,7 @@ def vector(name: str, value: ArrayLike, n: int, *, unit: str = "",
     return arr
 
 
-def instance(name: str, value: object, cls: type, expected: str) -> None:
+def instance(name: str, value: object, cls: type | tuple[type, ...], expected: str) -> None:
     """Check that ``value`` is a ``cls``; otherwise raise :class:`PartError`.
 
     Args:

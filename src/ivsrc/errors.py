@@ -35,6 +35,13 @@ __all__ = [
 class IvsrcError(Exception):
     """Base class of every error raised by :mod:`ivsrc`."""
 
+    def message_for(self, name: str) -> str:
+        """The message with the parameter called ``name`` (a command line's flag, say).
+
+        Errors that name no parameter say their own message.
+        """
+        return str(self)
+
 
 class ParameterError(IvsrcError, ValueError):
     """A parameter has an invalid value.
@@ -49,7 +56,11 @@ class ParameterError(IvsrcError, ValueError):
         self.name = name
         self.value = value
         self.valid = valid
-        super().__init__(f"{name} must be {valid}, got {_show(value)}")
+        super().__init__(self.message_for(name))
+
+    def message_for(self, name: str) -> str:
+        """``"<name> must be <valid>, got <value>"``."""
+        return f"{name} must be {self.valid}, got {_show(self.value)}"
 
 
 class MissingParameterError(ParameterError):
@@ -61,8 +72,12 @@ class MissingParameterError(ParameterError):
     """
 
     def __init__(self, name: str, why: str) -> None:
-        IvsrcError.__init__(self, f"{name} is needed: {why}")
         self.name, self.value, self.valid, self.why = name, None, why, why
+        IvsrcError.__init__(self, self.message_for(name))
+
+    def message_for(self, name: str) -> str:
+        """``"<name> is needed: <why>"``."""
+        return f"{name} is needed: {self.why}"
 
 
 class PartError(IvsrcError, TypeError):
@@ -78,7 +93,12 @@ class PartError(IvsrcError, TypeError):
         self.name = name
         self.value = value
         self.expected = expected
-        super().__init__(f"{name} must be {expected}, got {type(value).__name__} {_show(value)}")
+        super().__init__(self.message_for(name))
+
+    def message_for(self, name: str) -> str:
+        """``"<name> must be <expected>, got <type> <value>"``."""
+        return f"{name} must be {self.expected}, got {type(self.value).__name__} " \
+               f"{_show(self.value)}"
 
 
 class ShapeError(ParameterError):
@@ -92,12 +112,14 @@ class ShapeError(ParameterError):
     def __init__(self, name: str, expected: tuple[int, ...], actual: tuple[int, ...]) -> None:
         self.expected = expected
         self.actual = actual
-        IvsrcError.__init__(
-            self, f"{name} must have shape {expected}, got shape {actual}"
-        )
         self.name = name
         self.value = actual
         self.valid = f"of shape {expected}"
+        IvsrcError.__init__(self, self.message_for(name))
+
+    def message_for(self, name: str) -> str:
+        """``"<name> must have shape <expected>, got shape <actual>"``."""
+        return f"{name} must have shape {self.expected}, got shape {self.actual}"
 
 
 class NotHurwitzError(ParameterError):
@@ -111,14 +133,15 @@ class NotHurwitzError(ParameterError):
     def __init__(self, name: str, kp: float, ki: float) -> None:
         self.kp = kp
         self.ki = ki
-        IvsrcError.__init__(
-            self,
-            f"{name} must make lambda^2 + Kp*lambda + KI Hurwitz (Kp > 0 and KI > 0), "
-            f"got Kp={kp!r}, KI={ki!r}",
-        )
         self.name = name
         self.value = (kp, ki)
         self.valid = "Hurwitz (Kp > 0 and KI > 0)"
+        IvsrcError.__init__(self, self.message_for(name))
+
+    def message_for(self, name: str) -> str:
+        """The Hurwitz condition, with ``Kp`` and ``KI``."""
+        return (f"{name} must make lambda^2 + Kp*lambda + KI Hurwitz (Kp > 0 and KI > 0), "
+                f"got Kp={self.kp!r}, KI={self.ki!r}")
 
 
 class InfeasibleError(IvsrcError, ValueError):
@@ -157,12 +180,16 @@ class DivergedError(ParameterError):
     """
 
     def __init__(self, joint: str, t: float, hint: str = "try a smaller h or gains") -> None:
-        IvsrcError.__init__(self, f"the closed loop diverged: joint {joint} became non-finite "
-                            f"at t = {t:.6g} s ({hint})")
         self.name = "simulation"
         self.value = "non-finite state"
         self.valid = "finite"
-        self.joint, self.t = joint, t
+        self.joint, self.t, self.hint = joint, t, hint
+        IvsrcError.__init__(self, self.message_for(self.name))
+
+    def message_for(self, name: str) -> str:
+        """The joint and the time where the state stopped being finite."""
+        return (f"the closed loop diverged: joint {self.joint} became non-finite at "
+                f"t = {self.t:.6g} s ({self.hint})")
 
 
 class ExecutorError(IvsrcError, RuntimeError):
@@ -192,9 +219,13 @@ class UnknownRobotError(RobotError):
     def __init__(self, robot: str, known: list[str]) -> None:
         self.robot = robot
         self.known = list(known)
-        super().__init__(
-            f"robot must be a URDF path or one of {', '.join(sorted(known))}, got {robot!r}"
-        )
+        self.name = "robot"
+        super().__init__(self.message_for(self.name))
+
+    def message_for(self, name: str) -> str:
+        """``"<name> must be a URDF path or one of <known>, got <robot>"``."""
+        return (f"{name} must be a URDF path or one of {', '.join(sorted(self.known))}, "
+                f"got {self.robot!r}")
 
 
 class UnknownJointError(RobotError):
@@ -208,10 +239,14 @@ class UnknownJointError(RobotError):
     def __init__(self, joint: str, available: list[str], why: str = "not in the model") -> None:
         self.joint = joint
         self.available = list(available)
-        super().__init__(
-            f"joints must name 1-DOF joints of the robot ({', '.join(available)}); "
-            f"{joint!r} is {why}"
-        )
+        self.why = why
+        self.name = "joints"
+        super().__init__(self.message_for(self.name))
+
+    def message_for(self, name: str) -> str:
+        """``"<name> must name 1-DOF joints of the robot (...); <joint> is <why>"``."""
+        return (f"{name} must name 1-DOF joints of the robot ({', '.join(self.available)}); "
+                f"{self.joint!r} is {self.why}")
 
 
 class URDFError(RobotError):
@@ -234,9 +269,12 @@ class OutputPathError(IvsrcError, ValueError):
     """
 
     def __init__(self, name: str, path: str, reason: str, what: str = "file path") -> None:
-        self.name = name
-        self.path = path
-        super().__init__(f"{name} must be a writable {what}, {path!r} {reason}")
+        self.name, self.path, self.reason, self.what = name, path, reason, what
+        super().__init__(self.message_for(name))
+
+    def message_for(self, name: str) -> str:
+        """``"<name> must be a writable <what>, <path> <reason>"``."""
+        return f"{name} must be a writable {self.what}, {self.path!r} {self.reason}"
 
 
 def interrupted(exc: BaseException) -> bool:

@@ -232,7 +232,7 @@ def sampled_loop_check(surfaces: Sequence[IntegralSlidingSurface], kx1: _validat
             isinstance(x, IntegralSlidingSurface) for x in surfaces):
         raise PartError("surfaces", surfaces, "a list of IntegralSlidingSurface, one per joint")
     n = len(surfaces)
-    k1, k2, dl = (_validate.vector(name, x, n, broadcast=True, low=0.0)
+    k1, k2, dl = (_validate.vector(name, x, n, broadcast=True, low=0.0, low_open=name == "delta")
                   for name, x in (("kx1", kx1), ("kx2", kx2), ("delta", delta)))
     lo, hi = ((float(np.asarray(rho)), float(np.asarray(rho))) if np.ndim(rho) == 0
               else _validate.vector("rho", rho, 2, low=0.0))

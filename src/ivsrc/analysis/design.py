@@ -34,25 +34,26 @@ executable):
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any, Literal
 
 import numpy as np
 
 from .. import _validate
-from ..constants import PAPER_DELTA, PAPER_DURATION, PAPER_H, PAPER_KX1, PAPER_KX2
-from ..control.controller import IVSRC, as_reference
+from ..control.controller import IVSRCSpec
+from ..control.observer import TDEObserverSpec
 from ..control.reference import Reference
-from ..control.surface import IntegralSlidingSurface, per_joint_surfaces
-from ..errors import ParameterError, PartError
-from ..model.parameters import ParameterSet, UncertaintySet, build_model
+from ..control.registry import DESIGNABLE
+from ..control.surface import IntegralSlidingSurface
+from ..control.switching import PaperSwitching
+from ..errors import ParameterError
+from ..model.parameters import ParameterSet, UncertaintySet
 from ..model.robot import Robot
+from ..scenario.scenario import Scenario
+from ..sim.actuator import IdealActuator
 from ..sim.joint_sensor import JointSensor
-from ..sim.plant import PinocchioPlant, PlantFactory
 from ..sim.result import SimulationResult
-from ..sim.sensor import Sensor
-from ..sim.simulate import simulate
 from .checks import (
     InertiaPair,
     ObserverCheck,
@@ -63,11 +64,11 @@ from .checks import (
     sample_configurations,
     sampled_loop_check,
 )
-from .noise import NoiseGain, ObserverFactory, make_observer, noise_gain
+from .noise import NoiseGain, noise_gain
 from .sampled_loop import MAX_DELAY, SampledEta, boundary_over, sampled_eta
 from .theorems import Theorem1, Theorem2, theorem1, theorem2
 
-__all__ = ["JointDesign", "DesignReport", "design", "SAFETY", "MAX_ROUNDS"]
+__all__ = ["JointDesign", "DesignReport", "design", "designable", "SAFETY", "MAX_ROUNDS"]
 
 #: Fraction of the sampled-loop limit the design may use.
 SAFETY = 0.9
@@ -206,55 +207,40 @@ class DesignReport:
         }
 
 
-def design(robot: Robot, theta0: _validate.ArrayLike, target: _validate.ArrayLike | Reference, *,
-           surfaces: IntegralSlidingSurface | Sequence[IntegralSlidingSurface],
-           eps1: float, h: float = PAPER_H, uncertainty: UncertaintySet | None = None,
-           nominal: ParameterSet | None = None, bound: Literal["paper", "tight"] = "paper",
-           kx1: _validate.ArrayLike = PAPER_KX1, kx2: _validate.ArrayLike = PAPER_KX2,
-           delta: _validate.ArrayLike = PAPER_DELTA, duration: float = PAPER_DURATION,
-           substeps: int = 1, max_rounds: int = MAX_ROUNDS, samples: int = 200, seed: int = 0,
-           sensor: Sensor | None = None, observer: ObserverFactory | None = None,
-           plant: PlantFactory | None = None,
+def design(scenario: Scenario, *, eps1: float, uncertainty: UncertaintySet | None = None,
+           bound: Literal["paper", "tight"] = "paper", max_rounds: int = MAX_ROUNDS,
+           samples: int = 200, seed: int = 0,
            progress: Callable[[int, int, str], None] | None = None) -> DesignReport:
     """Robustness design: per-joint gains that keep ``|q - q_s*| <= eps1`` over the box.
 
+    The scenario gives the robot, the motion, the performance design (the
+    controller's surfaces; IVSRC with the paper's switching law), the starting
+    gains (``kx2`` kept unless the cap forces less), ``h``, the nominal model, the
+    observer, the sensor, the plant, the duration and the sub-steps. Each corner
+    of ``uncertainty`` replaces the scenario's true arm; the corners run with the
+    whole command applied (the torque limits are the feasibility check's).
+
     Args:
-        robot: The robot.
-        theta0: Start [rad], one per joint.
-        target: Reference ``qd`` [rad], or any ``Reference`` (the corners follow it).
-        surfaces: The performance design (one surface per joint, or one for all).
+        scenario: The closed loop to design for.
         eps1: Prescribed accuracy [rad], > 0.
-        h: Sample time [s].
         uncertainty: Box of true parameters (default: nominal only).
-        nominal: The controller's parameters (default: the URDF's).
         bound: Certification factor: the paper's ``K/kappa`` or the tight one.
-        kx1: Starting linear gains [1/s] (default: the paper's 20).
-        kx2: Continuous switching gains [rad/s^2] (kept unless the cap forces less).
-        delta: Starting boundary layers [rad/s].
-        duration: Simulated time per corner [s].
-        substeps: RK4 sub-steps per sample.
         max_rounds: Most simulation rounds before giving up.
         samples: Random configurations for the observer check.
         seed: Their seed.
-        sensor: What every corner's controller measures (default: the exact state).
-        observer: ``factory(nominal_model, h)`` of every corner's observer (default: the paper's).
-        plant: ``factory(robot, parameters)`` of every corner's plant (default: PinocchioPlant).
         progress: Called as ``progress(round, max_rounds, message)`` after each round.
 
     Returns:
         A :class:`DesignReport`; ``report.ok`` says whether there is a design.
     """
-    parts = _parts(sensor, observer, plant)
-    proc = _Procedure.setup(robot, theta0, target, surfaces, eps1, h, uncertainty, nominal,
-                            bound, (kx1, kx2, delta), samples, seed, duration, _delay(sensor))
-    proc.sensor, proc.observer, proc.plant = parts
+    proc = _Procedure.setup(scenario, eps1, uncertainty, bound, samples, seed)
     if not proc.obs.weighted_ok or proc.cap <= 0:
         return proc.observer_problem()
     proc.initial_gains()
     rounds, start = 0, dict[str, list[float]]()
     while True:  # the rounds of the module docstring's steps 4-6
         rounds += 1
-        runs = proc.simulate_corners(duration, substeps)
+        runs = proc.simulate_corners()
         devs = {label: r.max_deviation.tolist() for label, r in runs.items()}
         start, worst = (devs if rounds == 1 else start), np.max(list(devs.values()), axis=0)
         failing = np.flatnonzero(worst > proc.eps1)
@@ -268,18 +254,34 @@ def design(robot: Robot, theta0: _validate.ArrayLike, target: _validate.ArrayLik
             return proc.report(False, (), devs, start, rounds)
 
 
+def designable(scenario: Scenario) -> IVSRCSpec:
+    """The scenario's controller, if :func:`design` can choose its gains.
+
+    Raises:
+        ParameterError: another controller, or IVSRC with another switching law.
+    """
+    spec = scenario.controller
+    if type(spec) is not IVSRCSpec:
+        raise ParameterError("controller", getattr(spec, "kind", type(spec).__name__),
+                             f"{' or '.join(DESIGNABLE)} (design chooses IVSRC's kx1, kx2 and "
+                             "delta; the theorems are IVSRC's)")
+    if spec.switching != "paper" and not isinstance(spec.switching, PaperSwitching):
+        raise ParameterError("controller.switching", spec.switching, "'paper' (Theorems 1 and "
+                             "2 and the sampled-loop cap are the paper's law's)")
+    return spec
+
+
 @dataclass
 class _Procedure:
     """The state of one :func:`design` run: its fixed inputs and the gains it adapts."""
 
+    scenario: Scenario
     robot: Robot
     theta0: np.ndarray
     qd: Reference
     surfaces: list[IntegralSlidingSurface]
     eps1: float
-    h: float
     corners: list[tuple[str, ParameterSet]]
-    nominal: ParameterSet | None
     bound: str
     th1: list[Theorem1]
     obs: ObserverCheck
@@ -292,49 +294,49 @@ class _Procedure:
     slope: float = 0.0
     problems: list[str] = field(default_factory=list)
     choices: list[str] = field(default_factory=list)
-    sensor: Sensor | None = None
-    observer: ObserverFactory | None = None
-    plant: PlantFactory = PinocchioPlant
     torque_noise: np.ndarray | None = None
-    duration: float = PAPER_DURATION
     delay: int = 0
 
+    @property
+    def h(self) -> float:
+        """The sample time [s]."""
+        return self.scenario.h
+
     @classmethod
-    def setup(cls, robot: Robot, theta0: _validate.ArrayLike,
-              target: _validate.ArrayLike | Reference,
-              surfaces: IntegralSlidingSurface | Sequence[IntegralSlidingSurface], eps1: float,
-              h: float, uncertainty: UncertaintySet | None, nominal: ParameterSet | None,
-              bound: str, gains: tuple[_validate.ArrayLike, ...], samples: int, seed: int,
-              duration: float, delay: int = 0) -> _Procedure:
+    def setup(cls, scenario: Scenario, eps1: float, uncertainty: UncertaintySet | None,
+              bound: str, samples: int, seed: int) -> _Procedure:
         """Validate the inputs, evaluate Theorem 1 and the observer condition, set the cap."""
-        n = robot.nv
+        _validate.instance("scenario", scenario, Scenario, "an ivsrc.Scenario")
+        spec = designable(scenario)
         eps1 = _validate.scalar("eps1", eps1, unit="rad", low=0.0)
-        h = _validate.scalar("h", h, unit="s", low=0.0)
         if bound not in ("paper", "tight"):
             raise ParameterError("bound", bound, "'paper' or 'tight'")
-        start = _validate.vector("theta0", theta0, n, unit="rad")
-        qd = as_reference(target, n)
-        surfaces = per_joint_surfaces(surfaces, n)
-        k1 = _validate.vector("kx1", gains[0], n, unit="1/s", broadcast=True, low=0.0)
-        k2 = _validate.vector("kx2", gains[1], n, unit="rad/s^2", broadcast=True, low=0.0)
-        dl = _validate.vector("delta", gains[2], n, unit="rad/s", broadcast=True, low=0.0)
+        if uncertainty is not None:
+            _validate.instance("uncertainty", uncertainty, UncertaintySet,
+                               "an ivsrc.UncertaintySet or None")
+        robot = scenario.robot.load()
+        n, h, delay = robot.nv, scenario.h, _delay(scenario.sensor)
+        start = scenario.start(robot)
+        qd = scenario.motion(robot, start)
+        surfaces = spec.prediction_surfaces(n)
+        k1, k2, dl = spec.switching_gains(n)
         box = uncertainty or UncertaintySet()
         extra = [start]
-        for row in qd.sample(np.linspace(0.0, duration, 5))[0]:
+        for row in qd.sample(np.linspace(0.0, scenario.duration, 5))[0]:
             if not any(np.array_equal(row, e) for e in extra):
                 extra.append(row)
         qs = sample_configurations(robot, samples, seed, extra)
-        pairs = inertia_pairs(robot, box, nominal, qs)
+        pairs = inertia_pairs(robot, box, scenario.nominal, qs)
         obs = observer_check_pairs(pairs, len(qs))
         limit = (min(boundary_over(obs.rho_min, obs.rho_max, h, srf.kp, srf.ki, delay)
                      .slope_h_max for srf in surfaces)
                  if obs.weighted_ok else -1.0)
         # Six significant digits keep the reported gains readable (520, not 519.9999999999966).
         cap = float(f"{SAFETY * limit / h:.6g}")
-        return cls(robot=robot, theta0=start, qd=qd, surfaces=surfaces, eps1=eps1, h=h,
-                   corners=box.corners(), nominal=nominal, bound=bound, delay=delay,
+        return cls(scenario=scenario, robot=robot, theta0=start, qd=qd, surfaces=surfaces,
+                   eps1=eps1, corners=box.corners(), bound=bound, delay=delay,
                    th1=[theorem1(s) for s in surfaces], obs=obs, pairs=pairs, limit=limit,
-                   cap=cap, k1=k1, k2=k2, dl=dl, duration=duration)
+                   cap=cap, k1=k1, k2=k2, dl=dl)
 
     def observer_problem(self) -> DesignReport:
         """The report that says why no gain can help (the observer condition, no stable slope)."""
@@ -382,17 +384,16 @@ class _Procedure:
             k1[:] = slope - k2 / dl
         self.slope = slope
 
-    def simulate_corners(self, duration: float, substeps: int) -> dict[str, SimulationResult]:
-        """Every corner of the box, simulated with the current gains."""
-        runs = {}
-        for label, params in self.corners:
-            obs = (None if self.observer is None
-                   else make_observer(self.observer, build_model(self.robot, self.nominal),
-                                      self.h))
-            ctrl = IVSRC(self.robot, self.qd, surfaces=self.surfaces, kx1=self.k1, kx2=self.k2,
-                         delta=self.dl, h=self.h, nominal=self.nominal, observer=obs)
-            runs[label] = simulate(self.plant(self.robot, params), ctrl, self.theta0,
-                                   duration, substeps=substeps, sensor=self.sensor)
+    def gains_scenario(self) -> Scenario:
+        """The scenario with the current gains."""
+        spec = replace(designable(self.scenario), kx1=tuple(self.k1.tolist()),
+                       kx2=tuple(self.k2.tolist()), delta=tuple(self.dl.tolist()))
+        return replace(self.scenario, controller=spec)
+
+    def simulate_corners(self) -> dict[str, SimulationResult]:
+        """Every corner of the box, simulated with the current gains (the whole command applied)."""
+        base = replace(self.gains_scenario(), actuator=IdealActuator())
+        runs = {label: replace(base, truth=params).run() for label, params in self.corners}
         self.torque_noise = np.max([r.torque_noise for r in runs.values()], axis=0)
         return runs
 
@@ -460,7 +461,8 @@ class _Procedure:
     def report(self, ok: bool, joints: tuple[JointDesign, ...], devs: dict[str, list[float]],
                start: dict[str, list[float]], rounds: int) -> DesignReport:
         """The :class:`DesignReport`, with the sampled-loop check at the last gains."""
-        if self.observer is not None or getattr(self.sensor, "velocity", "") == "difference":
+        velocity = getattr(self.scenario.sensor, "velocity", "measured")
+        if not isinstance(self.scenario.observer, TDEObserverSpec) or velocity == "difference":
             self.choices.append("the sampled-loop check models the paper's observer on a "
                                 "measured velocity; this loop's extra lag (a filtered observer "
                                 "or a differenced velocity) lowers its real limit, so the "
@@ -471,12 +473,11 @@ class _Procedure:
                                   delay=self.delay, pairs=self.pairs)
         gain = predicted = None
         if self.cap > 0 and self.obs.weighted_ok:
-            gain = noise_gain(self.robot, np.asarray(self.qd.at(self.duration)[0], dtype=float),
-                              surfaces=self.surfaces, kx1=self.k1, kx2=self.k2, delta=self.dl,
-                              h=self.h, nominal=self.nominal, observer=self.observer,
-                              velocity=getattr(self.sensor, "velocity", "measured"))
-            if isinstance(self.sensor, JointSensor):
-                predicted = gain.for_sensor(self.sensor).tolist()
+            gain = noise_gain(self.gains_scenario(), np.asarray(
+                self.qd.at(self.scenario.duration)[0], dtype=float))
+            sensor = self.scenario.sensor.build(self.robot, self.scenario.seed)
+            if isinstance(sensor, JointSensor):
+                predicted = gain.for_sensor(sensor).tolist()
         return DesignReport(
             ok=ok and loop.ok, joint_names=self.robot.joint_names,
             joints=joints if loop.ok else (), eps1=self.eps1, h=self.h, bound=self.bound,
@@ -497,23 +498,10 @@ def _finite_or_none(d: dict[str, Any]) -> dict[str, Any]:
             for k, v in d.items()}
 
 
-def _delay(sensor: Sensor | None) -> int:
+def _delay(sensor: object) -> int:
     """The sensor's delay [samples], which the sampled-loop analysis models up to MAX_DELAY."""
     delay = int(getattr(sensor, "delay_samples", 0))
     if delay > MAX_DELAY:
-        raise ParameterError("sensor", f"delay_samples = {delay}", f"at most {MAX_DELAY} "
-                             "samples of delay (the sampled-loop analysis models no more)")
+        raise ParameterError("sensor.delay_samples", delay, f"at most {MAX_DELAY} samples of "
+                             "delay (the sampled-loop analysis models no more)")
     return delay
-
-
-def _parts(sensor: Sensor | None, observer: ObserverFactory | None, plant: PlantFactory | None
-           ) -> tuple[Sensor | None, ObserverFactory | None, PlantFactory]:
-    """The design's sensor, observer factory and plant factory, checked."""
-    if sensor is not None:
-        _validate.instance("sensor", sensor, Sensor, "an ivsrc.Sensor (measure(t, q, v))")
-    if observer is not None and not callable(observer):
-        raise PartError("observer", observer, "a callable factory(nominal_model, h) -> Observer")
-    if plant is not None and not callable(plant):
-        raise PartError("plant", plant, "a factory plant(robot, parameters) -> ivsrc.Plant, "
-                        "e.g. ivsrc.PinocchioPlant")
-    return sensor, observer, plant or PinocchioPlant

@@ -32,39 +32,33 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, is_dataclass, replace
 from functools import lru_cache
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import pinocchio as pin
 
 from .. import _validate
 from .._choices import DEFAULT_MARGIN as DEFAULT_MARGIN
-from ..constants import (
-    PAPER_DELTA,
-    PAPER_DURATION,
-    PAPER_EPS1,
-    PAPER_H,
-    PAPER_KX1,
-    PAPER_KX2,
-    PAPER_POLE,
-)
-from ..control.controller import IVSRC, as_reference, surfaces_from_poles
+from ..constants import PAPER_EPS1
+from ..control.controller import IVSRCSpec, surfaces_from_poles
 from ..control.prediction import PredictedTrajectory, Prediction
-from ..control.reference import Reference
-from ..control.surface import IntegralSlidingSurface, per_joint_surfaces
+from ..control.surface import IntegralSlidingSurface
 from ..errors import ParameterError
 from ..model.parameters import ParameterSet, UncertaintySet, build_model
 from ..model.robot import Robot
-from ..sim.plant import COULOMB_VELOCITY, PinocchioPlant, friction_torque
-from ..sim.simulate import check_run_size, simulate
-from .design import DesignReport, design
+from ..scenario.scenario import Parts, Scenario
+from ..sim.actuator import Actuator, IdealActuator
+from ..sim.plant import COULOMB_VELOCITY, Plant, friction_torque
+from ..sim.simulate import check_run_size
+from .design import DesignReport, design, designable
 from .theorems import theorem1
 
 __all__ = ["LimitMargin", "JointFeasibility", "FeasibilityReport", "FitReport",
            "check_feasibility", "fit_surfaces", "fit_and_design", "required_torque",
-           "simulated_peak", "KINDS", "DEFAULT_MARGIN", "POLE_RANGE"]
+           "simulated_peak", "torque_limits", "promised_surfaces", "with_poles", "arrival_time",
+           "KINDS", "DEFAULT_MARGIN", "POLE_RANGE", "ARRIVAL_FRACTION"]
 
 #: The limits checked, in the order they are reported.
 KINDS = ("position", "velocity", "torque")
@@ -73,6 +67,8 @@ UNITS = {"position": "rad", "velocity": "rad/s", "torque": "N m"}
 POLE_RANGE = (0.5, 50.0)
 #: Relative resolution of the fitted time scale.
 FIT_TOLERANCE = 1e-3
+#: Share of its move a motion has left when it has "arrived" (:func:`arrival_time`).
+ARRIVAL_FRACTION = 1e-3
 
 Corners = Sequence[tuple[str, ParameterSet]]
 
@@ -183,6 +179,7 @@ def percent(ratio: float) -> str:
     return f"{ratio:.0%}" if abs(ratio) < 100 else f"{100 * ratio:.3g} %"
 
 
+@lru_cache(maxsize=256)
 def _paper_factor(kp: float, ki: float) -> float:
     """Theorem 1's ``K / kappa`` [s] at the optimal ``kappa`` (cached: the fit asks often)."""
     return theorem1(IntegralSlidingSurface(kp, ki)).eps1_over_gamma
@@ -250,9 +247,9 @@ def required_torque(robot: Robot, pred: PredictedTrajectory, true: ParameterSet 
         Shape ``(T, n)``, one row per time of ``pred``.
     """
     model = build_model(robot, true)
-    data = model.createData()
-    tau = np.array([pin.rnea(model, data, robot.configuration(x), v, a)
-                    for x, v, a in zip(pred.theta, pred.v, pred.a, strict=True)])
+    data, rnea = model.createData(), pin.rnea
+    tau = np.array([rnea(model, data, q, v, a)
+                    for q, v, a in zip(_configurations(robot, pred), pred.v, pred.a, strict=True)])
     # Joint friction (the URDF's, or the parameter set's), as the plant applies it.
     tau += friction_torque(np.array(model.damping), np.array(model.friction), pred.v,
                            coulomb_velocity)
@@ -260,14 +257,21 @@ def required_torque(robot: Robot, pred: PredictedTrajectory, true: ParameterSet 
     return tau if share is None else tau + np.where(tau < 0, -1.0, 1.0) * share
 
 
+def _configurations(robot: Robot, pred: PredictedTrajectory) -> Sequence[np.ndarray]:
+    """The prediction's configurations: its coordinates themselves when ``nq == nv``."""
+    if robot.model.nq == robot.nv:  # pin.integrate from the neutral 0 is the identity, exactly
+        return pred.theta  # type: ignore[return-value]
+    return [robot.configuration(x) for x in pred.theta]
+
+
 def _torques(robot: Robot, pred: PredictedTrajectory, corners: Corners,
              nominal: ParameterSet | None, switching: np.ndarray,
              limit: np.ndarray, coulomb_velocity: float) -> list[LimitMargin]:
     """Inverse dynamics along the prediction on every corner, plus the switching share."""
     nom = build_model(robot, nominal)
-    nom_data = nom.createData()
-    share = np.array([np.abs(pin.crba(nom, nom_data, robot.configuration(x))) @ switching
-                      for x in pred.theta])
+    nom_data, crba = nom.createData(), pin.crba
+    share = np.array([np.abs(crba(nom, nom_data, q)) @ switching
+                      for q in _configurations(robot, pred)])
     best: list[LimitMargin] | None = None
     for label, params in corners:
         need = required_torque(robot, pred, params, share, coulomb_velocity)
@@ -278,60 +282,67 @@ def _torques(robot: Robot, pred: PredictedTrajectory, corners: Corners,
     return best
 
 
-def check_feasibility(robot: Robot, theta0: _validate.ArrayLike,
-                      target: _validate.ArrayLike | Reference, *,
-                      surfaces: IntegralSlidingSurface | Sequence[IntegralSlidingSurface],
-                      h: float = PAPER_H, duration: float = PAPER_DURATION,
+def torque_limits(scenario: Scenario, robot: Robot, plant: Plant | None = None) -> np.ndarray:
+    """The scenario's drive limits per joint [N m] (inf where none): what its actuator applies."""
+    spec = scenario.actuator
+    actuator = spec if isinstance(spec, Actuator) else spec.build(
+        robot, scenario.make_plant(robot) if plant is None else plant)
+    limit = actuator.torque_limit
+    return np.full(robot.nv, np.inf) if limit is None else np.asarray(limit, dtype=float)
+
+
+def promised_surfaces(scenario: Scenario, n: int) -> list[IntegralSlidingSurface]:
+    """The surfaces of the trajectory the scenario's controller promises (or is scored against).
+
+    Raises:
+        ParameterError: a controller without a predicted trajectory.
+    """
+    surfaces = scenario.controller.prediction_surfaces(n)
+    if surfaces is None:
+        raise ParameterError("controller", getattr(scenario.controller, "kind", "yours"),
+                             "a controller with a predicted trajectory (its "
+                             "prediction_surfaces), which the check evaluates")
+    return surfaces
+
+
+def check_feasibility(scenario: Scenario, *,
                       uncertainty: UncertaintySet | Corners | None = None,
-                      nominal: ParameterSet | None = None, kx1: _validate.ArrayLike = PAPER_KX1,
-                      kx2: _validate.ArrayLike = PAPER_KX2,
-                      delta: _validate.ArrayLike = PAPER_DELTA,
-                      torque_limit: _validate.ArrayLike | None = None,
-                      v0: _validate.ArrayLike | None = None,
-                      eps1: float = PAPER_EPS1,
-                      coulomb_velocity: float = COULOMB_VELOCITY) -> FeasibilityReport:
+                      eps1: float = PAPER_EPS1, v0: _validate.ArrayLike | None = None,
+                      parts: Parts | None = None) -> FeasibilityReport:
     """The predicted motion against the position, velocity and torque limits, before it runs.
 
+    The scenario gives the robot, the start, the reference, the surfaces and
+    switching gains (its controller's), ``h``, the duration, the nominal model,
+    the drive's torque limits (its actuator's) and the friction law's ``v_c``.
+
     Args:
-        robot: The robot (its URDF limits).
-        theta0: Start [rad].
-        target: Reference ``qd`` [rad], or any :class:`~ivsrc.control.reference.Reference`.
-        surfaces: One surface per joint, or one for all.
-        h: Time step of the check [s] (the controller's sample time).
-        duration: How long to check [s].
+        scenario: The run to check.
         uncertainty: True arms to compute the torque on: a box (its corners) or
             ``(label, ParameterSet)`` pairs; default the nominal arm only.
-        nominal: The controller's parameters (its ``J_N``).
-        kx1: Linear switching gains [1/s] (for the switching share).
-        kx2: Continuous switching gains [rad/s^2].
-        delta: Boundary layers [rad/s].
-        torque_limit: Per-joint torque limits [N m] (inf for none); default the
-            URDF's effort limits.
-        v0: Initial velocities [rad/s] (default zero).
         eps1: Prescribed accuracy [rad]: sets the surface bound ``gamma`` of the
             switching share (module docstring).
-        coulomb_velocity: Regularization velocity of Coulomb friction [rad/s] (as the plant's).
+        v0: Initial velocities [rad/s] (default zero).
+        parts: The scenario's parts, if built already.
     """
+    robot = scenario.robot.load() if parts is None else parts.robot
     n = robot.nv
-    surfaces = per_joint_surfaces(surfaces, n)
-    start = _validate.vector("theta0", theta0, n, unit="rad")
+    surfaces = promised_surfaces(scenario, n)
+    start = scenario.start(robot) if parts is None else parts.theta0
+    reference = scenario.motion(robot, start) if parts is None else parts.reference
     vel0 = np.zeros(n) if v0 is None else _validate.vector("v0", v0, n, unit="rad/s")
-    h = _validate.scalar("h", h, unit="s", low=0.0)
-    duration = _validate.scalar("duration", duration, unit="s", low=0.0)
-    limit = (robot.effort_limits if torque_limit is None else _validate.vector(
-        "torque_limit", torque_limit, n, unit="N m", broadcast=True, low=0.0, allow_inf=True))
-    k1, k2, dl = (_validate.vector(name, x, n, unit=u, broadcast=True, low=0.0)
-                  for name, x, u in (("kx1", kx1, "1/s"), ("kx2", kx2, "rad/s^2"),
-                                     ("delta", delta, "rad/s")))
+    h, duration = scenario.h, scenario.duration
+    limit = torque_limits(scenario, robot, None if parts is None else parts.plant)
+    gains = scenario.controller.switching_gains(n)
+    k1, k2, dl = (np.zeros(n), np.zeros(n), np.ones(n)) if gains is None else gains
     corners = _corners(uncertainty)
     eps1 = _validate.scalar("eps1", eps1, unit="rad", low=0.0)
     gamma = np.array([eps1 / _paper_factor(s.kp, s.ki) for s in surfaces])
-    vc = _validate.scalar("coulomb_velocity", coulomb_velocity, unit="rad/s", low=0.0)
+    vc = float(getattr(scenario.plant, "coulomb_velocity", COULOMB_VELOCITY))
     t = np.arange(check_run_size(duration, h, 1, n) + 1) * h
-    pred = Prediction.from_start(surfaces, as_reference(target, n), start, vel0).trajectory(t)
+    pred = Prediction.from_start(surfaces, reference, start, vel0).trajectory(t)
     rows = zip(_positions(robot, pred), _velocities(robot, pred),
-               _torques(robot, pred, corners, nominal, k1 * gamma + k2 * gamma / (gamma + dl),
-                        limit, vc), strict=True)
+               _torques(robot, pred, corners, scenario.nominal,
+                        k1 * gamma + k2 * gamma / (gamma + dl), limit, vc), strict=True)
     joints = tuple(JointFeasibility(name, tuple(r))
                    for name, r in zip(robot.joint_names, rows, strict=True))
     return FeasibilityReport(joints=joints, corners=tuple(c for c, _ in corners),
@@ -372,6 +383,15 @@ class FitReport:
         """The fitted surfaces (double poles)."""
         return surfaces_from_poles(list(self.poles), len(self.poles))
 
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready: the poles, what binds them, the worst case and when the motion arrives."""
+        name, worst = self.check.worst
+        return {"ok": self.ok, "poles": list(self.poles), "scale": self.scale,
+                "margin": self.margin, "arrival_time": arrival_time(self.poles),
+                "binding": self.binding, "simulated_peak_over_limit": self.simulated_peak,
+                "problem": self.problem, "worst": worst.describe(name),
+                "check": self.check.to_dict()}
+
 
 def _largest(fits: Callable[[float], bool], lo: float, hi: float) -> float:
     """The largest scale in ``[lo, hi]`` that ``fits``, by bisection (``fits(lo)`` holds)."""
@@ -381,60 +401,79 @@ def _largest(fits: Callable[[float], bool], lo: float, hi: float) -> float:
     return lo
 
 
-def simulated_peak(robot: Robot, theta0: _validate.ArrayLike,
-                    target: _validate.ArrayLike | Reference,
-                    surfaces: list[IntegralSlidingSurface], check: dict[str, Any]
-                    ) -> tuple[float, str]:
-    """Largest ``|tau| / limit`` of IVSRC's own torque on every corner, and its joint."""
-    limit = (robot.effort_limits if check.get("torque_limit") is None
-             else _validate.vector("torque_limit", check["torque_limit"], robot.nv,
-                                   broadcast=True, low=0.0, allow_inf=True))
-    gains = {k: check.get(k, d) for k, d in (("kx1", PAPER_KX1), ("kx2", PAPER_KX2),
-                                             ("delta", PAPER_DELTA))}
-    h, duration = check.get("h", PAPER_H), check.get("duration", PAPER_DURATION)
+def simulated_peak(scenario: Scenario, uncertainty: UncertaintySet | Corners | None = None
+                   ) -> tuple[float, str]:
+    """Largest ``|tau| / limit`` of the controller's own torque on every corner, and its joint.
+
+    Each corner replaces the scenario's true arm; the whole command is applied
+    (the peak of what the controller asks, against the scenario's drive limits).
+    """
+    robot = scenario.robot.load()
+    limit = torque_limits(scenario, robot)
+    base = replace(scenario, actuator=IdealActuator())
     worst, joint = 0.0, robot.joint_names[0]
-    for _, params in _corners(check.get("uncertainty")):
-        ctrl = IVSRC(robot, target, surfaces=surfaces, h=h, nominal=check.get("nominal"), **gains)
-        res = simulate(PinocchioPlant(robot, params), ctrl, theta0, duration)
-        ratio = res.peak_torque / limit
-        if ratio.max() > worst:
-            worst, joint = float(ratio.max()), robot.joint_names[int(np.argmax(ratio))]
+    for _, params in _corners(uncertainty):
+        peak, where = _corner_peak(base, params, limit)
+        if peak > worst:
+            worst, joint = peak, where
     return worst, joint
 
 
-def fit_surfaces(robot: Robot, theta0: _validate.ArrayLike,
-                 target: _validate.ArrayLike | Reference, *,
-                 poles: _validate.ArrayLike = PAPER_POLE, margin: float = DEFAULT_MARGIN,
+def _corner_peak(base: Scenario, params: ParameterSet, limit: np.ndarray) -> tuple[float, str]:
+    """One corner's largest ``|tau| / limit`` and its joint."""
+    res = replace(base, truth=params).run()
+    ratio = res.peak_torque / limit
+    return float(ratio.max()), res.joint_names[int(np.argmax(ratio))]
+
+
+def with_poles(scenario: Scenario, poles: _validate.ArrayLike) -> Scenario:
+    """The scenario with its controller's double poles replaced.
+
+    Raises:
+        ParameterError: a controller whose speed is not its ``poles`` (explicit surfaces).
+    """
+    spec = scenario.controller
+    if not (is_dataclass(spec) and "poles" in {f.name for f in fields(spec)}) \
+            or getattr(spec, "surfaces", None) is not None:
+        raise ParameterError("controller", getattr(spec, "kind", type(spec).__name__),
+                             "a controller whose speed is its double poles (not explicit "
+                             "surfaces): the fit scales the poles")
+    values = np.atleast_1d(np.asarray(poles, dtype=float))
+    return replace(scenario, controller=replace(spec, poles=tuple(values.tolist())))
+
+
+def fit_surfaces(scenario: Scenario, *, margin: float = DEFAULT_MARGIN,
                  pole_range: tuple[float, float] = POLE_RANGE, verify: bool = True,
-                 **check: Any) -> FitReport:
+                 uncertainty: UncertaintySet | Corners | None = None,
+                 eps1: float = PAPER_EPS1) -> FitReport:
     """The fastest surfaces whose motion keeps ``margin`` of every limit.
 
-    All joints' double poles are scaled by one common factor (the given
-    ``poles`` set their ratios): the torque a joint needs depends on every
-    joint's acceleration through the inertia coupling, so per-joint searches
-    are not separable, and a common time scale keeps the joints arriving
-    together on the path the poles shape. Slower motions need less velocity
-    and less inertial torque, so the ratios fall as the scale falls; the
-    largest scale that fits is found by bisection, to ``FIT_TOLERANCE``.
-    With ``verify`` it then lowers the scale until IVSRC's simulated torque
-    keeps the margin too (the cold-start transient, module docstring).
+    All joints' double poles (the scenario controller's ``poles``, which set
+    their ratios) are scaled by one common factor: the torque a joint needs
+    depends on every joint's acceleration through the inertia coupling, so
+    per-joint searches are not separable, and a common time scale keeps the
+    joints arriving together on the path the poles shape. Slower motions need
+    less velocity and less inertial torque, so the ratios fall as the scale
+    falls; the largest scale that fits is found by bisection, to
+    ``FIT_TOLERANCE``. With ``verify`` it then lowers the scale until the
+    controller's simulated torque keeps the margin too (the cold-start
+    transient, module docstring).
 
     Args:
-        robot: The robot.
-        theta0: Start [rad].
-        target: Reference ``qd`` [rad] (or a Reference).
-        poles: Relative double poles [1/s], one or one per joint.
+        scenario: The run (its controller's poles set the ratios).
         margin: Fraction of each limit to keep free, in [0, 1).
         pole_range: Smallest and largest double pole allowed [1/s].
         verify: Also require the simulated torque to keep the margin.
-        **check: Passed to :func:`check_feasibility` (``h``, ``duration``,
-            ``uncertainty``, ``nominal``, gains, ``torque_limit``, ``eps1``).
+        uncertainty: The true arms (a box or labelled sets; default the nominal one).
+        eps1: Prescribed accuracy [rad] (for the switching share).
     """
-    n = robot.nv
-    base = _validate.vector("poles", poles, n, unit="1/s", broadcast=True, low=0.0)
+    robot = scenario.robot.load()
+    poles = cast(Any, getattr(scenario.controller, "poles", None))
+    base = _validate.vector("poles", poles, robot.nv,
+                            unit="1/s", broadcast=True, low=0.0)
     margin = _validate.scalar("margin", margin, low=0.0, low_open=False, high=0.999)
     lo_p, hi_p = _pole_range(pole_range)
-    scales = _Scales(robot, theta0, target, base, check)
+    scales = _Scales(scenario, base, uncertainty, eps1)
     at, simulated, tried = scales.check, scales.simulated, scales.tried
     lo, hi = lo_p / float(base.min()), hi_p / float(base.max())
     if lo > hi:
@@ -454,7 +493,7 @@ def fit_surfaces(robot: Robot, theta0: _validate.ArrayLike,
                          tried=tried[0])
     peak, joint = simulated(scale)
     if peak > 1.0 - margin:
-        scale = _largest(lambda c: simulated(c)[0] <= 1.0 - margin, lo, scale)
+        scale = _largest(lambda c: scales.keeps(c, 1.0 - margin), lo, scale)
         (peak, joint), binding = simulated(scale), f"{joint}: torque (simulated)"
     ok = peak <= 1.0 - margin
     return FitReport(ok, tuple((scale * base).tolist()), scale, margin, at(scale), binding, peak,
@@ -464,26 +503,53 @@ def fit_surfaces(robot: Robot, theta0: _validate.ArrayLike,
 
 @dataclass
 class _Scales:
-    """One motion evaluated at time scales of its poles; counts the evaluations."""
+    """One motion evaluated at time scales of its poles; counts the evaluations.
 
-    robot: Robot
-    theta0: _validate.ArrayLike
-    target: _validate.ArrayLike | Reference
+    Each scale's check and simulated peak are kept (the fit asks some twice), and
+    whether a scale breaks the margin stops at the first corner that does, the
+    corner that broke it last tried first.
+    """
+
+    scenario: Scenario
     base: np.ndarray
-    options: dict[str, Any]
+    uncertainty: UncertaintySet | Corners | None
+    eps1: float
     tried: list[int] = field(default_factory=lambda: [0])
+    _kept: dict[tuple[str, float], Any] = field(default_factory=dict)
+    _first: list[str] = field(default_factory=list)
 
-    def _surfaces(self, scale: float) -> list[IntegralSlidingSurface]:
+    def _at(self, scale: float) -> Scenario:
         self.tried[0] += 1
-        return surfaces_from_poles(scale * self.base, self.robot.nv)
+        return with_poles(self.scenario, scale * self.base)
 
     def check(self, scale: float) -> FeasibilityReport:
-        return check_feasibility(self.robot, self.theta0, self.target,
-                                 surfaces=self._surfaces(scale), **self.options)
+        key = ("check", scale)
+        if key not in self._kept:
+            self._kept[key] = check_feasibility(self._at(scale), uncertainty=self.uncertainty,
+                                                eps1=self.eps1)
+        report: FeasibilityReport = self._kept[key]
+        return report
 
     def simulated(self, scale: float) -> tuple[float, str]:
-        return simulated_peak(self.robot, self.theta0, self.target, self._surfaces(scale),
-                              self.options)
+        key = ("simulated", scale)
+        if key not in self._kept:
+            self._kept[key] = simulated_peak(self._at(scale), self.uncertainty)
+        peak: tuple[float, str] = self._kept[key]
+        return peak
+
+    def keeps(self, scale: float, ceiling: float) -> bool:
+        """Whether every corner's simulated peak at ``scale`` is at most ``ceiling``."""
+        if ("simulated", scale) in self._kept:
+            return bool(self._kept[("simulated", scale)][0] <= ceiling)
+        scenario = self._at(scale)
+        base = replace(scenario, actuator=IdealActuator())
+        limit = torque_limits(scenario, scenario.robot.load())
+        corners = sorted(_corners(self.uncertainty), key=lambda c: c[0] not in self._first)
+        for label, params in corners:
+            if _corner_peak(base, params, limit)[0] > ceiling:
+                self._first[:] = [label]
+                return False
+        return True
 
 
 def _pole_range(pole_range: tuple[float, float]) -> tuple[float, float]:
@@ -500,42 +566,42 @@ def _kind(rep: FeasibilityReport) -> tuple[str, str]:
 FIT_DESIGN_ROUNDS = 3
 
 
-def fit_and_design(robot: Robot, theta0: _validate.ArrayLike,
-                   target: _validate.ArrayLike | Reference, *,
-                   eps1: float, poles: _validate.ArrayLike = PAPER_POLE,
-                   margin: float = DEFAULT_MARGIN, uncertainty: UncertaintySet | None = None,
-                   torque_limit: _validate.ArrayLike | None = None, h: float = PAPER_H,
-                   duration: float = PAPER_DURATION, nominal: ParameterSet | None = None,
-                   gains: dict[str, Any] | None = None, **design_options: Any
+def fit_and_design(scenario: Scenario, *, eps1: float, margin: float = DEFAULT_MARGIN,
+                   uncertainty: UncertaintySet | None = None, **design_options: Any
                    ) -> tuple[FitReport, DesignReport | None]:
     """:func:`fit_surfaces`, then :func:`~ivsrc.analysis.design.design` for those surfaces.
 
-    The designed gains are usually stronger than the starting ones, and a
-    stronger switching term makes a larger cold-start transient, so the fit
-    is repeated with the designed gains until the simulated torque of the
-    designed loop keeps the margin too (at most ``FIT_DESIGN_ROUNDS`` rounds).
+    The designed gains are usually stronger than the starting ones (the
+    scenario controller's), and a stronger switching term makes a larger
+    cold-start transient, so the fit is repeated with the designed gains until
+    the simulated torque of the designed loop keeps the margin too (at most
+    ``FIT_DESIGN_ROUNDS`` rounds). Each design starts from the scenario's gains.
+
+    Args:
+        scenario: The run; its controller's poles and gains start the fit and the design.
+        eps1: Prescribed accuracy [rad].
+        margin: Fraction of every limit to keep free.
+        uncertainty: The box of true arms.
+        **design_options: Passed to :func:`~ivsrc.analysis.design.design` (``bound``,
+            ``samples``, ``seed``, ``max_rounds``, ``progress``).
 
     Returns:
         The last fit and its design (None when no surface fits).
     """
-    start = dict(gains or {})
-    current = {k: start.get(k, d) for k, d in (("kx1", PAPER_KX1), ("kx2", PAPER_KX2),
-                                               ("delta", PAPER_DELTA))}
-    common: dict[str, Any] = {"h": h, "duration": duration, "nominal": nominal,
-                              "uncertainty": uncertainty, "torque_limit": torque_limit}
+    current = scenario  # the given poles (the fit's ratios), the gains of the last design
     fit = report = None
     for _ in range(FIT_DESIGN_ROUNDS):
-        fit = fit_surfaces(robot, theta0, target, poles=poles, margin=margin, eps1=eps1,
-                           **common, **current)
+        fit = fit_surfaces(current, margin=margin, eps1=eps1, uncertainty=uncertainty)
         if not fit.ok:
             return fit, None
-        report = design(robot, theta0, target, surfaces=fit.surfaces, eps1=eps1, h=h,
-                        uncertainty=uncertainty, nominal=nominal, duration=duration,
-                        **start, **design_options)
-        if not report.ok or _same_gains(report, current):
+        report = design(with_poles(scenario, fit.poles), eps1=eps1, uncertainty=uncertainty,
+                        **design_options)
+        if not report.ok or _same_gains(report, designable(current)):
             return fit, report
-        current = {"kx1": report.kx1, "kx2": report.kx2, "delta": report.delta}
-        peak, joint = simulated_peak(robot, theta0, target, fit.surfaces, {**common, **current})
+        current = replace(scenario, controller=replace(
+            designable(scenario), kx1=tuple(report.kx1), kx2=tuple(report.kx2),  # type: ignore[arg-type]
+            delta=tuple(report.delta)))  # type: ignore[arg-type]
+        peak, joint = simulated_peak(with_poles(current, fit.poles), uncertainty)
         if peak <= 1.0 - margin:
             return fit, report
     assert fit is not None
@@ -544,7 +610,20 @@ def fit_and_design(robot: Robot, theta0: _validate.ArrayLike,
                    "limit"), None
 
 
-def _same_gains(report: DesignReport, gains: dict[str, Any]) -> bool:
+def _same_gains(report: DesignReport, spec: IVSRCSpec) -> bool:
     designed = [np.asarray(x, dtype=float) for x in (report.kx1, report.kx2, report.delta)]
-    return all(np.array_equal(a, np.broadcast_to(np.asarray(b, dtype=float), a.shape))
-               for a, b in zip(designed, gains.values(), strict=True))
+    given = spec.switching_gains(len(designed[0]))
+    return all(np.array_equal(a, b) for a, b in zip(designed, given, strict=True))
+
+
+def arrival_time(poles: _validate.ArrayLike, fraction: float = ARRIVAL_FRACTION) -> float:
+    """When the slowest double pole's motion from rest is within ``fraction`` of its move [s].
+
+    A double pole ``p`` from rest leaves ``(1 + p t) exp(-p t)`` of its move: 0.1 % at
+    ``p t = 9.2335``.
+    """
+    from scipy.optimize import brentq  # loaded here: SciPy's optimize is slow to import
+
+    p = np.atleast_1d(np.asarray(poles, dtype=float))
+    frac = _validate.scalar("fraction", fraction, low=1e-20, high=0.7)
+    return float(brentq(lambda x: (1 + x) * math.exp(-x) - frac, 1.0, 50.0)) / float(p.min())

@@ -22,30 +22,26 @@ is not white, and the simulated chatter is a limit cycle around a count).
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 
 from .. import _validate
-from ..constants import PAPER_DELTA, PAPER_H, PAPER_KX1, PAPER_KX2
-from ..control.controller import IVSRC
-from ..control.observer import Observer
-from ..control.surface import IntegralSlidingSurface
-from ..errors import ParameterError, PartError
-from ..model.parameters import ParameterSet, build_model
+from .._choices import VELOCITY_SOURCES
+from ..constants import PAPER_DELTA
+from ..control.controller import Controller
+from ..control.reference import ConstantReference
+from ..errors import ParameterError
+from ..model.parameters import ParameterSet
 from ..model.robot import Robot
+from ..scenario.scenario import Scenario
 from ..sim.joint_sensor import JointSensor
-from ..sim.plant import PinocchioPlant, Plant
+from ..sim.plant import Plant
 from ..sim.sensor import Sensor
 from ..sim.simulate import simulate
 
-__all__ = ["NoiseGain", "noise_gain", "ObserverFactory", "make_observer"]
-
-#: Makes an observer for a controller, ``factory(nominal_model, h)``.
-ObserverFactory = Callable[[pin.Model, float], Observer]
+__all__ = ["NoiseGain", "noise_gain"]
 #: Size of the test impulse relative to the boundary layer: small enough that even the
 #: difference velocity's kick ``eps / h`` keeps ``|s|`` deep inside the boundary layer
 #: (1e-3 read 12 % low at h = 1 ms; 1e-6 and 1e-8 agree to 0.1 %).
@@ -111,61 +107,44 @@ class NoiseGain:
                 "per_joint_velocity": np.linalg.norm(self.velocity, axis=1).tolist()}
 
 
-def make_observer(factory: ObserverFactory, model: pin.Model, h: float) -> Observer:
-    """``factory(model, h)``, checked to be an :class:`~ivsrc.control.observer.Observer`."""
-    obs = factory(model, h)
-    if not isinstance(obs, Observer):
-        raise PartError("observer", obs, "a factory whose result is an ivsrc.Observer")
-    return obs
+def noise_gain(scenario: Scenario, theta: _validate.ArrayLike, *,
+               true: ParameterSet | None = None) -> NoiseGain:
+    """The noise gains of the scenario's controller, regulating at rest at ``theta``.
 
-
-def noise_gain(robot: Robot, theta: _validate.ArrayLike, *,
-               surfaces: IntegralSlidingSurface | Sequence[IntegralSlidingSurface],
-               kx1: _validate.ArrayLike = PAPER_KX1, kx2: _validate.ArrayLike = PAPER_KX2,
-               delta: _validate.ArrayLike = PAPER_DELTA, h: float = PAPER_H,
-               nominal: ParameterSet | None = None, observer: ObserverFactory | None = None,
-               velocity: str = "measured", true: ParameterSet | None = None) -> NoiseGain:
-    """The noise gains of IVSRC with these surfaces, gains and observer, at rest at ``theta``.
+    The scenario gives the controller (its surfaces, gains and observer), ``h``,
+    the nominal model, the plant and the sensor's velocity source (a
+    :class:`~ivsrc.sim.joint_sensor.JointSensorSpec`'s ``velocity``, else measured).
 
     Args:
-        robot: The robot.
+        scenario: The closed loop.
         theta: Joint coordinates [rad] of the operating point.
-        surfaces: One surface per joint, or one for all.
-        kx1: Linear switching gain(s) [1/s].
-        kx2: Continuous switching gain(s) [rad/s^2].
-        delta: Boundary layer(s) [rad/s].
-        h: Sample time [s].
-        nominal: The controller's parameters.
-        observer: ``factory(nominal_model, h)`` (default: the paper's observer).
-        velocity: ``"measured"`` or ``"difference"`` (the sensor's velocity).
         true: The arm the loop is closed on (default: the nominal one).
     """
-    _validate.instance("robot", robot, Robot, "an ivsrc.Robot (load_robot)")
-    if velocity not in ("measured", "difference"):
-        raise ParameterError("velocity", velocity, "'measured' or 'difference'")
-    if observer is not None and not callable(observer):
-        raise PartError("observer", observer, "a callable factory(nominal_model, h) -> Observer")
+    _validate.instance("scenario", scenario, Scenario, "an ivsrc.Scenario")
+    velocity = getattr(scenario.sensor, "velocity", "measured")
+    if velocity not in VELOCITY_SOURCES:
+        raise ParameterError("sensor.velocity", velocity, "'measured' or 'difference'")
+    robot = scenario.robot.load()
     n = robot.nv
     point = _validate.vector("theta", theta, n, unit="rad")
-    d = _validate.vector("delta", delta, n, unit="rad/s", broadcast=True, low=0.0)
-    eps = _IMPULSE * float(np.min(d))
-
-    plant = PinocchioPlant(robot, nominal if true is None else true)
+    gains = scenario.controller.switching_gains(n)
+    eps = _IMPULSE * float(np.min(gains[2] if gains is not None else PAPER_DELTA))
+    plant = scenario.plant.build(robot, scenario.nominal if true is None else true)
+    reference = ConstantReference(point)
 
     def response(kind: str, j: int) -> np.ndarray:
-        obs = None if observer is None else make_observer(observer, build_model(robot, nominal), h)
-        ctrl = IVSRC(robot, point, surfaces=surfaces, kx1=kx1, kx2=kx2, delta=delta, h=h,
-                     nominal=nominal, observer=obs)
+        ctrl = scenario.controller.build(robot, reference, scenario.h,
+                                         nominal=scenario.nominal, observer=scenario.observer)
         return _impulse(plant, ctrl, point, kind, j, eps, velocity)
 
     rest = response("none", 0)  # the unperturbed run (at rest up to rounding)
-    gains = {kind: np.empty((n, n)) for kind in ("q", "v")}
-    for kind in gains:
+    out = {kind: np.empty((n, n)) for kind in ("q", "v")}
+    for kind, matrix in out.items():
         for j in range(n):
             dtau = np.diff(response(kind, j) - rest, axis=0)
-            gains[kind][:, j] = np.linalg.norm(dtau, axis=0) / eps
-    return NoiseGain(joint_names=robot.joint_names, position=gains["q"], velocity=gains["v"],
-                     velocity_source=velocity, h=float(h))
+            matrix[:, j] = np.linalg.norm(dtau, axis=0) / eps
+    return NoiseGain(joint_names=robot.joint_names, position=out["q"], velocity=out["v"],
+                     velocity_source=velocity, h=float(scenario.h))
 
 
 class _Impulse(Sensor):
@@ -174,7 +153,7 @@ class _Impulse(Sensor):
     def __init__(self, robot: Robot, kind: str, j: int, eps: float, h: float,
                  velocity: str) -> None:
         self.robot = robot
-        self.kind, self.j, self.eps, self.h, self.velocity = kind, j, eps, h, velocity
+        self.which, self.j, self.eps, self.h, self.velocity = kind, j, eps, h, velocity
         self.k = 0
 
     def reset(self) -> None:
@@ -184,7 +163,7 @@ class _Impulse(Sensor):
         k, j, eps = self.k, self.j, self.eps
         self.k += 1
         q, v = q.copy(), v.copy()
-        if self.kind == "q":
+        if self.which == "q":
             if k == 1:  # through the coordinates: a continuous joint's q is (cos, sin)
                 theta = self.robot.coordinates(q)
                 theta[j] += eps
@@ -196,7 +175,7 @@ class _Impulse(Sensor):
         return q, v
 
 
-def _impulse(plant: Plant, ctrl: IVSRC, point: np.ndarray, kind: str, j: int, eps: float,
+def _impulse(plant: Plant, ctrl: Controller, point: np.ndarray, kind: str, j: int, eps: float,
              velocity: str) -> np.ndarray:
     """The closed-loop torque response to ``eps`` on joint ``j``'s measurement at sample 1."""
     duration = _RESPONSE_SAMPLES * ctrl.h

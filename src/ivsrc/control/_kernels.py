@@ -19,9 +19,10 @@ def loop_command(x1: np.ndarray, x2: np.ndarray, acc_d: np.ndarray, gains: np.nd
                  half_h: float, state: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover
     """One sample of every joint loop (see :class:`ivsrc.control.loop.LoopBank`).
 
-    ``gains`` rows: ``Kp, KI, kx1, kx2, delta``; ``state`` rows: ``X0, X1[k-1], s``.
-    ``X0 += h (X1[k-1] + X1[k]) / 2``; ``s = X2 + Kp X1 + KI X0``;
-    ``out = ddtheta_d + Kp X2 + KI X1 + kx1 s + kx2 s / (|s| + delta)``.
+    ``gains`` rows: ``Kp, KI, kx1, kx2, delta`` and the switching law's code;
+    ``state`` rows: ``X0, X1[k-1], s``. ``X0 += h (X1[k-1] + X1[k]) / 2``;
+    ``s = X2 + Kp X1 + KI X0``; ``out = ddtheta_d + Kp X2 + KI X1 + term(s)``, the
+    paper's term ``kx1 s + kx2 s / (|s| + delta)`` for code 0.
     """
     for i in range(x1.shape[0]):
         out[i] = _joint(x1[i], x2[i], acc_d[i], gains, half_h, state, i)
@@ -60,7 +61,14 @@ def _joint(e: float, x2: float, acc_d: float, gains: np.ndarray, half_h: float,
     state[1, i] = e
     si = x2 + kp * e + ki * state[0, i]
     state[2, i] = si
-    return acc_d + kp * x2 + ki * e + kx1 * si + kx2 * si / (abs(si) + delta)
+    law = gains[5, i]
+    if law == 0.0:  # the paper's (ivsrc.control.switching: the codes)
+        return acc_d + kp * x2 + ki * e + kx1 * si + kx2 * si / (abs(si) + delta)
+    if law == 1.0:
+        return acc_d + kp * x2 + ki * e + (kx1 + kx2 / delta) * si
+    if law == 2.0:
+        return acc_d + kp * x2 + ki * e + kx1 * si + kx2 * min(1.0, max(-1.0, si / delta))
+    return acc_d + kp * x2 + ki * e  # a law computed after the kernel
 
 
 @numba.njit(cache=True)
@@ -70,7 +78,7 @@ def batch_command(ref: np.ndarray, theta: np.ndarray, v: np.ndarray, gains: np.n
     """:func:`loop_command_flat` then :func:`acceleration_error` for a batch of arms.
 
     Row ``b`` of every array is arm ``b``, as one arm's arrays are in the single
-    loop: ``ref`` ``(B, 3, n)``, ``gains`` ``(B, 5, n)``, ``state`` ``(B, 3, n)``;
+    loop: ``ref`` ``(B, 3, n)``, ``gains`` ``(B, 6, n)``, ``state`` ``(B, 3, n)``;
     ``theta``, ``v``, ``v_prev``, ``out`` ``(B, n)``. ``out`` receives
     ``v - (dq - dq_prev) / h`` (the observer's acceleration error). An arm whose
     ``theta`` or ``v`` is not finite is left untouched and ``ok[b]`` becomes False.

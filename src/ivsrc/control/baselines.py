@@ -23,26 +23,34 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 import pinocchio as pin
 
 from .. import _validate
-from ..constants import PAPER_DELTA, PAPER_H, PAPER_KX1, PAPER_KX2
+from ..constants import PAPER_DELTA, PAPER_H, PAPER_KX1, PAPER_KX2, PAPER_POLE
+from ..errors import ParameterError
 from ..model.parameters import ParameterSet, build_model
 from ..model.robot import Robot
-from .controller import IVSRC, Controller, as_reference
-from .observer import TimeDelayObserver
-from .prediction import PredictedTrajectory, Prediction
+from .controller import IVSRC, Controller, Telemetry, as_reference, surfaces_from_poles
+from .observer import TDEObserverSpec
+from .prediction import PredictedTrajectory, Prediction, Segment
 from .reference import ConstantReference, Reference
+from .spec import ControllerSpec, ObserverSpec, per_joint
 from .surface import IntegralSlidingSurface
 
 __all__ = ["ConventionalSMC", "PDGravity", "ComputedTorque", "integral_smc",
-           "first_order_rate_matching"]
+           "first_order_rate_matching", "diagonal_inertia", "SMCSpec", "PDSpec", "CTSpec"]
 
 
-class _Regulator(Controller):
-    """Shared plumbing: target, joint coordinates of the measurement, a carried prediction."""
+class _Regulator(Controller, Telemetry):
+    """Shared plumbing: target, joint coordinates of the measurement, a carried prediction.
+
+    A carried prediction that is not seeded yet (a spec's) is seeded at every
+    :meth:`reset` from the first measurement, as IVSRC seeds its own.
+    """
 
     def __init__(self, robot: Robot, target: _validate.ArrayLike | Reference, h: float,
                  prediction: Prediction | None) -> None:
@@ -58,9 +66,21 @@ class _Regulator(Controller):
         if prediction is not None:
             _validate.instance("prediction", prediction, Prediction, "an ivsrc.Prediction or None")
         self._carried = prediction
+        self._seed_at_reset = prediction is not None and not prediction.started
 
     def _theta(self, q: np.ndarray) -> np.ndarray:
         return q if self._flat else self.robot.coordinates(q)
+
+    def _seed(self, q0: np.ndarray, v0: np.ndarray) -> None:
+        """Seed the carried prediction at the first measurement (a spec's prediction)."""
+        if not self._seed_at_reset or self._carried is None:
+            return
+        pred = self._carried
+        pred.clear()
+        theta0 = self._theta(np.asarray(q0, dtype=float))
+        theta_d, dtheta_d, _ = self.reference.at(0.0)
+        for i in range(pred.n):
+            pred.seed(i, Segment(0.0, float(theta_d[i] - theta0[i]), float(dtheta_d[i] - v0[i])))
 
     def prediction(self, t: np.ndarray) -> PredictedTrajectory | None:
         """The carried prediction at times ``t`` [s] (None without one)."""
@@ -80,20 +100,23 @@ class ConventionalSMC(_Regulator):
         h: Sample time [s].
         nominal: Parameters the controller believes.
         prediction: A prediction to be scored against (see the module).
+        observer: The observer's spec (default: the paper's, bound to ``h``).
     """
 
     def __init__(self, robot: Robot, target: _validate.ArrayLike | Reference, *,
                  lam: _validate.ArrayLike, kx1: _validate.ArrayLike = PAPER_KX1,
                  kx2: _validate.ArrayLike = PAPER_KX2, delta: _validate.ArrayLike = PAPER_DELTA,
                  h: float = PAPER_H, nominal: ParameterSet | None = None,
-                 prediction: Prediction | None = None) -> None:
+                 prediction: Prediction | None = None,
+                 observer: ObserverSpec | None = None) -> None:
         super().__init__(robot, target, h, prediction)
         n = robot.nv
         self.lam = _validate.vector("lam", lam, n, unit="1/s", broadcast=True, low=0.0)
         self.kx1 = _validate.vector("kx1", kx1, n, unit="1/s", broadcast=True, low=0.0)
         self.kx2 = _validate.vector("kx2", kx2, n, unit="rad/s^2", broadcast=True, low=0.0)
         self.delta = _validate.vector("delta", delta, n, unit="rad/s", broadcast=True, low=0.0)
-        self.observer = TimeDelayObserver(build_model(robot, nominal), self.h)
+        self.observer = (observer or TDEObserverSpec()).bind(robot, build_model(robot, nominal),
+                                                             self.h)
         self._s = np.zeros(n)
 
     def applied(self, tau: np.ndarray) -> None:
@@ -109,6 +132,7 @@ class ConventionalSMC(_Regulator):
 
     def reset(self, q0: np.ndarray, v0: np.ndarray) -> None:
         """Start at ``(q0, v0)``; the observer's first sample is the nominal force."""
+        self._seed(q0, v0)
         self.observer.reset(q0, v0)
 
     def step(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -141,7 +165,8 @@ class _GainRegulator(_Regulator):
         self._data = self._model.createData()
 
     def reset(self, q0: np.ndarray, v0: np.ndarray) -> None:
-        """Nothing to remember between samples."""
+        """Nothing to remember between samples (a carried prediction is seeded here)."""
+        self._seed(q0, v0)
 
 
 class PDGravity(_GainRegulator):
@@ -214,3 +239,138 @@ def first_order_rate_matching(surface: IntegralSlidingSurface, fraction: float =
     e = np.abs(surface.error_response(t, 1.0, 0.0)[0])
     t_settle = float(t[np.flatnonzero(e > fraction)[-1] + 1])
     return -math.log(fraction) / t_settle
+
+
+def _scored_against(poles: float | tuple[float, ...], reference: Reference, n: int
+                    ) -> Prediction:
+    """IVSRC's prediction with these poles, seeded at the baseline's first measurement."""
+    return Prediction(surfaces_from_poles(poles, n), reference)
+
+
+def diagonal_inertia(robot: Robot, nominal: ParameterSet | None, reference: Reference
+                      ) -> np.ndarray:
+    """The nominal mass matrix's diagonal at the reference's goal (or its start) [kg m^2]."""
+    goal = reference.goal
+    point = reference.at(0.0)[0] if goal is None else goal
+    model = build_model(robot, nominal)
+    return np.diag(pin.crba(model, model.createData(), robot.configuration(point))).copy()
+
+
+@dataclass(frozen=True)
+class SMCSpec(ControllerSpec):
+    """Conventional SMC's settings: ``s = X2 + lambda X1``, IVSRC's switching and observer.
+
+    Attributes:
+        poles: The double poles [1/s] it is tuned to and scored against (IVSRC's
+            prediction with them).
+        lam: Surface slope [1/s], > 0 (None: the first-order rate whose 2 % settling
+            time is the double pole's, :func:`first_order_rate_matching`).
+        kx1: Linear switching gain(s) [1/s], >= 0.
+        kx2: Continuous switching gain(s) [rad/s^2], >= 0.
+        delta: Boundary layer(s) [rad/s], > 0.
+    """
+
+    kind: ClassVar[str] = "smc"
+    poles: float | tuple[float, ...] = PAPER_POLE
+    lam: float | tuple[float, ...] | None = None
+    kx1: float | tuple[float, ...] = PAPER_KX1
+    kx2: float | tuple[float, ...] = PAPER_KX2
+    delta: float | tuple[float, ...] = PAPER_DELTA
+
+    def prediction_surfaces(self, n: int) -> list[IntegralSlidingSurface]:
+        """IVSRC's surfaces of the same poles (what it is scored against)."""
+        return surfaces_from_poles(self.poles, n)
+
+    def switching_gains(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(kx1, kx2, delta)``, one per joint."""
+        return tuple(np.array(per_joint(f"controller.{k}", getattr(self, k), n))  # type: ignore[return-value]
+                     for k in ("kx1", "kx2", "delta"))
+
+    def build(self, robot: Robot, reference: Reference, h: float, *,
+              nominal: ParameterSet | None = None,
+              observer: ObserverSpec | None = None) -> ConventionalSMC:
+        """The :class:`ConventionalSMC`, binding ``observer`` (default: the paper's)."""
+        n = robot.nv
+        lam = ([first_order_rate_matching(s) for s in surfaces_from_poles(self.poles, n)]
+               if self.lam is None else self.lam)
+        k1, k2, dl = self.switching_gains(n)
+        return ConventionalSMC(robot, reference, lam=lam, kx1=k1, kx2=k2, delta=dl, h=h,
+                               nominal=nominal, observer=observer,
+                               prediction=_scored_against(self.poles, reference, n))
+
+
+@dataclass(frozen=True)
+class PDSpec(ControllerSpec):
+    """PD + gravity's settings: each joint alone a double pole at ``-p`` on the nominal inertia.
+
+    Attributes:
+        poles: Double poles [1/s]: ``kp = p^2 M_ii``, ``kd = 2 p M_ii`` with ``M_ii`` the
+            nominal mass matrix's diagonal at the reference's goal; also IVSRC's
+            prediction it is scored against.
+        kp: Stiffness per joint [N m/rad] instead (None: from the poles).
+        kd: Damping per joint [N m s/rad] instead (None: from the poles).
+    """
+
+    kind: ClassVar[str] = "pd"
+    uses_observer: ClassVar[bool] = False
+    poles: float | tuple[float, ...] = PAPER_POLE
+    kp: float | tuple[float, ...] | None = None
+    kd: float | tuple[float, ...] | None = None
+
+    def prediction_surfaces(self, n: int) -> list[IntegralSlidingSurface]:
+        """IVSRC's surfaces of the same poles (what it is scored against)."""
+        return surfaces_from_poles(self.poles, n)
+
+    def build(self, robot: Robot, reference: Reference, h: float, *,
+              nominal: ParameterSet | None = None,
+              observer: ObserverSpec | None = None) -> PDGravity:
+        """The :class:`PDGravity` (it has no observer)."""
+        _no_observer(self, observer, "none")
+        n = robot.nv
+        p = np.array(per_joint("controller.poles", self.poles, n))
+        m = diagonal_inertia(robot, nominal, reference) if None in (self.kp, self.kd) else 1.0
+        kp = p**2 * m if self.kp is None else self.kp
+        kd = 2.0 * p * m if self.kd is None else self.kd
+        return PDGravity(robot, reference, kp=kp, kd=kd, h=h, nominal=nominal,
+                         prediction=_scored_against(self.poles, reference, n))
+
+
+@dataclass(frozen=True)
+class CTSpec(ControllerSpec):
+    """Computed torque's settings: the outer loop a double pole at ``-p``.
+
+    Attributes:
+        poles: Double poles [1/s]: ``kp = p^2``, ``kd = 2 p``; also IVSRC's prediction
+            it is scored against.
+        kp: Outer-loop stiffness [1/s^2] instead (None: from the poles).
+        kd: Outer-loop damping [1/s] instead (None: from the poles).
+    """
+
+    kind: ClassVar[str] = "ct"
+    uses_observer: ClassVar[bool] = False
+    poles: float | tuple[float, ...] = PAPER_POLE
+    kp: float | tuple[float, ...] | None = None
+    kd: float | tuple[float, ...] | None = None
+
+    def prediction_surfaces(self, n: int) -> list[IntegralSlidingSurface]:
+        """IVSRC's surfaces of the same poles (what it is scored against)."""
+        return surfaces_from_poles(self.poles, n)
+
+    def build(self, robot: Robot, reference: Reference, h: float, *,
+              nominal: ParameterSet | None = None,
+              observer: ObserverSpec | None = None) -> ComputedTorque:
+        """The :class:`ComputedTorque` on the nominal model (it has no observer)."""
+        _no_observer(self, observer, "none")
+        p = np.array(per_joint("controller.poles", self.poles, robot.nv))
+        kp = p**2 if self.kp is None else self.kp
+        kd = 2.0 * p if self.kd is None else self.kd
+        return ComputedTorque(robot, reference, kp=kp, kd=kd, h=h, nominal=nominal,
+                              prediction=_scored_against(self.poles, reference, robot.nv))
+
+
+def _no_observer(spec: ControllerSpec, observer: ObserverSpec | None, own: str) -> None:
+    """Refuse an observer a baseline would ignore (only the paper's default is its own)."""
+    if observer is None or observer == TDEObserverSpec():  # the default: "the controller's own"
+        return
+    raise ParameterError("observer", getattr(observer, "kind", type(observer).__name__),
+                         f"left out with controller {spec.kind!r} (its observer: {own})")

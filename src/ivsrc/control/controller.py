@@ -11,24 +11,27 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
-from typing import Literal
+from dataclasses import dataclass
+from typing import ClassVar, Literal, cast
 
 import numpy as np
 import pinocchio as pin
 
 from .. import _validate
-from ..constants import PAPER_DELTA, PAPER_H, PAPER_KX1, PAPER_KX2
-from ..errors import MeasurementError, ParameterError, StateError
+from ..constants import PAPER_DELTA, PAPER_H, PAPER_KX1, PAPER_KX2, PAPER_POLE
+from ..errors import MeasurementError, ParameterError, PartError, StateError
 from ..model.parameters import ParameterSet, build_model
 from ..model.robot import Robot
 from .loop import JointLoop, LoopBank
-from .observer import Observer, TimeDelayObserver
+from .observer import Observer, TDEObserverSpec
 from .prediction import PredictedTrajectory, Prediction, Segment
-from .reference import ConstantReference, Reference
+from .reference import ConstantReference, Reference, check_sample
+from .spec import ControllerSpec, ObserverSpec, per_joint
 from .surface import IntegralSlidingSurface, per_joint_surfaces
+from .switching import SwitchingLaw, switching_law
 
-__all__ = ["Controller", "IVSRC", "Lookahead", "surfaces_from_poles", "as_reference",
-           "BAD_SAMPLE_POLICIES"]
+__all__ = ["Controller", "Telemetry", "IVSRC", "IVSRCSpec", "ISMCSpec", "Lookahead",
+           "surfaces_from_poles", "as_reference", "check_torque", "BAD_SAMPLE_POLICIES"]
 
 #: What ``IVSRC(on_bad_sample=...)`` accepts.
 BAD_SAMPLE_POLICIES = ("raise", "hold")
@@ -61,6 +64,14 @@ class Controller(ABC):
     def applied(self, tau: np.ndarray) -> None:  # noqa: B027 - optional hook, no-op default
         """The torque [N m] that was actually applied over the sample just commanded."""
 
+
+class Telemetry:
+    """What a controller may also report (a mixin): its surface and its predicted motion.
+
+    The simulator records these when the controller has them (``isinstance``);
+    a controller without them needs none of this.
+    """
+
     @property
     def surface_values(self) -> np.ndarray | None:
         """Sliding-surface value per joint at the last step [rad/s], or None.
@@ -79,18 +90,40 @@ class Controller(ABC):
         return None
 
 
+def check_torque(name: str, tau: object, n: int) -> np.ndarray:
+    """A part's torque, checked where it first comes out: ``n`` finite numbers.
+
+    Raises:
+        PartError: naming the part and what it returned.
+    """
+    if not isinstance(tau, np.ndarray) or tau.shape != (n,) or tau.dtype.kind != "f":
+        raise PartError(name, tau, f"a part whose torque is a float array of shape ({n},)")
+    if not np.all(np.isfinite(tau)):
+        raise PartError(name, tau, "a part whose first torque is finite")
+    return tau
+
+
 def as_reference(target: _validate.ArrayLike | Reference, n: int) -> Reference:
     """``target`` if it is a :class:`.Reference` (of ``n`` joints), else a constant one.
 
+    A reference's first sample is checked here (three finite arrays of length ``n``),
+    so a reference that cannot work fails when the controller is made, naming it.
+
     Raises:
+        PartError: the reference's ``n`` is missing, or its first sample is wrong.
         ParameterError: the reference has another number of joints.
     """
     if isinstance(target, Reference):
-        if target.n != n:
-            raise ParameterError("target", f"a reference of {target.n} joints",
+        joints = getattr(target, "n", None)
+        if isinstance(joints, bool) or not isinstance(joints, (int, np.integer)):
+            raise PartError("reference", target, "a Reference whose attribute n is its number "
+                            "of joints (an int)")
+        if joints != n:
+            raise ParameterError("target", f"a reference of {joints} joints",
                                  f"one of {n} joints (the robot's)")
+        check_sample("reference", target.at(0.0), n)
         return target
-    return ConstantReference(target, n)
+    return ConstantReference(cast(np.ndarray, target), n)
 
 
 def surfaces_from_poles(poles: _validate.ArrayLike, n: int, *,
@@ -157,7 +190,7 @@ class Lookahead:
         return self.rows[i]
 
 
-class IVSRC(Controller):
+class IVSRC(Controller, Telemetry):
     """Integral Variable Structure Regulation Controller (paper Eqs. 25-33).
 
     Per joint, a :class:`~ivsrc.control.loop.JointLoop` turns the sampled
@@ -169,16 +202,22 @@ class IVSRC(Controller):
         robot: The robot (its model is the URDF's parameters).
         target: Reference ``qd`` [rad], one per controlled joint, or any
             :class:`~ivsrc.control.reference.Reference`.
-        surfaces: One surface per joint, or one for all.
-        kx1: Linear switching gain(s) [1/s], > 0 (default: the paper's).
-        kx2: Continuous switching gain(s) [rad/s^2], > 0.
+        surfaces: One surface per joint, or one for all (default: the paper's
+            surface 1, a double pole at -6).
+        kx1: Linear switching gain(s) [1/s], >= 0 (default: the paper's).
+        kx2: Continuous switching gain(s) [rad/s^2], >= 0 (``kx1 = kx2 = 0``: no
+            switching term, time-delay control on the integral surface).
         delta: Boundary layer(s) [rad/s], > 0.
         h: Sample time [s], > 0.
         nominal: Parameters the controller believes (default: the URDF's).
         frozen_inertia_at: Joint coordinates at which ``J_N`` is frozen;
             default ``None`` evaluates it at every measured configuration.
-        observer: The observer (default: the time-delay observer on the
-            nominal model); ``frozen_inertia_at`` applies to the default only.
+        observer: An observer spec the controller binds to its nominal model and
+            ``h`` (:class:`~ivsrc.control.observer.TDEObserverSpec`, the default,
+            or :class:`~ivsrc.control.filtered_observer.FilteredObserverSpec`), or an
+            :class:`~ivsrc.control.observer.Observer` already made for this ``h``;
+            ``frozen_inertia_at`` applies to the default only.
+        switching: The switching law (:mod:`ivsrc.control.switching`; default the paper's).
         on_bad_sample: What a measurement that is not finite does: ``"raise"``
             a :class:`~ivsrc.errors.MeasurementError` (default), or ``"hold"``
             the last good sample and count it (``bad_samples``). Either way
@@ -186,22 +225,24 @@ class IVSRC(Controller):
     """
 
     def __init__(self, robot: Robot, target: _validate.ArrayLike | Reference, *,
-                 surfaces: IntegralSlidingSurface | Sequence[IntegralSlidingSurface],
+                 surfaces: IntegralSlidingSurface | Sequence[IntegralSlidingSurface] | None = None,
                  kx1: _validate.ArrayLike = PAPER_KX1, kx2: _validate.ArrayLike = PAPER_KX2,
                  delta: _validate.ArrayLike = PAPER_DELTA, h: float = PAPER_H,
                  nominal: ParameterSet | None = None,
                  frozen_inertia_at: _validate.ArrayLike | None = None,
-                 observer: Observer | None = None,
+                 observer: Observer | ObserverSpec | None = None,
+                 switching: str | SwitchingLaw = "paper",
                  on_bad_sample: Literal["raise", "hold"] = "raise") -> None:
         _validate.instance("robot", robot, Robot, "an ivsrc.Robot (load_robot)")
         self.robot = robot
         n = robot.nv
         self.h = _validate.scalar("h", h, unit="s", low=0.0)
         self.reference = as_reference(target, n)
-        surfaces = per_joint_surfaces(surfaces, n)
+        surfaces = per_joint_surfaces(surfaces_from_poles(PAPER_POLE, n) if surfaces is None
+                                      else surfaces, n)
         if nominal is not None:
             _validate.instance("nominal", nominal, ParameterSet, "an ivsrc.ParameterSet")
-        self._bank = LoopBank(surfaces, kx1, kx2, delta, self.h)
+        self._bank = LoopBank(surfaces, kx1, kx2, delta, self.h, switching)
         self.loops: tuple[JointLoop, ...] = tuple(self._bank.loop(i) for i in range(n))
         self.nominal_model = build_model(robot, nominal)
         self.observer = self._observer(observer, frozen_inertia_at)
@@ -232,17 +273,25 @@ class IVSRC(Controller):
         self._good: tuple[np.ndarray, np.ndarray] | None = None
         self._was_reset = False
 
-    def _observer(self, observer: Observer | None,
+    def _observer(self, observer: Observer | ObserverSpec | None,
                   frozen_inertia_at: _validate.ArrayLike | None) -> Observer:
+        if isinstance(observer, ObserverSpec):
+            bound = observer.bind(self.robot, self.nominal_model, self.h)
+            _validate.instance("observer", bound, Observer, "a spec whose bind() makes an "
+                               "ivsrc.Observer")
+            return bound
         if observer is not None:
-            _validate.instance("observer", observer, Observer,
-                               "an ivsrc.Observer (reset, torque, applied)")
+            _validate.instance("observer", observer, Observer, "an ivsrc.Observer or an "
+                               "observer spec (bind(robot, model, h))")
+            made_for = getattr(observer, "h", self.h)
+            if made_for != self.h:
+                raise ParameterError("observer", f"an observer made for h = {made_for:g} s",
+                                     f"one for the controller's h = {self.h:g} s (or an "
+                                     "observer spec, which the controller binds to its h)")
             return observer
-        frozen_q = None
-        if frozen_inertia_at is not None:
-            frozen_q = self.robot.configuration(_validate.vector(
-                "frozen_inertia_at", frozen_inertia_at, self.robot.nv, unit="rad"))
-        return TimeDelayObserver(self.nominal_model, self.h, frozen_q)
+        frozen = None if frozen_inertia_at is None else tuple(_validate.vector(
+            "frozen_inertia_at", frozen_inertia_at, self.robot.nv, unit="rad").tolist())
+        return TDEObserverSpec(frozen).bind(self.robot, self.nominal_model, self.h)
 
     @property
     def bank(self) -> LoopBank:
@@ -325,27 +374,35 @@ class IVSRC(Controller):
         if self._flat and self._seeded and not self._windup:
             if not self._bank.command_flat(ref, q, v, self._accel, self._last_good):
                 return self._bad_sample(t, q, v)
-        else:
-            if not self._was_reset:
-                raise StateError("IVSRC.step must come after reset(q0, v0) (the observer's "
-                                 "first torque and the integral state start there)")
-            if not (np.isfinite(q).all() and np.isfinite(v).all()):
-                return self._bad_sample(t, q, v)
-            self._good = (np.array(q, dtype=float), np.array(v, dtype=float))
-            theta_d, dtheta_d, acc_d = ref
-            if not self._flat:
-                self._unwrap(q)
-            self._errors(theta_d, dtheta_d, q, v)
-            if not self._seeded:
-                for i in range(self.robot.nv):
-                    self._prediction.seed(i, self._segment(i, t, q, theta_d))
-                self._seeded = True
-            if self._windup:
-                for j in np.flatnonzero(self._saturated).tolist():
-                    self._bank.reseed_one(j)
-                self._reseeded = (t, q.copy(), np.array(theta_d, dtype=float))
-            self._bank.command(self._x1, self._x2, acc_d, self._accel)
+            self._command = self.observer.torque(q, v, self._accel)
+            return self._command
+        return self._slow_step(t, q, v, ref)
+
+    def _slow_step(self, t: float, q: np.ndarray, v: np.ndarray, ref: np.ndarray) -> np.ndarray:
+        """:meth:`step` at the first sample, under anti-windup, or on a non-flat robot."""
+        if not self._was_reset:
+            raise StateError("IVSRC.step must come after reset(q0, v0) (the observer's "
+                             "first torque and the integral state start there)")
+        if not (np.isfinite(q).all() and np.isfinite(v).all()):
+            return self._bad_sample(t, q, v)
+        self._good = (np.array(q, dtype=float), np.array(v, dtype=float))
+        theta_d, dtheta_d, acc_d = ref
+        if not self._flat:
+            self._unwrap(q)
+        self._errors(theta_d, dtheta_d, q, v)
+        first = not self._seeded
+        if first:
+            for i in range(self.robot.nv):
+                self._prediction.seed(i, self._segment(i, t, q, theta_d))
+            self._seeded = True
+        if self._windup:
+            for j in np.flatnonzero(self._saturated).tolist():
+                self._bank.reseed_one(j)
+            self._reseeded = (t, q.copy(), np.array(theta_d, dtype=float))
+        self._bank.command(self._x1, self._x2, acc_d, self._accel)
         self._command = self.observer.torque(q, v, self._accel)
+        if first:  # the observer's first output, checked once
+            check_torque("observer", self._command, self.robot.nv)
         return self._command
 
     def _bad_sample(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -416,3 +473,101 @@ class IVSRC(Controller):
             ParameterError: the controller has not stepped since :meth:`reset`.
         """
         return self._prediction.trajectory(t)
+
+    @property
+    def switching(self) -> SwitchingLaw:
+        """The switching law of every joint's loop."""
+        return self._bank.law
+
+
+@dataclass(frozen=True)
+class IVSRCSpec(ControllerSpec):
+    """IVSRC's settings (a scenario's controller): surfaces, switching gains and law.
+
+    Attributes:
+        poles: Double pole per joint [1/s], > 0 (one value for all): ``Kp = 2 p``,
+            ``KI = p^2``; ignored where ``surfaces`` is given.
+        kx1: Linear switching gain(s) [1/s], >= 0.
+        kx2: Continuous switching gain(s) [rad/s^2], >= 0.
+        delta: Boundary layer(s) [rad/s], > 0.
+        switching: The law's name (``"paper"``, ``"linear"``, ``"saturated"``) or a
+            :class:`~ivsrc.control.switching.SwitchingLaw`.
+        surfaces: Explicit surfaces instead of double poles (one per joint, or one).
+        zero_surface_start: ``X0(0)`` of Eq. (7), so ``s(0) = 0`` (True), or 0.
+        on_bad_sample: ``"raise"`` or ``"hold"`` (:class:`IVSRC`).
+    """
+
+    kind: ClassVar[str] = "ivsrc"
+    poles: float | tuple[float, ...] = PAPER_POLE
+    kx1: float | tuple[float, ...] = PAPER_KX1
+    kx2: float | tuple[float, ...] = PAPER_KX2
+    delta: float | tuple[float, ...] = PAPER_DELTA
+    switching: str | SwitchingLaw = "paper"
+    surfaces: tuple[IntegralSlidingSurface, ...] | None = None
+    zero_surface_start: bool = True
+    on_bad_sample: Literal["raise", "hold"] = "raise"
+
+    def __post_init__(self) -> None:
+        for name, low_open in (("poles", True), ("kx1", False), ("kx2", False),
+                               ("delta", True)):
+            value = getattr(self, name)
+            size = int(np.size(value)) if not isinstance(value, (str, bytes)) else 1
+            arr = _validate.vector(f"controller.{name}", value, max(size, 1), broadcast=True,
+                                   low=0.0, low_open=low_open)
+            object.__setattr__(self, name, float(arr[0]) if np.ndim(value) == 0
+                               else tuple(arr.tolist()))
+        if isinstance(self.switching, str):
+            switching_law(self.switching)  # an unknown name fails here, not at build
+        elif not isinstance(self.switching, SwitchingLaw):
+            raise PartError("controller.switching", self.switching,
+                            "a switching law's name or an ivsrc.SwitchingLaw")
+        if self.surfaces is not None:
+            object.__setattr__(self, "surfaces", tuple(_surface(x) for x in (
+                [self.surfaces] if isinstance(self.surfaces, (IntegralSlidingSurface, dict))
+                else self.surfaces)))
+        if self.on_bad_sample not in BAD_SAMPLE_POLICIES:
+            raise ParameterError("controller.on_bad_sample", self.on_bad_sample,
+                                 "'raise' or 'hold'")
+
+    def prediction_surfaces(self, n: int) -> list[IntegralSlidingSurface]:
+        """The surfaces, one per joint."""
+        if self.surfaces is not None:
+            return per_joint_surfaces(list(self.surfaces) if len(self.surfaces) > 1
+                                      else self.surfaces[0], n)
+        return surfaces_from_poles(self.poles, n, zero_surface_start=self.zero_surface_start)
+
+    def switching_gains(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(kx1, kx2, delta)``, one per joint."""
+        return tuple(np.array(per_joint(f"controller.{k}", getattr(self, k), n))  # type: ignore[return-value]
+                     for k in ("kx1", "kx2", "delta"))
+
+    def build(self, robot: Robot, reference: Reference, h: float, *,
+              nominal: ParameterSet | None = None,
+              observer: ObserverSpec | None = None) -> IVSRC:
+        """The :class:`IVSRC` on ``robot`` at ``h`` [s], binding ``observer`` (the paper's)."""
+        k1, k2, dl = self.switching_gains(robot.nv)
+        return IVSRC(robot, reference, surfaces=self.prediction_surfaces(robot.nv), kx1=k1,
+                     kx2=k2, delta=dl, h=h, nominal=nominal, observer=observer,
+                     switching=self.switching, on_bad_sample=self.on_bad_sample)
+
+
+@dataclass(frozen=True)
+class ISMCSpec(IVSRCSpec):
+    """Integral sliding mode with the conventional ``X0(0) = 0`` (a reaching phase, overshoot).
+
+    IVSRC's loop, observer and gains with the integral state started at 0, so
+    ``s(0) != 0``: what the paper's Eq. (7) removes.
+    """
+
+    kind: ClassVar[str] = "ismc"
+    zero_surface_start: bool = False
+
+
+def _surface(item: object) -> IntegralSlidingSurface:
+    """A surface from a scenario: itself, or ``{kp, ki[, zero_surface_start]}``."""
+    if isinstance(item, dict):
+        return IntegralSlidingSurface(**item)
+    if type(item) is not IntegralSlidingSurface:
+        raise PartError("controller.surfaces", item, "IntegralSlidingSurface instances or "
+                        "{kp, ki} tables")
+    return item

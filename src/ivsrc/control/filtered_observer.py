@@ -32,14 +32,22 @@ With both bandwidths infinite it *is* the paper's observer, bit for bit.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 import pinocchio as pin
 
 from .. import _validate
-from .observer import TimeDelayObserver
+from .._choices import DEFAULT_OBSERVER_BANDWIDTH
+from .observer import TimeDelayObserver, frozen_configuration
+from .spec import ObserverSpec
 
-__all__ = ["FilteredTimeDelayObserver", "filter_gain"]
+if TYPE_CHECKING:
+    from ..model.robot import Robot
+
+__all__ = ["FilteredTimeDelayObserver", "FilteredObserverSpec", "filter_gain",
+           "DEFAULT_OBSERVER_BANDWIDTH"]
 
 
 def filter_gain(bandwidth: float, h: float) -> float:
@@ -52,8 +60,10 @@ def filter_gain(bandwidth: float, h: float) -> float:
     return 1.0 - math.exp(-2.0 * math.pi * bandwidth * h)
 
 
-def _bandwidth(name: str, value: float) -> float:
-    if isinstance(value, (int, float)) and not isinstance(value, bool) and value == math.inf:
+def _bandwidth(name: str, value: float | str) -> float:
+    # A scenario's JSON writes an infinite bandwidth as "inf" (JSON has no infinity).
+    if value == "inf" or (isinstance(value, (int, float)) and not isinstance(value, bool)
+                          and value == math.inf):
         return math.inf
     return _validate.scalar(name, value, unit="Hz", low=0.0)
 
@@ -120,3 +130,34 @@ class FilteredTimeDelayObserver(TimeDelayObserver):
         if tau is not self._last and self._last is not None and self._q is not None:
             self._a_prev += np.linalg.solve(self.inertia(self._q), tau - self._last)
         super().applied(tau)
+
+
+@dataclass(frozen=True)
+class FilteredObserverSpec(ObserverSpec):
+    """The filtered time-delay observer, bound to its controller's nominal model and ``h``.
+
+    Attributes:
+        bandwidth: Velocity filter bandwidth [Hz], > 0 (``inf``: the measured velocity).
+        disturbance_bandwidth: Disturbance filter bandwidth [Hz], > 0 (``inf``: none).
+        frozen_at: Joint coordinates [rad] at which ``J_N`` is frozen (None: never).
+    """
+
+    kind: ClassVar[str] = "filtered"
+    bandwidth: float = DEFAULT_OBSERVER_BANDWIDTH
+    disturbance_bandwidth: float = math.inf
+    frozen_at: tuple[float, ...] | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "bandwidth", _bandwidth("observer.bandwidth", self.bandwidth))
+        object.__setattr__(self, "disturbance_bandwidth", _bandwidth(
+            "observer.disturbance_bandwidth", self.disturbance_bandwidth))
+        if self.frozen_at is not None:
+            object.__setattr__(self, "frozen_at", tuple(_validate.vector(
+                "observer.frozen_at", self.frozen_at, int(np.size(self.frozen_at)),
+                unit="rad").tolist()))
+
+    def bind(self, robot: Robot, model: pin.Model, h: float) -> FilteredTimeDelayObserver:
+        """A :class:`FilteredTimeDelayObserver` on ``model`` at ``h`` [s]."""
+        return FilteredTimeDelayObserver(model, h, self.bandwidth,
+                                         disturbance_bandwidth=self.disturbance_bandwidth,
+                                         frozen_q=frozen_configuration(robot, self.frozen_at))

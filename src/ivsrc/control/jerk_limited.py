@@ -11,7 +11,8 @@ URDF's. ruckig is an optional dependency: ``pip install "ivsrc[trajectories]"``.
 
 from __future__ import annotations
 
-from typing import Any
+from dataclasses import dataclass, field
+from typing import Any, cast
 
 import numpy as np
 
@@ -19,7 +20,7 @@ from .. import _validate
 from ..errors import IvsrcError, ParameterError, ShapeError
 from ..model.robot import Robot
 from . import _kernels
-from .reference import Reference
+from .reference import Reference, ReferenceSample
 
 __all__ = ["JerkLimitedReference"]
 
@@ -33,6 +34,7 @@ def _ruckig() -> Any:
     return ruckig
 
 
+@dataclass(frozen=True, eq=False)
 class JerkLimitedReference(Reference):
     """Rest-to-rest, time-optimal, jerk-limited segments through waypoints.
 
@@ -44,31 +46,44 @@ class JerkLimitedReference(Reference):
         dwell: Rest at each intermediate waypoint [s], >= 0.
     """
 
-    def __init__(self, waypoints: _validate.ArrayLike, max_velocity: _validate.ArrayLike,
-                 max_acceleration: _validate.ArrayLike, max_jerk: _validate.ArrayLike, *,
-                 dwell: float = 0.0) -> None:
+    waypoints: np.ndarray
+    max_velocity: np.ndarray
+    max_acceleration: np.ndarray
+    max_jerk: np.ndarray
+    dwell: float = 0.0
+    limits: dict[str, np.ndarray] = field(init=False, repr=False)
+    starts: list[float] = field(init=False, repr=False)
+    _segments: list[Any] = field(init=False, repr=False)
+    _phases: list[dict[str, np.ndarray]] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
         try:
-            w = np.array(waypoints, dtype=float)  # a copy: the plan is made from these values
+            w = np.array(self.waypoints, dtype=float)  # a copy: the plan is made from these
         except (TypeError, ValueError):
-            raise ParameterError("waypoints", waypoints, "an array of numbers [rad]") from None
+            raise ParameterError("waypoints", self.waypoints, "an array of numbers [rad]") from None
         if w.ndim != 2 or w.shape[0] < 2:
             raise ShapeError("waypoints", (2, w.shape[-1] if w.ndim else 1), w.shape)
         if not np.all(np.isfinite(w)):
             raise ParameterError("waypoints", "non-finite values", "finite [rad]")
-        self.n = n = w.shape[1]
-        self.waypoints = w
-        self.limits = {name: _validate.vector(name, x, n, unit=u, broadcast=True, low=0.0)
-                       for name, x, u in (("max_velocity", max_velocity, "rad/s"),
-                                          ("max_acceleration", max_acceleration, "rad/s^2"),
-                                          ("max_jerk", max_jerk, "rad/s^3"))}
-        self.dwell = _validate.scalar("dwell", dwell, unit="s", low=0.0, low_open=False)
-        self._segments = [self._segment(w[k], w[k + 1]) for k in range(w.shape[0] - 1)]
-        self._phases = [_phases(seg) for seg in self._segments]
+        n = w.shape[1]
+        set_ = object.__setattr__
+        set_(self, "n", n)
+        set_(self, "waypoints", w)
+        for name, unit in (("max_velocity", "rad/s"), ("max_acceleration", "rad/s^2"),
+                           ("max_jerk", "rad/s^3")):
+            set_(self, name, _validate.vector(name, getattr(self, name), n, unit=unit,
+                                              broadcast=True, low=0.0))
+        set_(self, "limits", {k: getattr(self, k) for k in ("max_velocity", "max_acceleration",
+                                                             "max_jerk")})
+        set_(self, "dwell", _validate.scalar("dwell", self.dwell, unit="s", low=0.0,
+                                             low_open=False))
+        segments = [self._segment(w[k], w[k + 1]) for k in range(w.shape[0] - 1)]
+        set_(self, "_segments", segments)
+        set_(self, "_phases", [_phases(seg) for seg in segments])
         starts = [0.0]
-        for seg in self._segments[:-1]:
+        for seg in segments[:-1]:
             starts.append(starts[-1] + seg.duration + self.dwell)
-        self.starts = starts
-        self._zero = np.zeros(n)
+        set_(self, "starts", starts)
 
     @classmethod
     def from_robot(cls, robot: Robot, waypoints: _validate.ArrayLike,
@@ -93,7 +108,8 @@ class JerkLimitedReference(Reference):
                 raise ParameterError("waypoints", f"waypoint {k} at {points[k, j]:.4g} rad on "
                                      f"{robot.joint_names[j]}", "inside the URDF's range "
                                      f"[{robot.lower_limits[j]:.4g}, {robot.upper_limits[j]:.4g}]")
-        return cls(waypoints, scale * vel, max_acceleration, max_jerk, dwell=dwell)
+        return cls(cast(np.ndarray, waypoints), scale * vel, cast(np.ndarray, max_acceleration),
+                   cast(np.ndarray, max_jerk), dwell=dwell)
 
     def _segment(self, start: np.ndarray, end: np.ndarray) -> Any:
         rk = _ruckig()
@@ -101,9 +117,9 @@ class JerkLimitedReference(Reference):
         inp.current_position, inp.target_position = start.tolist(), end.tolist()
         inp.current_velocity = inp.target_velocity = [0.0] * self.n
         inp.current_acceleration = inp.target_acceleration = [0.0] * self.n
-        inp.max_velocity = self.limits["max_velocity"].tolist()
-        inp.max_acceleration = self.limits["max_acceleration"].tolist()
-        inp.max_jerk = self.limits["max_jerk"].tolist()
+        inp.max_velocity = self.max_velocity.tolist()
+        inp.max_acceleration = self.max_acceleration.tolist()
+        inp.max_jerk = self.max_jerk.tolist()
         traj = rk.Trajectory(self.n)
         try:
             result = rk.Ruckig(self.n).calculate(inp, traj)
@@ -117,16 +133,21 @@ class JerkLimitedReference(Reference):
         return traj
 
     @property
+    def goal(self) -> np.ndarray:
+        """The last waypoint."""
+        return self.waypoints[-1].copy()
+
+    @property
     def duration(self) -> float:
         """Time at which the last waypoint is reached [s]."""
-        return self.starts[-1] + self._segments[-1].duration
+        return float(self.starts[-1] + self._segments[-1].duration)
 
-    def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def at(self, t: float) -> ReferenceSample:
         """Position, velocity and acceleration at ``t`` [s] (the last waypoint after the end)."""
         theta, dtheta, ddtheta = self.sample(np.array([t]))
-        return theta[0], dtheta[0], ddtheta[0]
+        return ReferenceSample(theta[0], dtheta[0], ddtheta[0])
 
-    def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def sample(self, t: np.ndarray) -> ReferenceSample:
         """The reference at every time of ``t``, from ruckig's jerk profiles, vectorized.
 
         Each segment is, per joint, seven phases of constant jerk; ruckig gives
@@ -141,7 +162,7 @@ class JerkLimitedReference(Reference):
             if rows.size:
                 local = np.clip(t[rows] - self.starts[k], 0.0, seg.duration)
                 out[:, rows] = _phase_state(phases, local)
-        return out[0], out[1], out[2]
+        return ReferenceSample(out[0], out[1], out[2])
 
 
 def _phases(traj: Any) -> dict[str, np.ndarray]:

@@ -36,6 +36,7 @@ from .. import _validate
 from ..errors import ParameterError
 from . import _kernels
 from .surface import IntegralSlidingSurface, per_joint_surfaces
+from .switching import NO_TERM, SwitchingLaw, switching_law
 
 __all__ = ["JointLoop", "LoopBank"]
 
@@ -45,15 +46,17 @@ class LoopBank:
 
     Args:
         surfaces: One :class:`~ivsrc.control.surface.IntegralSlidingSurface` per joint.
-        kx1: Linear switching gains ``kx1`` [1/s], > 0; scalar or per joint.
-        kx2: Continuous switching gains ``kx2`` [rad/s^2], > 0.
+        kx1: Linear switching gains ``kx1`` [1/s], >= 0; scalar or per joint.
+        kx2: Continuous switching gains ``kx2`` [rad/s^2], >= 0.
         delta: Boundary-layer widths ``delta`` [rad/s], > 0.
         h: Sample time [s], > 0.
+        switching: The switching law (:mod:`ivsrc.control.switching`; default the paper's).
     """
 
     def __init__(self, surfaces: Sequence[IntegralSlidingSurface],
                  kx1: _validate.ArrayLike, kx2: _validate.ArrayLike,
-                 delta: _validate.ArrayLike, h: float) -> None:
+                 delta: _validate.ArrayLike, h: float,
+                 switching: str | SwitchingLaw = "paper") -> None:
         n = len(surfaces) if isinstance(surfaces, Sequence) else 0
         if n == 0:
             raise ParameterError("surfaces", surfaces, "a non-empty list of IntegralSlidingSurface")
@@ -62,14 +65,21 @@ class LoopBank:
         self.h = _validate.scalar("h", h, unit="s", low=0.0)
         self._half_h = 0.5 * self.h
         self.special = np.array([s.zero_surface_start for s in self.surfaces])
+        self.law = switching_law(switching)
+        # The kernel runs a built-in law; any other is added in numpy after it.
+        self._python_law = self.law.code is None
+        code = NO_TERM if self.law.code is None else self.law.code
         # One array of gains and one of states (rows are the named views below),
         # so the compiled kernel takes two arguments instead of eight.
         self.gains = np.array([
             [s.kp for s in self.surfaces], [s.ki for s in self.surfaces],
-            _validate.vector("kx1", kx1, n, unit="1/s", broadcast=True, low=0.0),
-            _validate.vector("kx2", kx2, n, unit="rad/s^2", broadcast=True, low=0.0),
-            _validate.vector("delta", delta, n, unit="rad/s", broadcast=True, low=0.0)])
-        self.kp, self.ki, self.kx1, self.kx2, self.delta = self.gains
+            _validate.vector("kx1", kx1, n, unit="1/s", broadcast=True, low=0.0,
+                             low_open=False),
+            _validate.vector("kx2", kx2, n, unit="rad/s^2", broadcast=True, low=0.0,
+                             low_open=False),
+            _validate.vector("delta", delta, n, unit="rad/s", broadcast=True, low=0.0),
+            np.full(n, float(code))])
+        self.kp, self.ki, self.kx1, self.kx2, self.delta, _ = self.gains
         self.state = np.zeros((3, n))
         self.x0, self.x1_prev, self.s = self.state
         self.started = np.zeros(n, dtype=bool)
@@ -118,6 +128,8 @@ class LoopBank:
         """
         if self._all_started:
             _kernels.loop_command(x1, x2, acc_d, self.gains, self._half_h, self.state, out)
+            if self._python_law:
+                out += self.law.term(self.s, self.kx1, self.kx2, self.delta)
             return out
         for i in range(self.n):
             out[i] = self.command_one(i, float(x1[i]), float(x2[i]), float(acc_d[i]))
@@ -143,8 +155,11 @@ class LoopBank:
         and so is the finite check.
         """
         if self._all_started:
-            return _kernels.loop_command_flat(ref, theta, v, self.gains, self._half_h,
-                                              self.state, out, last)
+            ok: bool = _kernels.loop_command_flat(ref, theta, v, self.gains, self._half_h,
+                                                  self.state, out, last)
+            if ok and self._python_law:
+                out += self.law.term(self.s, self.kx1, self.kx2, self.delta)
+            return ok
         if not (np.isfinite(theta).all() and np.isfinite(v).all()):
             return False
         last[0], last[1] = theta, v
@@ -167,8 +182,12 @@ class LoopBank:
         self.x1_prev[i] = x1
         s = x2 + self.kp[i] * x1 + self.ki[i] * self.x0[i]
         self.s[i] = s
-        return float(acc_d + self.kp[i] * x2 + self.ki[i] * x1 + self.kx1[i] * s
-                     + self.kx2[i] * s / (abs(s) + self.delta[i]))
+        if self.law.code == 0:  # the paper's, in the kernel's order of operations
+            return float(acc_d + self.kp[i] * x2 + self.ki[i] * x1 + self.kx1[i] * s
+                         + self.kx2[i] * s / (abs(s) + self.delta[i]))
+        term = self.law.term(np.array([s]), self.kx1[i:i + 1], self.kx2[i:i + 1],
+                             self.delta[i:i + 1])
+        return float(acc_d + self.kp[i] * x2 + self.ki[i] * x1 + float(np.asarray(term)[0]))
 
 
 class JointLoop:
@@ -181,8 +200,8 @@ class JointLoop:
 
     Args:
         surface: The joint's integral sliding surface.
-        kx1: Linear switching gain [1/s], > 0.
-        kx2: Continuous switching gain [rad/s^2], > 0.
+        kx1: Linear switching gain [1/s], >= 0.
+        kx2: Continuous switching gain [rad/s^2], >= 0.
         delta: Boundary layer of ``sigma = s/(|s| + delta)`` [rad/s], > 0.
         h: Sample time [s], > 0.
     """
@@ -206,7 +225,8 @@ class JointLoop:
         return self._bank.surface(self._i)
 
     def _set(self, name: str, value: float, unit: str) -> None:
-        getattr(self._bank, name)[self._i] = _validate.scalar(name, value, unit=unit, low=0.0)
+        getattr(self._bank, name)[self._i] = _validate.scalar(
+            name, value, unit=unit, low=0.0, low_open=name == "delta")
 
     @property
     def kx1(self) -> float:

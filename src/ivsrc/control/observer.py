@@ -32,18 +32,31 @@ estimates the velocity the loops use, against measurement noise).
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 import pinocchio as pin
 
 from .. import _validate
 from . import _kernels
+from .spec import ObserverSpec
 
-__all__ = ["Observer", "TimeDelayObserver"]
+if TYPE_CHECKING:
+    from ..model.robot import Robot
+
+__all__ = ["Observer", "TimeDelayObserver", "TDEObserverSpec", "frozen_configuration"]
 
 
 class Observer(ABC):
-    """Turns the joints' acceleration commands into joint torques (an extension point)."""
+    """Turns the joints' acceleration commands into joint torques (an extension point).
+
+    Attributes:
+        h: The sample time [s] it was made for (a controller refuses an observer of
+            another ``h``; an observer spec is bound to the controller's instead).
+    """
+
+    h: float
 
     @abstractmethod
     def reset(self, q0: np.ndarray, v0: np.ndarray) -> None:
@@ -159,3 +172,34 @@ class TimeDelayObserver(Observer):
         """Use ``tau`` as ``tau(t-h)`` of the next sample (a no-op when it is the command)."""
         if tau is not self._last:
             self.tau_prev[:] = tau
+
+
+def frozen_configuration(robot: Robot, frozen_at: tuple[float, ...] | None) -> np.ndarray | None:
+    """The configuration (length ``nq``) of joint coordinates ``frozen_at`` [rad], or None."""
+    if frozen_at is None:
+        return None
+    return robot.configuration(_validate.vector("observer.frozen_at", frozen_at, robot.nv,
+                                                unit="rad"))
+
+
+@dataclass(frozen=True)
+class TDEObserverSpec(ObserverSpec):
+    """The paper's time-delay observer, bound to its controller's nominal model and ``h``.
+
+    Attributes:
+        frozen_at: Joint coordinates [rad] at which ``J_N`` is frozen (None: at every
+            measured configuration, the paper's).
+    """
+
+    kind: ClassVar[str] = "tde"
+    frozen_at: tuple[float, ...] | None = None
+
+    def __post_init__(self) -> None:
+        if self.frozen_at is not None:
+            object.__setattr__(self, "frozen_at", tuple(_validate.vector(
+                "observer.frozen_at", self.frozen_at, int(np.size(self.frozen_at)),
+                unit="rad").tolist()))
+
+    def bind(self, robot: Robot, model: pin.Model, h: float) -> TimeDelayObserver:
+        """A :class:`TimeDelayObserver` on ``model`` at ``h`` [s]."""
+        return TimeDelayObserver(model, h, frozen_configuration(robot, self.frozen_at))

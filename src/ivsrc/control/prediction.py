@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -208,7 +209,8 @@ def predict_trajectory(surfaces: Sequence[IntegralSlidingSurface], theta0: _vali
     """
     n = len(surfaces)
     start = _validate.vector("theta0", theta0, n, unit="rad")
-    ref = target if isinstance(target, Reference) else ConstantReference(target, n)
+    ref = (target if isinstance(target, Reference)
+           else ConstantReference(cast(np.ndarray, target), n))
     if ref.n != n:
         raise ParameterError("target", f"a reference of {ref.n} joints", f"one of {n} joints")
     dq0 = np.zeros(n) if v0 is None else _validate.vector("v0", v0, n, unit="rad/s")

@@ -16,19 +16,60 @@ every sample, so it may return arrays it owns; callers must not change them.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, fields, is_dataclass
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
 from .. import _validate
 from ..errors import ParameterError, PartError, ShapeError
 
-__all__ = ["Reference", "ConstantReference", "FunctionReference", "QuinticReference",
-           "SineReference", "SumReference", "check_continuity"]
+if TYPE_CHECKING:
+    from ..model.robot import Robot
+
+__all__ = ["Reference", "ReferenceSpec", "ReferenceSample", "ConstantReference",
+           "FunctionReference", "QuinticReference", "SineReference", "SumReference",
+           "check_continuity", "check_sample"]
 
 
-class Reference(ABC):
+class ReferenceSample(NamedTuple):
+    """A reference at one time (arrays of length ``n``) or at many (shape ``(T, n)``).
+
+    Attributes:
+        theta: Desired joint coordinates ``theta_d`` [rad or m].
+        dtheta: Desired velocities ``dtheta_d`` [rad/s or m/s].
+        ddtheta: Desired accelerations ``ddtheta_d`` [rad/s^2 or m/s^2].
+    """
+
+    theta: np.ndarray
+    dtheta: np.ndarray
+    ddtheta: np.ndarray
+
+
+class ReferenceSpec(ABC):
+    """How a scenario makes its reference once the robot and the start are known.
+
+    Every :class:`Reference` is its own spec (:meth:`Reference.build` returns
+    it); a spec of your own may build one from the robot (its limits, say).
+    """
+
+    @abstractmethod
+    def build(self, robot: Robot, theta0: np.ndarray) -> Reference:
+        """The reference for ``robot`` starting at joint coordinates ``theta0`` [rad]."""
+
+
+def _rebuild(cls: type, values: dict[str, Any]) -> Any:
+    return cls(**values)
+
+
+class Reference(ReferenceSpec):
     """The desired motion of ``n`` joints (an extension point of the loop).
+
+    The built-in references are frozen dataclasses whose fields are their
+    arguments: a scenario file writes them field by field, a sweep changes one
+    with :func:`dataclasses.replace`, and a pickle carries the arguments only
+    (the reference is made again from them on the other side).
 
     Attributes:
         n: Number of joints.
@@ -37,13 +78,13 @@ class Reference(ABC):
     n: int
 
     @abstractmethod
-    def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def at(self, t: float) -> ReferenceSample:
         """``(theta_d, dtheta_d, ddtheta_d)`` at time ``t`` [s], each of length ``n``.
 
         Units: [rad or m], [rad/s or m/s], [rad/s^2 or m/s^2].
         """
 
-    def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def sample(self, t: np.ndarray) -> ReferenceSample:
         """The reference at every time of ``t`` [s]: three arrays of shape ``(T, n)``.
 
         The default calls :meth:`at` once per time; a subclass may vectorize.
@@ -51,11 +92,53 @@ class Reference(ABC):
         rows = [self.at(float(x)) for x in np.asarray(t, dtype=float).reshape(-1)]
         if not rows:
             empty = np.empty((0, self.n))
-            return empty, empty.copy(), empty.copy()
-        return tuple(np.array([r[k] for r in rows], dtype=float)  # type: ignore[return-value]
-                     for k in range(3))
+            return ReferenceSample(empty, empty.copy(), empty.copy())
+        return ReferenceSample(*(np.array([r[k] for r in rows], dtype=float) for k in range(3)))
+
+    def build(self, robot: Robot, theta0: np.ndarray) -> Reference:
+        """The reference itself (it needs nothing of the robot)."""
+        return self
+
+    @property
+    def goal(self) -> np.ndarray | None:
+        """Where the motion ends [rad or m]: the target, the last waypoint (None: no end)."""
+        return None
+
+    def __add__(self, other: object) -> SumReference:
+        """``a + b``: the :class:`SumReference` of the two (e.g. waypoints plus a sine)."""
+        if not isinstance(other, Reference):
+            return NotImplemented
+        return SumReference((self, other))
+
+    def __reduce__(self) -> str | tuple[Any, ...]:
+        if is_dataclass(self):  # its fields are its arguments: made again from them
+            return _rebuild, (type(self), {f.name: getattr(self, f.name)
+                                           for f in fields(self) if f.init})
+        return super().__reduce__()
 
 
+def check_sample(name: str, sample: object, n: int) -> ReferenceSample:
+    """A reference's sample, checked: three finite float arrays of length ``n``.
+
+    Raises:
+        PartError: naming the reference and what it returned.
+    """
+    if not isinstance(sample, tuple) or len(sample) != 3:
+        raise PartError(name, sample, "a reference whose at(t) is (theta_d, dtheta_d, "
+                        "ddtheta_d)")
+    rows = []
+    for what, arr in zip(("theta_d", "dtheta_d", "ddtheta_d"), sample, strict=True):
+        a = np.asarray(arr)
+        if a.shape != (n,) or a.dtype.kind not in "fi":
+            raise PartError(name, arr, f"a reference whose {what} at t = 0 has {n} numbers "
+                            f"(shape ({n},)), got shape {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise PartError(name, arr, f"a reference whose {what} at t = 0 is finite")
+        rows.append(a)
+    return ReferenceSample(*rows)
+
+
+@dataclass(frozen=True, eq=False)
 class ConstantReference(Reference):
     """Regulation to a fixed target: ``theta_d = target``, ``dtheta_d = ddtheta_d = 0``.
 
@@ -64,36 +147,42 @@ class ConstantReference(Reference):
         n: Number of joints (default: the length of ``target``).
     """
 
-    def __init__(self, target: _validate.ArrayLike, n: int | None = None) -> None:
+    target: np.ndarray
+    n: int = None  # type: ignore[assignment]
+    _at: ReferenceSample = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        n = self.n
         if n is None:
             try:
-                n = int(np.asarray(target, dtype=float).size)
+                n = int(np.asarray(self.target, dtype=float).size)
             except (TypeError, ValueError):
                 n = 1  # not numbers: the check below says so
-        value = _validate.vector("target", target, n, unit="rad")
-        self.n = n
-        self._value = value
-        self._zero = np.zeros(self.n)
-        for arr in (self._value, self._zero):
+        value = _validate.vector("target", self.target, n, unit="rad")
+        zero = np.zeros(n)
+        for arr in (value, zero):
             arr.flags.writeable = False
+        object.__setattr__(self, "target", value)  # read-only: at() hands it out every call
+        object.__setattr__(self, "n", n)
+        object.__setattr__(self, "_at", ReferenceSample(value, zero, zero))
 
-    @property
-    def target(self) -> np.ndarray:
-        """The target [rad or m] (read-only)."""
-        return self._value
-
-    def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def at(self, t: float) -> ReferenceSample:
         """The target, zero velocity and zero acceleration (the same arrays every call)."""
-        return self._value, self._zero, self._zero
+        return self._at
 
-    def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def sample(self, t: np.ndarray) -> ReferenceSample:
         """The target repeated ``len(t)`` times, and zeros."""
         count = np.asarray(t, dtype=float).reshape(-1).size
-        theta = np.tile(self._value, (count, 1))
-        return theta, np.zeros_like(theta), np.zeros_like(theta)
+        theta = np.tile(self.target, (count, 1))
+        return ReferenceSample(theta, np.zeros_like(theta), np.zeros_like(theta))
+
+    @property
+    def goal(self) -> np.ndarray:
+        """The target."""
+        return self.target
 
     def __repr__(self) -> str:
-        return f"ConstantReference({self._value.tolist()})"
+        return f"ConstantReference({self.target.tolist()})"
 
 
 #: Largest jump of ``theta_d`` or ``dtheta_d`` between two probe times 1 us apart
@@ -110,6 +199,7 @@ def _check_rows(name: str, rows: tuple[np.ndarray, ...], shape: tuple[int, ...])
                                  "rad/s^2]")
 
 
+@dataclass(frozen=True, eq=False)
 class FunctionReference(Reference):
     """Any callable ``fn(t) -> (theta_d, dtheta_d, ddtheta_d)`` as a reference.
 
@@ -121,21 +211,25 @@ class FunctionReference(Reference):
             ``dtheta_d`` are checked there (a bad callable fails here, not mid-run).
     """
 
-    def __init__(self, fn: Callable[[float], tuple[_validate.ArrayLike, ...]], n: int, *,
-                 check_until: float = 1.0) -> None:
-        if not callable(fn):
-            raise PartError("fn", fn, "a callable t -> (theta_d, dtheta_d, ddtheta_d)")
-        self.n = int(n)
-        self._fn = fn
-        t_end = _validate.scalar("check_until", check_until, unit="s", low=0.0)
+    fn: Callable[[float], tuple[_validate.ArrayLike, ...]]
+    n: int
+    check_until: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not callable(self.fn):
+            raise PartError("fn", self.fn, "a callable t -> (theta_d, dtheta_d, ddtheta_d)")
+        if isinstance(self.n, bool) or not isinstance(self.n, (int, np.integer)) or self.n < 1:
+            raise ParameterError("n", self.n, "an integer >= 1 (the number of joints)")
+        object.__setattr__(self, "n", int(self.n))
+        t_end = _validate.scalar("check_until", self.check_until, unit="s", low=0.0)
         for t in np.linspace(0.0, t_end, 11):
             self.at(float(t))
         check_continuity(self, np.linspace(0.0, t_end, 101))
 
-    def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def at(self, t: float) -> ReferenceSample:
         """``fn(t)`` as three float arrays."""
         try:
-            out = self._fn(t)
+            out = self.fn(t)
             rows = tuple(np.asarray(x, dtype=float) for x in out)
         except (TypeError, ValueError) as exc:
             raise ParameterError("fn", f"a callable that failed at t = {t:g} ({exc})",
@@ -144,7 +238,7 @@ class FunctionReference(Reference):
             raise ParameterError("fn", f"{len(rows)} arrays", "three arrays (theta_d, "
                                  "dtheta_d, ddtheta_d)")
         _check_rows("fn", rows, (self.n,))
-        return rows
+        return ReferenceSample(*rows)
 
 
 def check_continuity(ref: Reference, t: np.ndarray) -> None:
@@ -168,6 +262,7 @@ def check_continuity(ref: Reference, t: np.ndarray) -> None:
                                  f"{j} at t = {t[i]:.6g} s", f"continuous in {what}")
 
 
+@dataclass(frozen=True, eq=False)
 class QuinticReference(Reference):
     """Quintic segments through timed waypoints, at rest (zero velocity and acceleration) at each.
 
@@ -176,22 +271,35 @@ class QuinticReference(Reference):
         waypoints: Joint coordinates [rad], shape ``(len(times), n)``.
     """
 
-    def __init__(self, times: _validate.ArrayLike, waypoints: _validate.ArrayLike) -> None:
-        t = np.asarray(times, dtype=float).reshape(-1)
+    times: np.ndarray
+    waypoints: np.ndarray
+
+    def __post_init__(self) -> None:
+        try:
+            t = np.asarray(self.times, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise ParameterError("times", self.times, "numbers [s]") from None
         if t.size < 2 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0) or t[0] < 0:
             raise ParameterError("times", t.tolist(), "at least two finite, strictly "
                                  "increasing times >= 0 [s]")
         try:
-            w = np.asarray(waypoints, dtype=float)
+            w = np.asarray(self.waypoints, dtype=float)
         except (TypeError, ValueError):
-            raise ParameterError("waypoints", waypoints, "an array of numbers [rad]") from None
+            raise ParameterError("waypoints", self.waypoints, "an array of numbers [rad]") from None
         if w.ndim != 2 or w.shape[0] != t.size:
             raise ShapeError("waypoints", (t.size, w.shape[-1] if w.ndim else 1), w.shape)
         if not np.all(np.isfinite(w)):
             raise ParameterError("waypoints", "non-finite values", "finite [rad]")
-        self.times, self.waypoints, self.n = t, w, w.shape[1]
+        object.__setattr__(self, "times", t)
+        object.__setattr__(self, "waypoints", w)
+        object.__setattr__(self, "n", w.shape[1])
 
-    def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    @property
+    def goal(self) -> np.ndarray:
+        """The last waypoint."""
+        return self.waypoints[-1].copy()
+
+    def sample(self, t: np.ndarray) -> ReferenceSample:
         """The reference at every time of ``t`` (vectorized)."""
         t = np.asarray(t, dtype=float).reshape(-1)
         seg = np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, self.times.size - 2)
@@ -203,14 +311,15 @@ class QuinticReference(Reference):
         p = x**3 * (10 - 15 * x + 6 * x**2)
         dp = 30 * x**2 * (1 - x) ** 2 / d
         ddp = 60 * x * (1 - x) * (1 - 2 * x) / d**2
-        return a + (b - a) * p, (b - a) * dp, (b - a) * ddp
+        return ReferenceSample(a + (b - a) * p, (b - a) * dp, (b - a) * ddp)
 
-    def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def at(self, t: float) -> ReferenceSample:
         """The reference at ``t`` [s] (holds the last waypoint after the last time)."""
         theta, dtheta, ddtheta = self.sample(np.array([t]))
-        return theta[0], dtheta[0], ddtheta[0]
+        return ReferenceSample(theta[0], dtheta[0], ddtheta[0])
 
 
+@dataclass(frozen=True, eq=False)
 class SineReference(Reference):
     """``theta_d = center + amplitude sin(2 pi f t)`` per joint.
 
@@ -220,47 +329,84 @@ class SineReference(Reference):
         center: Centre [rad] (default 0: an offset to add to another reference).
     """
 
-    def __init__(self, amplitude: _validate.ArrayLike, frequency: float,
-                 center: _validate.ArrayLike | None = None) -> None:
-        amp = np.atleast_1d(np.asarray(amplitude, dtype=float))
-        self.n = amp.size
-        self.amplitude = _validate.vector("amplitude", amp, self.n, unit="rad")
-        self.omega = 2 * np.pi * _validate.scalar("frequency", frequency, unit="Hz", low=0.0)
-        self.center = np.zeros(self.n) if center is None else _validate.vector(
-            "center", center, self.n, unit="rad")
+    amplitude: np.ndarray
+    frequency: float
+    center: np.ndarray | None = None
+    omega: float = field(init=False, repr=False)
 
-    def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def __post_init__(self) -> None:
+        try:
+            amp = np.atleast_1d(np.asarray(self.amplitude, dtype=float))
+        except (TypeError, ValueError):
+            raise ParameterError("amplitude", self.amplitude, "numbers [rad]") from None
+        n = amp.size
+        object.__setattr__(self, "n", n)
+        object.__setattr__(self, "amplitude", _validate.vector("amplitude", amp, n, unit="rad"))
+        object.__setattr__(self, "frequency", _validate.scalar(
+            "frequency", self.frequency, unit="Hz", low=0.0))
+        object.__setattr__(self, "omega", 2 * np.pi * self.frequency)
+        object.__setattr__(self, "center", np.zeros(n) if self.center is None else
+                           _validate.vector("center", self.center, n, unit="rad"))
+
+    @property
+    def goal(self) -> np.ndarray:
+        """The centre the sine scans about."""
+        return np.array(self.center, dtype=float)
+
+    def sample(self, t: np.ndarray) -> ReferenceSample:
         """The sine at every time of ``t`` (vectorized)."""
-        wt = self.omega * np.asarray(t, dtype=float).reshape(-1, 1)
-        a, w = self.amplitude, self.omega
-        return self.center + a * np.sin(wt), a * w * np.cos(wt), -a * w * w * np.sin(wt)
+        w = self.omega
+        wt = w * np.asarray(t, dtype=float).reshape(-1, 1)
+        a = self.amplitude
+        return ReferenceSample(self.center + a * np.sin(wt), a * w * np.cos(wt),
+                               -a * w * w * np.sin(wt))
 
-    def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def at(self, t: float) -> ReferenceSample:
         """The sine at ``t`` [s]."""
         theta, dtheta, ddtheta = self.sample(np.array([t]))
-        return theta[0], dtheta[0], ddtheta[0]
+        return ReferenceSample(theta[0], dtheta[0], ddtheta[0])
 
 
+@dataclass(frozen=True, eq=False)
 class SumReference(Reference):
-    """The sum of references (e.g. waypoints plus a periodic scan on top).
+    """The sum of references (e.g. waypoints plus a periodic scan on top): ``a + b``.
 
     Args:
         parts: Two or more references of the same number of joints.
     """
 
-    def __init__(self, *parts: Reference) -> None:
-        if len(parts) < 2 or not all(isinstance(p, Reference) for p in parts):
-            raise PartError("parts", parts, "two or more ivsrc.Reference")
+    parts: tuple[Reference, ...] = field(default=())
+
+    def __post_init__(self) -> None:
+        parts = self.parts
+        if isinstance(parts, Reference) or not isinstance(parts, Sequence) or len(parts) < 2 \
+                or not all(isinstance(p, Reference) for p in parts):
+            raise PartError("parts", parts, "a sequence of two or more ivsrc.Reference")
         if len({p.n for p in parts}) != 1:
             raise ParameterError("parts", [p.n for p in parts], "references of one size")
-        self.parts, self.n = parts, parts[0].n
+        object.__setattr__(self, "parts", tuple(parts))
+        object.__setattr__(self, "n", parts[0].n)
 
-    def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    @property
+    def goal(self) -> np.ndarray | None:
+        """The sum of the parts' goals (None if one has none)."""
+        goals = [p.goal for p in self.parts]
+        return None if any(g is None for g in goals) else _added(goals)  # type: ignore[arg-type]
+
+    def sample(self, t: np.ndarray) -> ReferenceSample:
         """The sum of the parts' samples."""
         rows = [p.sample(t) for p in self.parts]
-        return tuple(sum(r[k] for r in rows) for k in range(3))  # type: ignore[return-value]
+        return ReferenceSample(*(_added([r[k] for r in rows]) for k in range(3)))
 
-    def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def at(self, t: float) -> ReferenceSample:
         """The sum of the parts at ``t``."""
         rows = [p.at(t) for p in self.parts]
-        return tuple(sum(r[k] for r in rows) for k in range(3))  # type: ignore[return-value]
+        return ReferenceSample(*(_added([r[k] for r in rows]) for k in range(3)))
+
+
+def _added(arrays: list[np.ndarray]) -> np.ndarray:
+    """``arrays[0] + arrays[1] + ...``, left to right (as ``sum`` adds them)."""
+    out = np.asarray(arrays[0])
+    for a in arrays[1:]:
+        out = out + a
+    return out

@@ -32,7 +32,7 @@ from .. import _validate
 from ..errors import ParameterError, UnknownJointError
 from .robot import Robot
 
-__all__ = ["Payload", "ParameterSet", "build_model"]
+__all__ = ["Payload", "ParameterSet", "ParameterSchedule", "build_model"]
 
 
 @dataclass(frozen=True)
@@ -120,6 +120,43 @@ class ParameterSet:
         loads = (Payload(m, payload_frame, (offset[0], offset[1], offset[2])),) if m > 0 else ()
         return cls(mass_scale=1.0 + e, payloads=loads, viscous=viscous,  # type: ignore[arg-type]
                    coulomb=coulomb, armature=armature)  # type: ignore[arg-type]
+
+
+@dataclass(frozen=True)
+class ParameterSchedule:
+    """True parameters that change during the motion: ``(start time [s], ParameterSet)`` phases.
+
+    Phase ``i`` is in force from the first sample at or after its start
+    (:class:`~ivsrc.sim.switched.SwitchedPlant`); a payload picked up at 1 s is
+    ``ParameterSchedule(((0.0, p), (1.0, replace(p, payloads=...))))``.
+
+    Attributes:
+        phases: The phases; the first starts at 0, the start times increase.
+    """
+
+    phases: tuple[tuple[float, ParameterSet], ...]
+
+    def __post_init__(self) -> None:
+        if isinstance(self.phases, (str, bytes)) or not isinstance(self.phases, Sequence) \
+                or not self.phases:
+            raise ParameterError("truth.phases", self.phases, "a non-empty list of (time [s], "
+                                 "ParameterSet) pairs")
+        phases = []
+        for i, item in enumerate(self.phases):
+            if not (isinstance(item, Sequence) and len(item) == 2
+                    and isinstance(item[1], ParameterSet)):
+                raise ParameterError(f"truth.phases[{i}]", item, "a (time [s], ParameterSet) pair")
+            phases.append((_validate.scalar(f"truth.phases[{i}] time", item[0], unit="s",
+                                            low=0.0, low_open=False), item[1]))
+        times = [t for t, _ in phases]
+        if times[0] != 0.0 or any(b <= a for a, b in zip(times, times[1:], strict=False)):
+            raise ParameterError("truth.phases", times, "start times from 0, increasing [s]")
+        object.__setattr__(self, "phases", tuple(phases))
+
+    @property
+    def first(self) -> ParameterSet:
+        """The parameters the motion starts with."""
+        return self.phases[0][1]
 
 
 #: The per-joint fields of a ParameterSet -> their unit.

@@ -28,7 +28,7 @@ import tempfile
 from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cached_property, lru_cache
 from pathlib import Path
 from xml.etree import ElementTree
 
@@ -36,102 +36,17 @@ import numpy as np
 import pinocchio as pin
 
 from .. import _validate
-from ..constants import PAPER_GRAVITY, PAPER_ROBOT
+from ..constants import PAPER_ROBOT
 from ..errors import ParameterError, PartError, UnknownJointError, UnknownRobotError, URDFError
+from .registry import STANDARD_GRAVITY, RobotEntry, entry, robot_names
+from .registry import version as _registry_version
 
-__all__ = ["Robot", "load_robot", "robot_names", "example_robot_data_dir", "is_mjcf"]
+__all__ = ["Robot", "RobotSpec", "load_robot", "robot_names", "example_robot_data_dir", "is_mjcf",
+           "STANDARD_GRAVITY"]
 
 
 #: Pinocchio's prismatic joint models along an axis (others say "Prismatic").
 _PRISMATIC = ("JointModelPX", "JointModelPY", "JointModelPZ")
-#: Gravity of every robot but the paper's arm [m/s^2].
-STANDARD_GRAVITY = 9.81
-
-
-@dataclass(frozen=True)
-class _Entry:
-    urdf: str
-    srdf: str | None = None
-    state: str | None = None
-    joints: tuple[str, ...] | None = None
-    reference: tuple[float, ...] | None = None
-    tip: str | None = None
-    gravity: float = STANDARD_GRAVITY
-
-
-#: The SO-100/101 arm joints (the gripper is locked).
-_SO_ARM = ("shoulder_pan", "shoulder_lift", "elbow_flex", "wrist_flex", "wrist_roll")
-
-
-def _baxter(side: str) -> tuple[str, ...]:
-    return tuple(f"{side}_{j}" for j in ("s0", "s1", "e0", "e1", "w0", "w1", "w2"))
-
-
-def _pr2(side: str) -> tuple[str, ...]:
-    return tuple(f"{side}_{j}_joint" for j in ("shoulder_pan", "shoulder_lift", "upper_arm_roll",
-                                               "elbow_flex", "forearm_roll", "wrist_flex",
-                                               "wrist_roll"))
-
-
-#: Robots known by name. Paths are relative to example-robot-data's
-#: ``robots`` folder, except ``two_link`` which ships with ivsrc.
-_REGISTRY: dict[str, _Entry] = {
-    PAPER_ROBOT: _Entry(urdf="two_link.urdf", tip="tip", gravity=PAPER_GRAVITY),
-    "panda": _Entry(
-        urdf="panda_description/urdf/panda.urdf",
-        srdf="panda_description/srdf/panda.srdf",
-        state="default",
-        joints=tuple(f"panda_joint{i}" for i in range(1, 8)),
-        tip="panda_hand_tcp",
-    ),
-    "ur3": _Entry(urdf="ur_description/urdf/ur3_robot.urdf",
-                  reference=(0.0, -1.2, 1.4, -1.6, -1.57, 0.0), tip="tool0"),
-    "ur5": _Entry(urdf="ur_description/urdf/ur5_robot.urdf",
-                  reference=(0.0, -1.2, 1.4, -1.6, -1.57, 0.0), tip="tool0"),
-    "ur10": _Entry(urdf="ur_description/urdf/ur10_robot.urdf",
-                   reference=(0.0, -1.2, 1.4, -1.6, -1.57, 0.0), tip="tool0"),
-    "z1": _Entry(urdf="z1_description/urdf/z1.urdf", srdf="z1_description/srdf/z1.srdf",
-                 state="arm_up", joints=tuple(f"joint{i}" for i in range(1, 7))),
-    "double_pendulum": _Entry(urdf="double_pendulum_description/urdf/double_pendulum.urdf"),
-    # The other arms of example-robot-data, their arm joints selected (the rest locked).
-    "xarm7": _Entry(urdf="xarm_description/urdf/xarm7.urdf",
-                    joints=tuple(f"joint{i}" for i in range(1, 8)), tip="link_eef"),
-    "kinova": _Entry(urdf="kinova_description/robots/kinova.urdf",
-                     srdf="kinova_description/srdf/kinova.srdf", state="arm_up",
-                     joints=tuple(f"j2s6s200_joint_{i}" for i in range(1, 7)),
-                     tip="j2s6s200_end_effector"),
-    "so100": _Entry(urdf="so_arm_description/urdf/so100.urdf", joints=_SO_ARM, tip="gripper"),
-    "so101": _Entry(urdf="so_arm_description/urdf/so101.urdf", joints=_SO_ARM,
-                    tip="gripper_frame_link"),
-    "baxter_left": _Entry(urdf="baxter_description/urdf/baxter.urdf",
-                          srdf="baxter_description/srdf/baxter_manipulation.srdf",
-                          state="neutral", joints=_baxter("left"), tip="left_gripper"),
-    "baxter_right": _Entry(urdf="baxter_description/urdf/baxter.urdf",
-                           srdf="baxter_description/srdf/baxter_manipulation.srdf",
-                           state="neutral", joints=_baxter("right"), tip="right_gripper"),
-    # With its hand (locked, merged into the wrist): the hand-less file's wrist friction
-    # on a bare flange needs 2.5e4 plant sub-steps per 2 ms, this one 447.
-    "tiago_arm": _Entry(urdf="tiago_description/robots/tiago.urdf",
-                        joints=tuple(f"arm_{i}_joint" for i in range(1, 8)),
-                        tip="hand_tool_link"),
-    "pr2_left": _Entry(urdf="pr2_description/urdf/pr2.urdf", joints=_pr2("l"),
-                       srdf="pr2_description/srdf/pr2.srdf", state="tuck_left_arm",
-                       tip="l_gripper_tool_frame"),
-    "pr2_right": _Entry(urdf="pr2_description/urdf/pr2.urdf", joints=_pr2("r"),
-                        srdf="pr2_description/srdf/pr2.srdf", state="tuck_right_arm",
-                        tip="r_gripper_tool_frame"),
-    "talos_left_arm": _Entry(urdf="talos_data/robots/talos_reduced.urdf",
-                             joints=tuple(f"arm_left_{i}_joint" for i in range(1, 8)),
-                             tip="wrist_left_ft_tool_link"),
-    "talos_right_arm": _Entry(urdf="talos_data/robots/talos_reduced.urdf",
-                              joints=tuple(f"arm_right_{i}_joint" for i in range(1, 8)),
-                              tip="wrist_right_ft_tool_link"),
-}
-
-
-def robot_names() -> list[str]:
-    """The robot names :func:`load_robot` accepts besides URDF paths."""
-    return sorted(_REGISTRY)
 
 
 def example_robot_data_dir() -> Path:
@@ -192,6 +107,16 @@ class Robot:
         """Number of controlled joints."""
         return self.model.nv
 
+    @cached_property
+    def identity(self) -> tuple[object, ...]:
+        """What makes two loads the same robot: file, joints, the locked pose and gravity.
+
+        A key for caches of anything computed from the model: two reductions of one
+        URDF that lock the other joints at different poses are different arms.
+        """
+        return (str(self.urdf_path), self.joint_names, tuple(np.asarray(self._q_full).tolist()),
+                self.gravity)
+
     @property
     def continuous(self) -> np.ndarray:
         """Boolean mask of the joints without limits (continuous joints)."""
@@ -222,6 +147,14 @@ class Robot:
         ``q = pin.integrate(model, neutral, theta)``, the inverse of :meth:`coordinates`.
         """
         return pin.integrate(self.model, self._neutral, np.asarray(theta, dtype=float))
+
+    def from_degrees(self, name: str, values: _validate.ArrayLike) -> np.ndarray:
+        """Joint coordinates given in degrees (metres for prismatic joints), in SI [rad or m].
+
+        One value is repeated for every joint; errors name the values ``name``.
+        """
+        x = _validate.vector(name, values, self.nv, unit="deg", broadcast=True)
+        return np.where(self.prismatic, x, np.deg2rad(x))
 
     @property
     def theta_ref(self) -> np.ndarray:
@@ -305,16 +238,19 @@ def _bundled_urdf_dir() -> Path:
     raise URDFError(str(here / "urdf" / "two_link.urdf"), "is missing from the installation")
 
 
-def _resolve(robot: str | os.PathLike[str]) -> tuple[str, Path, _Entry | None, list[str]]:
+def _resolve(robot: str | os.PathLike[str]) -> tuple[str, Path, RobotEntry | None, list[str]]:
     if not isinstance(robot, (str, os.PathLike)):
         raise PartError("robot", robot, "a robot name (robot_names()) or a URDF path")
     text = os.fspath(robot)
-    if text in _REGISTRY:
-        entry = _REGISTRY[text]
-        if text == PAPER_ROBOT:
-            return text, _bundled_urdf_dir() / entry.urdf, entry, [str(_bundled_urdf_dir())]
+    known = entry(text)
+    if known is not None:
+        if known.bundled:
+            return text, _bundled_urdf_dir() / known.urdf, known, [str(_bundled_urdf_dir())]
+        if os.path.isabs(known.urdf):  # a registered robot of the user's
+            return text, Path(known.urdf), known, [str(a) for a in
+                                                   list(Path(known.urdf).parents)[:4]]
         share = example_robot_data_dir()
-        return text, share / "example-robot-data" / "robots" / entry.urdf, entry, [str(share)]
+        return text, share / "example-robot-data" / "robots" / known.urdf, known, [str(share)]
     path = Path(text)
     if path.suffix.lower() in {".urdf", ".xml"} or path.exists() or os.sep in text:
         if not path.exists():
@@ -364,34 +300,82 @@ def load_robot(
         UnknownJointError: a joint is not in the model or is not 1-DOF.
         ParameterError: ``gravity`` or ``reference`` is invalid.
     """
-    name, urdf, entry, dirs = _resolve(robot)
+    name, urdf, known, dirs = _resolve(robot)
     if package_dirs is not None:
         if isinstance(package_dirs, (str, bytes, os.PathLike)) or not all(
                 isinstance(d, (str, os.PathLike)) for d in package_dirs):
             raise PartError("package_dirs", package_dirs, "a list of folders, e.g. ['meshes/']")
         dirs = [os.fspath(d) for d in package_dirs] + dirs
     full = _unclash(_parse(urdf))
-    g = _validate.scalar("gravity", entry.gravity if gravity is None and entry else
+    g = _validate.scalar("gravity", known.gravity if gravity is None and known else
                          (STANDARD_GRAVITY if gravity is None else gravity), unit="m/s^2",
                          low=0.0,
                          low_open=False)
 
     mimics = _mimic_joints(urdf)
-    chosen = _chosen_joints(full, urdf, entry, joints, mimics)
-    q_full = _reference(full, urdf, entry, reference)
+    chosen = _chosen_joints(full, urdf, known, joints, mimics)
+    q_full = _reference(full, urdf, known, reference)
     locked = tuple(full.getJointId(n) for n in full.names[1:] if n not in chosen)
     reduced = pin.buildReducedModel(full, list(locked), q_full) if locked else pin.Model(full)
     reduced.gravity = pin.Motion(np.array([0.0, 0.0, -g]), np.zeros(3))
     q_ref = _reduce_configuration(full, reduced, q_full)
     names = tuple(reduced.names[j] for j in range(1, reduced.njoints))
     _check_physics(reduced, q_ref, urdf)
-    tip = (entry.tip if entry and entry.tip else
+    tip = (known.tip if known and known.tip else
            _default_tip(reduced, {full.names[j] for j in locked}))
     welded = tuple(full.names[j] for j in range(1, full.njoints) if full.nvs[j] > 1)
     return Robot(name=name, model=reduced, joint_names=names, q_ref=q_ref, tip_frame=tip,
                  urdf_path=Path(urdf), package_dirs=tuple(dirs), gravity=g,
                  _full_model=full, _locked=locked, _q_full=q_full, welded=welded,
                  mimic_locked=tuple(m for m in mimics if m not in chosen))
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """A robot by description: what :func:`load_robot` is called with (a scenario's robot).
+
+    Attributes:
+        name: A registry name (:func:`robot_names`) or a URDF or MJCF path.
+        joints: The controlled joints, in any order (None: the registry's or every 1-DOF one).
+        package_dirs: Extra folders resolving ``package://`` URIs.
+        gravity: Magnitude of gravity along -z [m/s^2] (None: the robot's default).
+        locked: Configuration of the *full* model at which the other joints are
+            locked (None: the registry's reference).
+    """
+
+    name: str = PAPER_ROBOT
+    joints: tuple[str, ...] | None = None
+    package_dirs: tuple[str, ...] = ()
+    gravity: float | None = None
+    locked: tuple[float, ...] | None = None
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, (str, os.PathLike)) or not os.fspath(self.name):
+            raise PartError("robot.name", self.name, "a robot name or a URDF path")
+        object.__setattr__(self, "name", os.fspath(self.name))
+        for key in ("joints", "package_dirs"):
+            value = getattr(self, key)
+            if value is None:
+                continue
+            if isinstance(value, (str, bytes)) or not all(isinstance(x, str) for x in value):
+                raise PartError(f"robot.{key}", value, "a list of names")
+            object.__setattr__(self, key, tuple(value))
+        if self.gravity is not None:
+            object.__setattr__(self, "gravity", _validate.scalar(
+                "robot.gravity", self.gravity, unit="m/s^2", low=0.0, low_open=False))
+        if self.locked is not None:
+            object.__setattr__(self, "locked", tuple(_validate.vector(
+                "robot.locked", self.locked, int(np.size(self.locked))).tolist()))
+
+    def load(self) -> Robot:
+        """The robot (loaded once per process for equal specs; a registration reloads)."""
+        return _load_cached(self, _registry_version())
+
+
+@lru_cache(maxsize=16)
+def _load_cached(spec: RobotSpec, version: int) -> Robot:
+    return load_robot(spec.name, joints=spec.joints, package_dirs=spec.package_dirs or None,
+                      gravity=spec.gravity, reference=spec.locked)
 
 
 def is_mjcf(path: Path) -> bool:
@@ -480,7 +464,7 @@ def _mimic_joints(urdf: Path) -> dict[str, str]:
             for m in j.findall("mimic")}
 
 
-def _chosen_joints(full: pin.Model, urdf: Path, entry: _Entry | None,
+def _chosen_joints(full: pin.Model, urdf: Path, known: RobotEntry | None,
                    joints: Sequence[str] | None, mimics: dict[str, str]) -> list[str]:
     """The controlled joints: the given ones (checked), the registry's, or every 1-DOF joint.
 
@@ -490,8 +474,8 @@ def _chosen_joints(full: pin.Model, urdf: Path, entry: _Entry | None,
     if not one_dof:
         raise URDFError(str(urdf), "has no 1-DOF joint to control")
     if joints is None:
-        if entry and entry.joints:
-            return list(entry.joints)
+        if known and known.joints:
+            return list(known.joints)
         return [j for j in one_dof if j not in mimics] or one_dof
     if not isinstance(joints, (str, Sequence)):
         raise PartError("joints", joints, "a list of joint names")
@@ -512,18 +496,18 @@ def _chosen_joints(full: pin.Model, urdf: Path, entry: _Entry | None,
     return chosen
 
 
-def _reference(full: pin.Model, urdf: Path, entry: _Entry | None,
+def _reference(full: pin.Model, urdf: Path, known: RobotEntry | None,
                reference: Sequence[float] | np.ndarray | None) -> np.ndarray:
     if reference is not None:
         return _validate.vector("reference", reference, full.nq)
     q = _neutral_in_limits(full)
-    if entry and entry.srdf and entry.state:
-        srdf = urdf.parents[2] / entry.srdf
+    if known and known.srdf and known.state:
+        srdf = Path(known.srdf) if os.path.isabs(known.srdf) else urdf.parents[2] / known.srdf
         pin.loadReferenceConfigurations(full, str(srdf), False)
-        q = _into_limits(full, np.array(full.referenceConfigurations[entry.state]))
-    elif entry and entry.reference:
+        q = _into_limits(full, np.array(full.referenceConfigurations[known.state]))
+    elif known and known.reference:
         idx = [full.idx_qs[j] for j in range(1, full.njoints) if full.nqs[j] == 1]
-        q[idx[: len(entry.reference)]] = entry.reference
+        q[idx[: len(known.reference)]] = known.reference
     return q
 
 

@@ -10,10 +10,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .._io import check_folder, check_writable, write_text_atomic
 from .._progress import Progress
 from ..constants import PAPER_DURATION, PAPER_EPS1, PAPER_H, PAPER_Q0, PAPER_ROBOT, PAPER_TARGET
 from ..errors import OutputPathError
+from ..outputs import check_folder, check_writable, write_text_atomic
 from ..viz.plots import DEFAULT_DPI, check_figure_format
 from .figures import FIGURES, paper_figures
 from .reproduce import Reproduction

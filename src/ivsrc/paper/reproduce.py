@@ -35,7 +35,7 @@ keeps its own.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -44,42 +44,24 @@ from .._progress import Progress, silent
 from ..analysis.design import DesignReport, design
 from ..constants import (
     PAPER_DELTA,
-    PAPER_DURATION,
     PAPER_EPS1,
     PAPER_GAINS,
-    PAPER_H,
     PAPER_KX1,
     PAPER_KX2,
     PAPER_MASS_ERROR,
     PAPER_PAYLOAD,
     PAPER_POLE,
     PAPER_Q0,
-    PAPER_ROBOT,
     PAPER_SURFACE_POLES,
     PAPER_TARGET,
 )
-from ..control.baselines import (
-    ComputedTorque,
-    ConventionalSMC,
-    PDGravity,
-    first_order_rate_matching,
-    integral_smc,
-)
-from ..control.controller import IVSRC, Controller, surfaces_from_poles
-from ..control.observer import TimeDelayObserver
-from ..control.prediction import Prediction
-from ..control.reference import (
-    ConstantReference,
-    QuinticReference,
-    Reference,
-    SineReference,
-    SumReference,
-)
+from ..control.baselines import CTSpec, PDSpec, SMCSpec, diagonal_inertia, first_order_rate_matching
+from ..control.controller import ISMCSpec, IVSRCSpec, surfaces_from_poles
+from ..control.reference import QuinticReference, Reference, SineReference
 from ..model.parameters import ParameterSet, UncertaintySet
-from ..model.robot import Robot, load_robot
-from ..sim.plant import PinocchioPlant
+from ..scenario.scenario import Scenario
+from ..sim.actuator import IdealActuator
 from ..sim.result import SimulationResult
-from ..sim.simulate import simulate
 
 __all__ = ["Reproduction", "reproduce", "settling_time", "CASES", "SURFACES", "CONTROLLERS"]
 
@@ -109,9 +91,8 @@ NOMINAL = {"case 2": "case 1", "case 3": "case 1", "tracking, case 3": "tracking
 
 def tracking_reference() -> Reference:
     """The tracking scenario's reference: quintic rise to (90, -60) deg, plus a sine on top."""
-    rise = QuinticReference([0.0, TRACKING_RISE], np.array([PAPER_Q0, PAPER_TARGET]))
-    return SumReference(rise, SineReference(np.deg2rad([TRACKING_SINE_DEG] * len(PAPER_Q0)),
-                                            TRACKING_HZ))
+    rise = QuinticReference(np.array([0.0, TRACKING_RISE]), np.array([PAPER_Q0, PAPER_TARGET]))
+    return rise + SineReference(np.deg2rad([TRACKING_SINE_DEG] * len(PAPER_Q0)), TRACKING_HZ)
 
 
 #: The baselines' outer loops, a double pole at -PAPER_POLE (Kp = p^2, Kd = 2 p).
@@ -191,77 +172,59 @@ class Reproduction:
 
 @dataclass
 class _Runner:
-    """Runs the scenarios on the paper's arm, counting and reporting its own steps."""
+    """Runs the scenarios on the paper's arm, counting and reporting its own steps.
 
-    robot: Robot
+    Every run is a :class:`~ivsrc.scenario.scenario.Scenario` of the paper's
+    arm, with the whole command applied (the paper's drives have no limit).
+    """
+
     progress: Progress
     total: int
     done: int = 0
 
     def __post_init__(self) -> None:
         self.runs: dict[tuple[str, str], SimulationResult] = {}
-        self.q0 = np.array(PAPER_Q0)
-        self.target = np.array(PAPER_TARGET)
+        self.base = Scenario(actuator=IdealActuator())
 
     def tick(self, label: str) -> None:
         self.done += 1
         self.progress(self.done, self.total, label)
 
-    def run(self, name: str, scenario: str, ctrl: Controller, truth: ParameterSet,
-            duration: float = PAPER_DURATION) -> None:
-        self.runs[(name, scenario)] = simulate(PinocchioPlant(self.robot, truth), ctrl, self.q0,
-                                               duration)
+    def run(self, name: str, scenario: str, run: Scenario) -> None:
+        self.runs[(name, scenario)] = run.run()
         self.tick(f"{name}, {scenario}")
 
     def tracking(self) -> None:
         """IVSRC (paper gains), computed torque and PD + gravity on the tracking scenario."""
-        robot, h, n = self.robot, TRACKING_H, self.robot.nv
-        ref = tracking_reference()
-        surf1 = surfaces_from_poles(PAPER_POLE, n)
-        pred = Prediction.from_start(surf1, ref, self.q0, np.zeros(n))
-        m_diag = np.diag(TimeDelayObserver(robot.model, h).inertia(
-            robot.configuration(self.target)))
+        motion = replace(self.base, reference=tracking_reference(), h=TRACKING_H,
+                         duration=TRACKING_DURATION)
         for scen, truth in TRACKING.items():
-            self.run(TRACKERS[0], scen, IVSRC(robot, ref, surfaces=surf1, h=h),
-                     truth, TRACKING_DURATION)
-            self.run(TRACKERS[1], scen, ComputedTorque(robot, ref, kp=BASELINE_KP,
-                                                       kd=BASELINE_KD, h=h, prediction=pred),
-                     truth, TRACKING_DURATION)
-            self.run(TRACKERS[2], scen, PDGravity(robot, ref, kp=BASELINE_KP * m_diag,
-                                                  kd=BASELINE_KD * m_diag, h=h, prediction=pred),
-                     truth, TRACKING_DURATION)
+            for name, spec in zip(TRACKERS, (IVSRCSpec(), CTSpec(), PDSpec()), strict=True):
+                self.run(name, scen, replace(motion, truth=truth, controller=spec))
 
     def ivsrc(self, name: str, scenarios: dict[str, tuple[ParameterSet, float]],
               gains: dict[str, Any]) -> None:
         for scen, (truth, pole) in scenarios.items():
-            ctrl = IVSRC(self.robot, self.target, h=PAPER_H,
-                         surfaces=surfaces_from_poles(pole, self.robot.nv), **gains)
-            self.run(name, scen, ctrl, truth)
+            self.run(name, scen, replace(self.base, truth=truth,
+                                         controller=IVSRCSpec(poles=pole, **gains)))
 
     def baselines(self) -> dict[str, Any]:
-        """Run the four baselines on cases 1-3; returns how they were tuned."""
-        robot, target, h, n = self.robot, self.target, PAPER_H, self.robot.nv
-        surf1 = surfaces_from_poles(PAPER_POLE, n)
-        # Scored against IVSRC's surface-1 prediction of the same motion.
-        pred = Prediction.from_start(surf1, ConstantReference(target), self.q0, np.zeros(n))
-        lam = first_order_rate_matching(surf1[0])
-        m_diag = np.diag(TimeDelayObserver(robot.model, h).inertia(robot.configuration(target)))
-        kp_pd, kd_pd = BASELINE_KP * m_diag, BASELINE_KD * m_diag
+        """Run the four baselines on cases 1-3 (each scored against surface 1); their tuning."""
+        specs = {CONTROLLERS[2]: SMCSpec(kx1=PAPER_KX1, kx2=PAPER_KX2, delta=PAPER_DELTA),
+                 CONTROLLERS[3]: ISMCSpec(kx1=PAPER_KX1, kx2=PAPER_KX2, delta=PAPER_DELTA),
+                 CONTROLLERS[4]: PDSpec(), CONTROLLERS[5]: CTSpec()}
         for scen, (truth, _pole) in CASES.items():
-            self.run(CONTROLLERS[2], scen, ConventionalSMC(
-                robot, target, lam=lam, h=h, prediction=pred, kx1=PAPER_KX1, kx2=PAPER_KX2,
-                delta=PAPER_DELTA), truth)
-            self.run(CONTROLLERS[3], scen, integral_smc(robot, target, surf1, h=h,
-                                                        **PAPER_GAINS), truth)
-            self.run(CONTROLLERS[4], scen, PDGravity(robot, target, kp=kp_pd, kd=kd_pd, h=h,
-                                                     prediction=pred), truth)
-            self.run(CONTROLLERS[5], scen, ComputedTorque(
-                robot, target, kp=BASELINE_KP, kd=BASELINE_KD, h=h, prediction=pred), truth)
+            for name, spec in specs.items():
+                self.run(name, scen, replace(self.base, truth=truth, controller=spec))
+        parts = self.base.build()
+        surf1 = surfaces_from_poles(PAPER_POLE, parts.robot.nv)
+        m_diag = diagonal_inertia(parts.robot, None, parts.reference)
         return {
-            "conventional SMC": {"lambda": lam, **PAPER_GAINS,
+            "conventional SMC": {"lambda": first_order_rate_matching(surf1[0]), **PAPER_GAINS,
                                  "rule": "2 % settling time of exp(-lambda t) = surface 1's"},
             "integral SMC, X0(0) = 0": {"Kp": surf1[0].kp, "KI": surf1[0].ki, **PAPER_GAINS},
-            "PD + gravity": {"kp": kp_pd.tolist(), "kd": kd_pd.tolist(),
+            "PD + gravity": {"kp": (BASELINE_KP * m_diag).tolist(),
+                             "kd": (BASELINE_KD * m_diag).tolist(),
                              "rule": f"double pole at -{PAPER_POLE:g} per joint with the "
                                      "nominal M_ii at the target"},
             "computed torque": {"kp": BASELINE_KP, "kd": BASELINE_KD,
@@ -278,16 +241,14 @@ def reproduce(*, with_design: bool = True, progress: Progress | None = None) -> 
         progress: Called as ``progress(done, total, label)`` after each step; the
             total grows by the designed gains' runs once a design is found.
     """
-    robot = load_robot(PAPER_ROBOT)
     scenarios = {**CASES, **SURFACES}
-    runner = _Runner(robot, progress or silent,
+    runner = _Runner(progress or silent,
                      total=len(scenarios) + 4 * len(CASES) + (1 if with_design else 0)
                      + len(TRACKERS) * len(TRACKING))
     runner.ivsrc(CONTROLLERS[0], scenarios, PAPER_GAINS)
     report = None
     if with_design:
-        report = design(robot, runner.q0, runner.target, h=PAPER_H, eps1=PAPER_EPS1,
-                        surfaces=surfaces_from_poles(PAPER_POLE, robot.nv),
+        report = design(runner.base, eps1=PAPER_EPS1,
                         uncertainty=UncertaintySet(mass_error=PAPER_MASS_ERROR,
                                                    payload=PAPER_PAYLOAD))
         if report.ok:

@@ -12,7 +12,10 @@ quantized current, a motor model) is one subclass of :class:`Actuator`.
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, ClassVar, cast
 
 import numpy as np
 
@@ -20,11 +23,35 @@ from .. import _validate
 from ..model.robot import Robot
 from . import _kernels
 
-__all__ = ["Actuator", "IdealActuator", "TorqueLimit"]
+if TYPE_CHECKING:
+    from .plant import Plant
+
+__all__ = ["Actuator", "ActuatorSpec", "IdealActuator", "TorqueLimit", "TorqueLimitSpec"]
 
 
-class Actuator(ABC):
+class ActuatorSpec(ABC):
+    """How a scenario makes its actuator once the robot and the plant are known.
+
+    Every :class:`Actuator` is its own spec (:meth:`Actuator.build` returns it);
+    :class:`TorqueLimitSpec` reads a robot's (and a plant's) drive limits.
+
+    Attributes:
+        kind: The actuator's name in a scenario file.
+    """
+
+    kind: ClassVar[str] = ""
+
+    @abstractmethod
+    def build(self, robot: Robot, plant: Plant) -> Actuator:
+        """The actuator between the controller and ``plant`` on ``robot``."""
+
+
+class Actuator(ActuatorSpec):
     """Turns a commanded torque into the applied one (an extension point of the loop)."""
+
+    def build(self, robot: Robot, plant: Plant) -> Actuator:
+        """The actuator itself (it needs nothing of the robot)."""
+        return self
 
     def reset(self) -> None:  # noqa: B027 - optional hook, no-op default
         """Prepare for a new motion (forget any internal state)."""
@@ -44,14 +71,18 @@ class Actuator(ABC):
         """
 
 
+@dataclass(frozen=True)
 class IdealActuator(Actuator):
     """Applies the command as it is (the paper's assumption)."""
+
+    kind: ClassVar[str] = "ideal"
 
     def apply(self, t: float, tau: np.ndarray) -> np.ndarray:
         """``tau`` itself."""
         return tau
 
 
+@dataclass(frozen=True, eq=False)
 class TorqueLimit(Actuator):
     """Saturates each joint's torque at ``+-limit``: what a current-limited drive applies.
 
@@ -61,28 +92,72 @@ class TorqueLimit(Actuator):
         n: Number of joints (needed when ``limit`` is one value).
     """
 
-    def __init__(self, limit: _validate.ArrayLike, n: int | None = None) -> None:
-        size = n if n is not None else np.asarray(limit, dtype=float).size
-        lim = _validate.vector("torque_limit", limit, size, unit="N m", broadcast=True,
+    limit: np.ndarray
+    n: int | None = None
+
+    def __post_init__(self) -> None:
+        size = self.n if self.n is not None else np.asarray(self.limit, dtype=float).size
+        lim = _validate.vector("torque_limit", self.limit, size, unit="N m", broadcast=True,
                                low=0.0, allow_inf=True)
-        self._limit = lim
-        self._limit.flags.writeable = False
+        lim.flags.writeable = False
+        object.__setattr__(self, "limit", lim)
+        object.__setattr__(self, "n", size)
 
     @classmethod
     def from_robot(cls, robot: Robot, limit: _validate.ArrayLike | None = None) -> TorqueLimit:
         """The URDF's effort limits, or ``limit`` (one value or one per joint) instead."""
-        return cls(robot.effort_limits if limit is None else limit, robot.nv)
+        return cls(robot.effort_limits if limit is None else cast(np.ndarray, limit), robot.nv)
 
     @property
     def torque_limit(self) -> np.ndarray:
         """The per-joint limit [N m] (read-only; inf where none)."""
-        return self._limit
+        return self.limit
 
     def apply(self, t: float, tau: np.ndarray) -> np.ndarray:
         """``tau`` itself when within the limits, else a new, clipped array."""
-        if _kernels.exceeds(tau, self._limit):
-            return np.clip(tau, -self._limit, self._limit)
+        if _kernels.exceeds(tau, self.limit):
+            return np.clip(tau, -self.limit, self.limit)
         return tau
 
     def __repr__(self) -> str:
-        return f"TorqueLimit({self._limit.tolist()})"
+        return f"TorqueLimit({self.limit.tolist()})"
+
+
+@dataclass(frozen=True)
+class TorqueLimitSpec(ActuatorSpec):
+    """The drives' torque limits as a scenario says them (the default actuator).
+
+    Attributes:
+        limit: Per-joint limit [N m] (``inf``: none on that joint), one value or one per
+            joint; None takes the URDF's effort limits, and a plant's own drive limits
+            where it has them (an MJCF's ``actuatorfrcrange``).
+    """
+
+    kind: ClassVar[str] = "torque_limit"
+    limit: float | tuple[float, ...] | None = None
+
+    def __post_init__(self) -> None:
+        if self.limit is None:
+            return
+        given: Any = self.limit
+        # A scenario's JSON writes "no limit" as "inf" (JSON has no infinity).
+        values = [math.inf if isinstance(x, str) and x == "inf" else x
+                  for x in ([given] if np.ndim(given) == 0 else list(given))]
+        arr = _validate.vector("actuator.limit", values, len(values), unit="N m", low=0.0,
+                               allow_inf=True)
+        object.__setattr__(self, "limit", float(arr[0]) if np.ndim(self.limit) == 0
+                           else tuple(arr.tolist()))
+
+    def limits(self, robot: Robot, plant: Plant | None = None) -> np.ndarray:
+        """The per-joint limits [N m] (inf where none)."""
+        if self.limit is not None:
+            return _validate.vector("actuator.limit", self.limit, robot.nv, unit="N m",
+                                    broadcast=True, low=0.0, allow_inf=True)
+        urdf = robot.effort_limits
+        drive = getattr(plant, "effort_limits", None)
+        return urdf if drive is None else np.minimum(urdf, drive)
+
+    def build(self, robot: Robot, plant: Plant) -> Actuator:
+        """A :class:`TorqueLimit`, or the :class:`IdealActuator` where no joint is limited."""
+        limit = self.limits(robot, plant)
+        return TorqueLimit(limit, robot.nv) if np.isfinite(limit).any() else IdealActuator()

@@ -19,7 +19,8 @@ seeded by ``seed`` at :meth:`JointSensor.reset`, so a run is reproducible.
 from __future__ import annotations
 
 from collections import deque
-from typing import Literal
+from dataclasses import dataclass
+from typing import ClassVar, Literal
 
 import numpy as np
 
@@ -27,9 +28,9 @@ from .. import _validate
 from .._choices import VELOCITY_SOURCES as VELOCITY_SOURCES
 from ..errors import ParameterError, ShapeError
 from ..model.robot import Robot
-from .sensor import Sensor
+from .sensor import Sensor, SensorSpec
 
-__all__ = ["JointSensor", "VELOCITY_SOURCES"]
+__all__ = ["JointSensor", "JointSensorSpec", "VELOCITY_SOURCES"]
 
 #: Largest position noise [rad] (half a turn) and velocity noise [rad/s] a sensor may have.
 MAX_NOISE_Q, MAX_NOISE_V = np.pi, 1e3
@@ -142,3 +143,41 @@ def _count(name: str, value: object) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
         raise ParameterError(name, value, "an integer >= 0")
     return int(value)
+
+
+@dataclass(frozen=True)
+class JointSensorSpec(SensorSpec):
+    """A drive's measurement (:class:`JointSensor`) as a scenario says it; seeded by the scenario.
+
+    Attributes:
+        counts: Encoder counts per revolution (per metre on prismatic joints), one
+            value or one per joint; None does not quantize.
+        noise_q: Standard deviation of the position noise [rad or m], one or per joint.
+        noise_v: Standard deviation of the velocity noise [rad/s], one or per joint.
+        velocity: ``"measured"`` or ``"difference"``.
+        delay_samples: Samples between measurement and use.
+        dropout: Probability that a sample is lost, in [0, 1).
+    """
+
+    kind: ClassVar[str] = "joint"
+    counts: float | tuple[float, ...] | None = None
+    noise_q: float | tuple[float, ...] = 0.0
+    noise_v: float | tuple[float, ...] = 0.0
+    velocity: Literal["measured", "difference"] = "measured"
+    delay_samples: int = 0
+    dropout: float = 0.0
+
+    def __post_init__(self) -> None:
+        for key in ("counts", "noise_q", "noise_v"):
+            value = getattr(self, key)
+            if isinstance(value, list):
+                object.__setattr__(self, key, tuple(value))
+        if self.velocity not in VELOCITY_SOURCES:
+            raise ParameterError("sensor.velocity", self.velocity, "'measured' or 'difference'")
+        _count("sensor.delay_samples", self.delay_samples)
+
+    def build(self, robot: Robot, seed: int) -> JointSensor:
+        """The :class:`JointSensor` of ``robot``, its draws seeded by ``seed``."""
+        return JointSensor(robot, counts=self.counts, noise_q=self.noise_q,
+                           noise_v=self.noise_v, velocity=self.velocity,
+                           delay_samples=self.delay_samples, dropout=self.dropout, seed=seed)

@@ -27,8 +27,9 @@ from __future__ import annotations
 
 import math
 import os
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import pinocchio as pin
@@ -39,9 +40,9 @@ from .._choices import PLANTS as PLANTS
 from ..errors import ParameterError, PartError, RobotError
 from ..model.parameters import ParameterSet, build_model
 from ..model.robot import Robot
-from .plant import Plant
+from .plant import Plant, PlantSpec, PlantState
 
-__all__ = ["MujocoPlant", "INTEGRATORS", "PLANTS", "mjcf_from_model"]
+__all__ = ["MujocoPlant", "MujocoPlantSpec", "INTEGRATORS", "PLANTS", "mjcf_from_model"]
 
 #: Pinocchio joint types written as MuJoCo joints: (MJCF type, axis or None for unaligned).
 _JOINTS = {"JointModelRX": ("hinge", (1, 0, 0)), "JointModelRY": ("hinge", (0, 1, 0)),
@@ -269,8 +270,7 @@ class MujocoPlant(Plant):
         mujoco.mj_fullM(self.mj_model, d, full)
         return full[np.ix_(self._dof, self._dof)]
 
-    def step(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float
-             ) -> tuple[np.ndarray, np.ndarray]:
+    def step(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float) -> PlantState:
         """The state after ``dt`` [s] under constant ``tau``: ``substeps`` calls of ``mj_step``."""
         m, d = self.mj_model, self.mj_data
         if dt != self._dt:
@@ -284,10 +284,48 @@ class MujocoPlant(Plant):
         for _ in range(self._substeps):
             self._step(m, d)
         if self._bad.number:  # MuJoCo found the acceleration not finite or huge
-            return np.full(self.robot.nv, np.nan), np.full(self.robot.nv, np.nan)
+            return PlantState(np.full(self.robot.nv, np.nan), np.full(self.robot.nv, np.nan))
         if self._whole:
-            return qpos.copy(), qvel.copy()
-        return qpos[self._qpos], qvel[self._dof]  # fancy indexing copies
+            return PlantState(qpos.copy(), qvel.copy())
+        return PlantState(qpos[self._qpos], qvel[self._dof])  # fancy indexing copies
+
+
+@dataclass(frozen=True)
+class MujocoPlantSpec(PlantSpec):
+    """MuJoCo as the plant: the true model written as MJCF, or an MJCF file of the arm.
+
+    Attributes:
+        integrator: MuJoCo's integrator, ``"rk4"`` or ``"implicitfast"``.
+        mjcf: An MJCF file that *is* the true arm (None: the robot's true model
+            written as MJCF). Of the true parameters, only the mass scale applies
+            to a file (its own damping, armature and friction are the arm's).
+    """
+
+    kind: ClassVar[str] = "mujoco"
+    integrator: str = "rk4"
+    mjcf: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.integrator not in INTEGRATORS:
+            raise ParameterError("plant.integrator", self.integrator,
+                                 " or ".join(f"'{i}'" for i in INTEGRATORS))
+        if self.mjcf is not None:
+            if not isinstance(self.mjcf, (str, os.PathLike)):
+                raise PartError("plant.mjcf", self.mjcf, "an MJCF file's path")
+            object.__setattr__(self, "mjcf", os.fspath(self.mjcf))
+
+    def build(self, robot: Robot, truth: ParameterSet) -> MujocoPlant:
+        """The :class:`MujocoPlant` of ``truth`` (or of the file, its masses scaled)."""
+        if self.mjcf is None:
+            return MujocoPlant.from_robot(robot, truth, integrator=self.integrator)
+        if truth.payloads or truth.link_scales or any(
+                getattr(truth, k) is not None for k in ("viscous", "coulomb", "armature")):
+            flag = "payload" if truth.payloads else "viscous, coulomb, armature, link_scales"
+            raise ParameterError(f"truth.{flag}", "given", "left out with an MJCF plant (the "
+                                 "file is the true arm, its own damping and armature "
+                                 "included; truth.mass_scale scales its masses)")
+        return MujocoPlant.from_mjcf(robot, self.mjcf, integrator=self.integrator,
+                                     mass_scale=truth.mass_scale)
 
 
 #: Largest mass scale a file's model may be given (ParameterSet's own bound).

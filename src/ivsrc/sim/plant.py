@@ -28,7 +28,8 @@ parameters change during the motion is :class:`~ivsrc.sim.switched.SwitchedPlant
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Callable
+from dataclasses import dataclass
+from typing import ClassVar, NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -36,13 +37,13 @@ import scipy.linalg
 
 from .. import _validate
 from .._choices import COULOMB_VELOCITY as COULOMB_VELOCITY
-from ..errors import ParameterError
+from ..errors import ParameterError, PartError
 from ..model.parameters import ParameterSet, build_model
 from ..model.robot import Robot
 from . import _kernels
 
-__all__ = ["Plant", "PinocchioPlant", "PlantFactory", "COULOMB_VELOCITY", "STIFF_STEP",
-           "friction_torque"]
+__all__ = ["Plant", "PlantState", "PlantSpec", "PinocchioPlant", "PinocchioPlantSpec",
+           "COULOMB_VELOCITY", "STIFF_STEP", "friction_torque", "check_state"]
 
 #: Largest ``dt x rate`` of one RK4 sub-step on the friction's stiff mode (RK4 is
 #: stable to 2.78 on a real eigenvalue; ``rate`` over-estimates the stiff mode, and
@@ -72,6 +73,40 @@ def friction_torque(viscous: np.ndarray, coulomb: np.ndarray, v: np.ndarray,
     return viscous * v + coulomb * np.tanh(v / coulomb_velocity)
 
 
+class PlantState(NamedTuple):
+    """A plant's state.
+
+    Attributes:
+        q: Configuration (length ``nq``).
+        v: Velocity [rad/s] (length ``nv``).
+    """
+
+    q: np.ndarray
+    v: np.ndarray
+
+
+#: ``PlantState`` from a ``(q, v)`` tuple at a tuple's cost (the step's hot path).
+_state = tuple.__new__
+
+
+def check_state(name: str, state: object, robot: Robot) -> PlantState:
+    """A plant's state, checked where it first comes out: ``(q, v)`` of the robot's sizes, finite.
+
+    Raises:
+        PartError: naming the plant and what it returned.
+    """
+    model = robot.model
+    if not isinstance(state, tuple) or len(state) != 2:
+        raise PartError(name, state, "a plant whose step returns (q, v)")
+    for what, arr, size in (("q", state[0], model.nq), ("v", state[1], model.nv)):
+        if not isinstance(arr, np.ndarray) or arr.shape != (size,) or arr.dtype.kind != "f":
+            raise PartError(name, arr, f"a plant whose step returns {what} as a float array of "
+                            f"shape ({size},)")
+        if not np.all(np.isfinite(arr)):
+            raise PartError(name, arr, f"a plant whose first step returns a finite {what}")
+    return PlantState(state[0], state[1])
+
+
 class Plant(ABC):
     """The simulated arm (an extension point of the loop).
 
@@ -82,8 +117,7 @@ class Plant(ABC):
     robot: Robot
 
     @abstractmethod
-    def step(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float
-             ) -> tuple[np.ndarray, np.ndarray]:
+    def step(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float) -> PlantState:
         """The state ``(q, v)`` after ``dt`` [s] under the constant torque ``tau`` [N m]."""
 
     def sample(self, t: float) -> None:  # noqa: B027 - optional hook, no-op default
@@ -102,9 +136,38 @@ class Plant(ABC):
         return 1
 
 
-#: How a procedure that simulates many true arms (a design's corners) makes each plant:
-#: ``factory(robot, parameters)``; :class:`PinocchioPlant` is one.
-PlantFactory = Callable[[Robot, ParameterSet], Plant]
+class PlantSpec(ABC):
+    """How a scenario makes its plant for a true arm (an extension point).
+
+    Attributes:
+        kind: The plant's name in a scenario file.
+    """
+
+    kind: ClassVar[str] = ""
+
+    @abstractmethod
+    def build(self, robot: Robot, truth: ParameterSet) -> Plant:
+        """The plant of ``robot`` with the true parameters ``truth``."""
+
+
+@dataclass(frozen=True)
+class PinocchioPlantSpec(PlantSpec):
+    """Pinocchio's ABA with ivsrc's RK4 (:class:`PinocchioPlant`), the default plant.
+
+    Attributes:
+        coulomb_velocity: Regularization velocity ``v_c`` of Coulomb friction [rad/s], > 0.
+    """
+
+    kind: ClassVar[str] = "pinocchio"
+    coulomb_velocity: float = COULOMB_VELOCITY
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "coulomb_velocity", _validate.scalar(
+            "plant.coulomb_velocity", self.coulomb_velocity, unit="rad/s", low=0.0))
+
+    def build(self, robot: Robot, truth: ParameterSet) -> PinocchioPlant:
+        """A :class:`PinocchioPlant`."""
+        return PinocchioPlant(robot, truth, coulomb_velocity=self.coulomb_velocity)
 
 
 class PinocchioPlant(Plant):
@@ -144,8 +207,9 @@ class PinocchioPlant(Plant):
         self._frows = [tuple(buf) for buf in self._fstages]
         self.stiffness_rate = 0.0
         if self._has_friction:
-            key = (str(robot.urdf_path), robot.joint_names, tuple(np.asarray(robot.q_ref)),
-                   robot.gravity, repr(parameters), self.coulomb_velocity)
+            # The robot's identity holds the pose the other joints are locked at: two
+            # reductions of one URDF locked elsewhere are different arms.
+            key = (robot.identity, repr(parameters), self.coulomb_velocity)
             rate = _RATES.get(key)
             if rate is None:
                 if len(_RATES) > _MAX_RATES:
@@ -214,8 +278,7 @@ class PinocchioPlant(Plant):
         """Forward dynamics ``ddq = ABA(q, v, tau)`` [rad/s^2]."""
         return pin.aba(self.model, self.data, q, v, tau)
 
-    def step(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float
-             ) -> tuple[np.ndarray, np.ndarray]:
+    def step(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float) -> PlantState:
         """The state after ``dt`` [s] under constant ``tau``: RK4, sub-stepped under friction.
 
         (Without friction, ``__init__`` binds ``_rk4`` here instead.)
@@ -225,7 +288,7 @@ class PinocchioPlant(Plant):
         if not self._flat:
             for _ in range(split):
                 q, v = self._rk4_general(q, v, tau, small)
-            return q, v
+            return PlantState(q, v)
         # Friction at every stage, in compiled kernels writing into reused rows.
         m, d, aba = self.model, self.data, pin.aba
         half, sixth = 0.5 * small, small / 6.0
@@ -243,10 +306,9 @@ class PinocchioPlant(Plant):
             stage(q, v, v3, a3, small, tau, law, s4)
             a4 = aba(m, d, q4, v4, t4)
             q, v = finish(q, v, v2, v3, v4, a1, a2, a3, a4, sixth)
-        return q, v
+        return PlantState(q, v)
 
-    def _rk4(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float
-             ) -> tuple[np.ndarray, np.ndarray]:
+    def _rk4(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float) -> PlantState:
         """One RK4 step of length ``dt`` [s] under constant torque ``tau``, no friction."""
         m, d, aba = self.model, self.data, pin.aba
         half = 0.5 * dt
@@ -263,11 +325,12 @@ class PinocchioPlant(Plant):
             a3 = aba(m, d, q3, v3, tau)
             stage(q, v, v3, a3, dt, q4, v4)
             a4 = aba(m, d, q4, v4, tau)
-            return _kernels.rk4_finish(q, v, v2, v3, v4, a1, a2, a3, a4, dt / 6.0)
+            return _state(PlantState, _kernels.rk4_finish(q, v, v2, v3, v4, a1, a2, a3, a4,
+                                                          dt / 6.0))
         return self._rk4_general(q, v, tau, dt)
 
     def _rk4_general(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float
-                     ) -> tuple[np.ndarray, np.ndarray]:
+                     ) -> PlantState:
         """One RK4 step through ``pin.integrate`` (any joint), friction at every stage."""
         m, d, aba, integ = self.model, self.data, pin.aba, pin.integrate
         half = 0.5 * dt
@@ -280,5 +343,5 @@ class PinocchioPlant(Plant):
         v4 = v + dt * a3
         a4 = aba(m, d, integ(m, q, dt * v3), v4, tau if f is None else tau - f(v4))
         sixth = dt / 6.0
-        return (integ(m, q, sixth * (v + 2.0 * (v2 + v3) + v4)),
-                v + sixth * (a1 + 2.0 * (a2 + a3) + a4))
+        return PlantState(integ(m, q, sixth * (v + 2.0 * (v2 + v3) + v4)),
+                          v + sixth * (a1 + 2.0 * (a2 + a3) + a4))

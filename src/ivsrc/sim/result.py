@@ -16,8 +16,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .. import _validate
-from .._io import write_atomic, write_text_atomic
 from ..errors import ParameterError
+from ..outputs import write_atomic, write_text_atomic
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -243,12 +243,14 @@ class SimulationResult:
         n = self.theta.shape[1]
         slide = np.zeros(n, dtype=bool) if self.prismatic is None else self.prismatic
         deg = np.where(slide, 1.0, 180.0 / math.pi)
+        surface = bool(np.all(np.isfinite(self.s)))
         return {
             "joint_names": list(self.joint_names),
             "units": ["m" if p else "deg" for p in slide],
             "max_deviation_deg": (self.max_deviation * deg).tolist(),
-            "s0": self.s0.tolist(),
-            "max_abs_s": self.max_abs_s.tolist(),
+            # A controller without a sliding surface has none to report (not NaN).
+            "s0": self.s0.tolist() if surface else None,
+            "max_abs_s": self.max_abs_s.tolist() if surface else None,
             # Travel past the target means nothing for a moving reference.
             "overshoot_deg": (self.overshoot * deg).tolist() if not self.tracking else None,
             "peak_torque": self.peak_torque.tolist(),

@@ -9,14 +9,42 @@ dropped samples are subclasses of :class:`Sensor`
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
-__all__ = ["Sensor", "PerfectSensor"]
+from ..errors import PartError
+
+if TYPE_CHECKING:
+    from ..model.robot import Robot
+
+__all__ = ["Sensor", "SensorSpec", "PerfectSensor", "check_measurement"]
 
 
-class Sensor(ABC):
+class SensorSpec(ABC):
+    """How a scenario makes its sensor once the robot and the noise seed are known.
+
+    Every :class:`Sensor` is its own spec (:meth:`Sensor.build` returns it);
+    :class:`~ivsrc.sim.joint_sensor.JointSensorSpec` builds a drive's sensor for a robot.
+
+    Attributes:
+        kind: The sensor's name in a scenario file.
+    """
+
+    kind: ClassVar[str] = ""
+
+    @abstractmethod
+    def build(self, robot: Robot, seed: int) -> Sensor:
+        """The sensor of ``robot``; its random draws seeded by ``seed``."""
+
+
+class Sensor(SensorSpec):
     """Measures the plant's state every sample (an extension point of the loop)."""
+
+    def build(self, robot: Robot, seed: int) -> Sensor:
+        """The sensor itself (it needs nothing of the robot)."""
+        return self
 
     def reset(self) -> None:  # noqa: B027 - optional hook, no-op default
         """Prepare for a new motion (reseed noise, clear delay lines)."""
@@ -35,9 +63,30 @@ class Sensor(ABC):
         """
 
 
+@dataclass(frozen=True)
 class PerfectSensor(Sensor):
-    """Measures the true state exactly."""
+    """Measures the true state exactly (the default)."""
+
+    kind: ClassVar[str] = "perfect"
 
     def measure(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(q, v)`` themselves."""
         return q, v
+
+
+def check_measurement(name: str, sample: object, robot: Robot) -> tuple[np.ndarray, np.ndarray]:
+    """A sensor's first measurement, checked: ``(q, v)`` of the robot's sizes, finite numbers.
+
+    Raises:
+        PartError: naming the sensor and what it returned.
+    """
+    model = robot.model
+    if not isinstance(sample, tuple) or len(sample) != 2:
+        raise PartError(name, sample, "a sensor whose measure returns (q, v)")
+    for what, arr, size in (("q", sample[0], model.nq), ("v", sample[1], model.nv)):
+        if not isinstance(arr, np.ndarray) or arr.shape != (size,) or arr.dtype.kind != "f":
+            raise PartError(name, arr, f"a sensor whose {what} is a float array of shape "
+                            f"({size},)")
+        if not np.all(np.isfinite(arr)):
+            raise PartError(name, arr, f"a sensor whose first {what} is finite")
+    return sample[0], sample[1]

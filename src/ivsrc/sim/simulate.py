@@ -23,13 +23,13 @@ from typing import Any
 import numpy as np
 
 from .. import _validate
-from ..control.controller import Controller
+from ..control.controller import Controller, Telemetry, check_torque
 from ..errors import DivergedError, MeasurementError, ParameterError
 from ..model.robot import Robot
 from .actuator import Actuator, IdealActuator
-from .plant import Plant
+from .plant import Plant, check_state
 from .result import SimulationResult
-from .sensor import PerfectSensor, Sensor
+from .sensor import PerfectSensor, Sensor, check_measurement
 
 __all__ = ["simulate", "check_run_size", "make_result", "check_finite", "Record", "MAX_SAMPLES",
            "MAX_STEPS"]
@@ -180,12 +180,17 @@ def check_finite(robot: Robot, rec: Record, t: np.ndarray, rows: int,
 def _run(plant: Plant, controller: Controller, sensor: Sensor, actuator: Actuator,
          q: np.ndarray, v: np.ndarray, t: np.ndarray, substeps: int, rec: Record,
          progress: Callable[[int, int], None] | None) -> None:
-    """The loop itself (the hot path): fills ``rec`` sample by sample."""
+    """The loop itself (the hot path): fills ``rec`` sample by sample.
+
+    The first sample is :func:`_first_sample`'s, which checks each part's first
+    output; every later one runs the loop below, which checks nothing.
+    """
     robot = plant.robot
     flat = robot.model.nq == robot.model.nv
     samples = t.size - 1
     dt = float(t[1] - t[0]) / substeps
-    has_s = controller.surface_values is not None
+    telemetry = controller if isinstance(controller, Telemetry) else None
+    has_s = telemetry is not None and telemetry.surface_values is not None
     sensor.reset()
     actuator.reset()
     plant.reset()
@@ -198,15 +203,15 @@ def _run(plant: Plant, controller: Controller, sensor: Sensor, actuator: Actuato
     ideal = type(actuator) is IdealActuator
     step, measure, apply, told = plant.step, sensor.measure, actuator.apply, controller.applied
     times = t.tolist()
-    qm, vm = measure(times[0], q, v)
-    controller.reset(qm, vm)
-    for k, tk in enumerate(times):
+    q, v = _first_sample(plant, controller, sensor, actuator, q, v, times[0], substeps, dt,
+                         rec, has_s)
+    if progress is not None:
+        progress(0, samples)
+    for k in range(1, samples + 1):
+        tk = times[k]
         rec.theta[k] = q if flat else robot.coordinates(q)
         rec.v[k] = v
-        if k and not perfect:
-            qm, vm = measure(tk, q, v)
-        elif perfect:
-            qm, vm = q, v
+        qm, vm = (q, v) if perfect else measure(tk, q, v)
         tau = controller.step(tk, qm, vm)
         if not ideal:
             command, tau = tau, apply(tk, tau)
@@ -215,7 +220,7 @@ def _run(plant: Plant, controller: Controller, sensor: Sensor, actuator: Actuato
             told(tau)
         rec.tau[k] = tau
         if has_s:
-            rec.s[k] = controller.surface_values
+            rec.s[k] = telemetry.surface_values  # type: ignore[union-attr]
         if k == samples:
             break
         if sample is not None:
@@ -228,6 +233,39 @@ def _run(plant: Plant, controller: Controller, sensor: Sensor, actuator: Actuato
     if cont.any():
         # Continuous joints: atan2's (-pi, pi] per sample, unwrapped along time.
         rec.theta[:, cont] = np.unwrap(rec.theta[:, cont], axis=0)
+
+
+def _first_sample(plant: Plant, controller: Controller, sensor: Sensor, actuator: Actuator,
+                  q: np.ndarray, v: np.ndarray, t0: float, substeps: int, dt: float,
+                  rec: Record, has_s: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Sample 0, every part's first output checked (a :class:`~ivsrc.errors.PartError` names it).
+
+    Returns:
+        The state after the first sample's plant steps.
+    """
+    robot = plant.robot
+    n = robot.nv
+    rec.theta[0] = q if robot.model.nq == n else robot.coordinates(q)
+    rec.v[0] = v
+    qm, vm = check_measurement("sensor", sensor.measure(t0, q, v), robot)
+    controller.reset(qm, vm)
+    command = check_torque("controller", controller.step(t0, qm, vm), n)
+    tau = check_torque("actuator", actuator.apply(t0, command), n)
+    if tau is not command:
+        np.not_equal(tau, command, out=rec.saturated[0])
+    if type(actuator) is not IdealActuator:  # as the loop: the ideal drive's is the command
+        controller.applied(tau)
+    rec.tau[0] = tau
+    if has_s:
+        rec.s[0] = controller.surface_values  # type: ignore[attr-defined]
+    if rec.theta.shape[0] == 1:
+        return q, v
+    if type(plant).sample is not Plant.sample:
+        plant.sample(t0)
+    q, v = check_state("plant", plant.step(q, v, tau, dt), robot)
+    for _ in range(substeps - 1):
+        q, v = plant.step(q, v, tau, dt)
+    return q, v
 
 
 def _reference(controller: Controller, t: np.ndarray, theta_pred: np.ndarray,
@@ -245,7 +283,8 @@ def make_result(robot: Robot, controller: Controller, actuator: Actuator, t: np.
                 rec: Record, substeps: int, start: np.ndarray,
                 settings: dict[str, Any] | None) -> SimulationResult:
     """The :class:`.SimulationResult` of a run: its record and the controller's prediction."""
-    pred = controller.prediction(t)
+    telemetry = controller if isinstance(controller, Telemetry) else None
+    pred = None if telemetry is None else telemetry.prediction(t)
     if pred is None:
         theta_pred, v_pred = rec.theta.copy(), rec.v.copy()
         target = np.array(controller.reference.at(float(t[-1]))[0], dtype=float)
@@ -259,7 +298,8 @@ def make_result(robot: Robot, controller: Controller, actuator: Actuator, t: np.
     return SimulationResult(t=t, theta=rec.theta, v=rec.v, tau=rec.tau, s=rec.s,
                             theta_pred=theta_pred, v_pred=v_pred, target=target,
                             joint_names=robot.joint_names, settings=info,
-                            segment_starts=controller.segment_starts or (),
+                            segment_starts=(None if telemetry is None
+                                            else telemetry.segment_starts) or (),
                             saturated=rec.saturated, torque_limit=actuator.torque_limit,
                             prismatic=robot.prismatic,
                             theta_d=_reference(controller, t, theta_pred, robot.continuous))

@@ -17,7 +17,7 @@ from .. import _validate
 from ..errors import ParameterError
 from ..model.parameters import ParameterSet
 from ..model.robot import Robot
-from .plant import COULOMB_VELOCITY, PinocchioPlant, Plant
+from .plant import COULOMB_VELOCITY, PinocchioPlant, Plant, PlantState
 
 __all__ = ["SwitchedPlant"]
 
@@ -88,7 +88,6 @@ class SwitchedPlant(Plant):
         """The most sub-steps any phase takes in a step of ``dt`` [s]."""
         return max(p.substeps(dt) for p in self.plants)
 
-    def step(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float
-             ) -> tuple[np.ndarray, np.ndarray]:
+    def step(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float) -> PlantState:
         """The phase in force's step."""
         return self._step(q, v, tau, dt)

@@ -24,8 +24,9 @@ from matplotlib.figure import Figure
 
 from .._choices import FIGURE_DPI as DEFAULT_DPI
 from .._choices import FIGURE_FORMATS as FORMATS
-from .._io import write_atomic
+from ..columns import parameter_columns
 from ..errors import ParameterError
+from ..outputs import write_atomic
 from ..sim.result import SimulationResult
 
 __all__ = ["Run", "Styles", "save_figure", "errors_figure", "phase_figure", "torque_figure",
@@ -318,10 +319,7 @@ def sweep_figures(columns: Mapping[str, Sequence[object]], joints: Sequence[str]
     dev = np.asarray(columns["max_deviation_deg"], dtype=float)
     ok = np.asarray([not e for e in columns["error"]])
     bound = np.asarray(columns.get("theory_bound_deg", [np.nan] * dev.size), dtype=float)
-    fixed = {"draw", "joint", "max_deviation_deg", "theory_bound_deg", "overshoot_deg",
-             "final_error_deg", "peak_torque", "peak_torque_over_limit", "saturated_fraction",
-             "settled", "error"}
-    params = [k for k in columns if k not in fixed]
+    params = parameter_columns(columns)
     cdf = Figure(figsize=(6.4, 4.0), layout="constrained")
     ax = cdf.add_subplot()
     for name in joints:

@@ -35,12 +35,8 @@ PER_JOINT_RECORDS = frozenset({"joints"})
 #: The object holding :data:`PER_JOINT_MATRICES` (elsewhere the names mean limit margins).
 MATRIX_HOLDER = "noise_gain"
 
-#: ``argparse`` attributes that carry one value per joint (or one for all).
-PER_JOINT_FLAGS = ("q0_deg", "target_deg", "max_vel", "max_acc", "max_jerk", "sine_deg",
-                   "pole", "kx1", "kx2", "delta", "torque_limit", "viscous", "coulomb",
-                   "armature", "encoder_counts", "noise_q", "noise_v", "settle_tol")
-#: ``argparse`` attributes that carry a list of per-joint rows (waypoints).
-PER_JOINT_ROWS = ("via_deg",)
+#: Keys left as they are: a scenario is in the model's order, to be run again as it is.
+VERBATIM = frozenset({"scenario"})
 
 
 class JointOrder:
@@ -76,17 +72,6 @@ class JointOrder:
             return list(values)
         return [values[j] for j in self.shown]
 
-    def reorder_args(self, args: Any) -> None:
-        """Put the per-joint flags of an ``argparse.Namespace`` into model order, in place."""
-        for flag in PER_JOINT_FLAGS:
-            values = getattr(args, flag, None)
-            if values is not None:
-                setattr(args, flag, self.to_model(values))
-        for flag in PER_JOINT_ROWS:
-            rows = getattr(args, flag, None)
-            if rows is not None:
-                setattr(args, flag, [self.to_model(row) for row in rows])
-
     def document(self, data: dict[str, Any]) -> dict[str, Any]:
         """A copy of a JSON document with every per-joint entry in the given order.
 
@@ -109,7 +94,9 @@ class JointOrder:
             return data
         out: dict[str, Any] = {}
         for key, value in data.items():
-            if key in PER_JOINT_MATRICES and holder == MATRIX_HOLDER:
+            if key in VERBATIM:
+                pass
+            elif key in PER_JOINT_MATRICES and holder == MATRIX_HOLDER:
                 value = [self.to_given(row) for row in self.to_given(value)]
             elif key in PER_JOINT_RECORDS and isinstance(value, list):
                 value = self.to_given([self._walk(x, key) for x in value])

@@ -1,0 +1,258 @@
+"""The sweep's engine: tasks on an executor, each finished draw recorded at once, resume.
+
+- **Any executor.** Draws are picklable tasks run by a
+  :class:`concurrent.futures.Executor` (:mod:`ivsrc.analysis.executors`);
+  each draw is deterministic, so the table is bitwise the same whichever
+  runs it.
+- **Nothing lost.** Each finished draw is appended to ``draws.jsonl`` in the
+  output folder as one whole line; a sweep started again with
+  ``resume=True`` reads it back and computes only the missing draws.
+- **Batches.** Draws that differ only in the controller's gains
+  (:data:`~ivsrc.analysis.sweep.spec.CONTROLLER_DIMENSIONS`) share the true
+  model and run together, up to :data:`BATCH_DRAWS` per task. Whether a draw
+  is batched depends on the spec alone (its true model is shared with another
+  draw, and its loop is one a batch steps), never on which draws are missing,
+  so a resumed sweep gives the same table.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Callable, Sequence
+from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from ...columns import RESULTS
+from ...control.controller import IVSRCSpec
+from ...control.observer import TDEObserverSpec
+from ...errors import ExecutorError, ParameterError
+from ...model.parameters import ParameterSet
+from ...outputs import check_folder, write_text_atomic
+from ...sim.plant import PinocchioPlantSpec
+from ...sim.sensor import PerfectSensor
+from .draw import Shipment, run_task, ship
+from .spec import CONTROLLER_DIMENSIONS, SweepSpec, points
+from .tables import SweepResult, check_tables
+
+__all__ = ["sweep", "Task", "tasks", "batchable_spec", "BATCH_DRAWS", "CHUNK_SHARE",
+           "MAX_CHUNK", "RECORD", "SPEC"]
+
+#: Most draws of one batch (one task). Larger batches cost less per draw, smaller
+#: ones lose less work to a killed worker and share the work out more evenly.
+BATCH_DRAWS = 32
+#: Draws with their own true model go to a worker in tasks of ``count // CHUNK_SHARE``
+#: draws, 1 to ``MAX_CHUNK``: fewer round trips through the executor (a Dask scheduler
+#: shares the machine with its workers), still about CHUNK_SHARE tasks to share out.
+CHUNK_SHARE, MAX_CHUNK = 32, 8
+#: The record of finished draws, and the spec it belongs to, in the output folder.
+RECORD, SPEC = "draws.jsonl", "spec.json"
+
+
+def _read_record(folder: Path, spec: SweepSpec) -> dict[int, dict[str, Any]]:
+    """The draws already finished in ``folder`` (whole lines only), after checking its spec."""
+    stored = folder / SPEC
+    if not stored.is_file():
+        raise ParameterError("resume", str(folder), f"a folder a sweep wrote (no {SPEC})")
+    try:
+        same = json.loads(stored.read_text()) == json.loads(spec.to_json())
+    except (ValueError, UnicodeDecodeError):
+        raise ParameterError("resume", str(folder), f"a folder a sweep wrote (its {SPEC} is "
+                             "not JSON)") from None
+    if not same:
+        raise ParameterError("resume", str(folder), "a sweep of the same settings (its "
+                             f"{SPEC} differs: start a new --out instead)")
+    done: dict[int, dict[str, Any]] = {}
+    record = folder / RECORD
+    if record.is_file():
+        for line in record.read_text(errors="replace").splitlines(keepends=True):
+            rec = _parse_record(line, spec)
+            if rec is not None:
+                done[rec["draw"]] = rec
+    return done
+
+
+def _parse_record(line: str, spec: SweepSpec) -> dict[str, Any] | None:
+    """A whole, well-formed record of this sweep, or None (recomputed: a cut or damaged line)."""
+    if not line.endswith("\n"):
+        return None
+    try:
+        rec = json.loads(line)
+    except ValueError:
+        return None
+    dims = {d.name for d in spec.dimensions}
+    ok = (isinstance(rec, dict) and isinstance(rec.get("draw"), int)
+          and 0 <= rec["draw"] < spec.count and isinstance(rec.get("params"), dict)
+          and set(rec["params"]) == dims and isinstance(rec.get("error"), str)
+          and (rec["error"] != "" or all(k in rec for k in (*RESULTS[:-1], "joint_names"))))
+    return rec if ok else None
+
+
+def _start_record(folder: Path, spec: SweepSpec, resume: bool) -> dict[int, dict[str, Any]]:
+    check_folder(folder, "out")
+    if resume:
+        done = _read_record(folder, spec)
+        # Rewrite whole lines only, so appends start on a fresh line.
+        write_text_atomic(folder / RECORD, "".join(json.dumps(r) + "\n"
+                                                   for r in done.values()), name="out")
+        return done
+    if folder.exists() and any(folder.iterdir()):
+        raise ParameterError("out", str(folder), "a new or empty folder (or --resume to "
+                             "continue the sweep in it)")
+    folder.mkdir(parents=True, exist_ok=True)
+    write_text_atomic(folder / SPEC, spec.to_json() + "\n", name="out")
+    return {}
+
+
+def _append(folder: Path, record: dict[str, Any]) -> None:
+    """Append one whole line and make it durable before the next."""
+    line = (json.dumps(record) + "\n").encode()
+    fd = os.open(folder / RECORD, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+    try:
+        os.write(fd, line)
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+class Task(NamedTuple):
+    """Draws run by one call in a worker: one draw alone, or a batch."""
+
+    draws: tuple[int, ...]
+    batched: bool
+
+
+def tasks(spec: SweepSpec, pts: np.ndarray, todo: Sequence[int]) -> list[Task]:
+    """The draws of ``todo`` as tasks: batches of draws sharing a true model, or chunks of others.
+
+    A draw is batched when the spec sweeps no sensor noise and another of its
+    draws (missing or not) has the same values in every dimension but the
+    gains: the grouping follows from the spec, not from what is left to do.
+    Batched tasks hold at most :data:`BATCH_DRAWS` draws; a one-draw task of a
+    batched draw is still a batch (the same arithmetic). The other draws run
+    one by one, a chunk of them per task (:data:`CHUNK_SHARE`).
+    """
+    names = [d.name for d in spec.dimensions]
+    shared = [j for j, name in enumerate(names)
+              if name not in CONTROLLER_DIMENSIONS and not name.startswith("controller.")]
+    keys = [tuple(row) for row in pts[:, shared].tolist()]
+    counts: dict[tuple[float, ...], int] = {}
+    for key in keys:
+        counts[key] = counts.get(key, 0) + 1
+    batched = batchable_spec(spec)
+    out: list[Task] = []
+    groups: dict[tuple[float, ...], list[int]] = {}
+    alone = []
+    for i in todo:
+        if batched and counts[keys[i]] > 1:
+            groups.setdefault(keys[i], []).append(i)
+        else:
+            alone.append(i)
+    chunk = max(1, min(MAX_CHUNK, spec.count // CHUNK_SHARE))
+    out += [Task(tuple(alone[k:k + chunk]), False) for k in range(0, len(alone), chunk)]
+    for members in groups.values():
+        out += [Task(tuple(members[k:k + BATCH_DRAWS]), True)
+                for k in range(0, len(members), BATCH_DRAWS)]
+    return sorted(out, key=lambda task: task.draws[0])
+
+
+def batchable_spec(spec: SweepSpec) -> bool:
+    """Whether the spec's draws that share a true model run as batches.
+
+    The batch steps IVSRC with the paper's observer on Pinocchio's plant, the
+    exact state and one parameter set; the sweep's noise is no dimension.
+    """
+    sc = spec.scenario
+    return (type(sc.controller) is IVSRCSpec and sc.observer == TDEObserverSpec()
+            and type(sc.plant) is PinocchioPlantSpec and sc.sensor == PerfectSensor()
+            and isinstance(sc.truth, ParameterSet) and sc.substeps == 1
+            and all(d.name != "noise_q" and (d.name in CONTROLLER_DIMENSIONS
+                                             or not d.name.startswith("controller."))
+                    for d in spec.dimensions))
+
+
+def _submit(pool: Executor, shipment: Shipment, task: Task, pts: np.ndarray, done: int,
+            total: int) -> Future[Any]:
+    try:
+        return pool.submit(run_task, shipment, task.batched, list(task.draws),
+                           [pts[i].tolist() for i in task.draws])
+    except Exception as exc:  # a broken pool refuses new work
+        raise _executor_failed(exc, done, total) from None
+
+
+def _executor_failed(exc: Exception, done: int, total: int) -> ExecutorError:
+    return ExecutorError(f"the sweep's executor failed ({type(exc).__name__}: {exc}) after "
+                         f"{done} of {total} draws, which are recorded; resume the sweep "
+                         "(--resume) to compute only the missing ones")
+
+
+def _records_of(fut: Future[Any], done: int, total: int) -> list[dict[str, Any]]:
+    """A finished task's records; a failure here is the executor's (the draws catch their own)."""
+    try:
+        rec: dict[str, Any] | list[dict[str, Any]] = fut.result()
+    except Exception as exc:
+        raise _executor_failed(exc, done, total) from None
+    return rec if isinstance(rec, list) else [rec]
+
+
+def sweep(spec: SweepSpec, out: str | os.PathLike[str] | None = None, *,
+          executor: Executor | None = None, resume: bool = False,
+          progress: Callable[[int, int, str], None] | None = None,
+          window: int = 64) -> SweepResult:
+    """Run every draw of ``spec`` (on ``executor``), recording each as it finishes.
+
+    Args:
+        spec: The sweep.
+        out: Output folder: the record, then the tables (None: in memory only).
+        executor: Runs the draws (default: in this process).
+        resume: Continue the sweep recorded in ``out``: only missing draws run.
+        progress: Called as ``progress(done, total, label)`` after each draw.
+        window: Most tasks in flight at once (a task is one draw or one batch; bounds
+            memory and lost work).
+
+    Returns:
+        The :class:`SweepResult` (tables written into ``out`` when given).
+    """
+    from ..executors import SerialExecutor
+
+    folder = None if out is None else Path(out)
+    if folder is not None:
+        check_tables()
+    done = {} if folder is None else _start_record(folder, spec, resume)
+    pts = points(spec)
+    todo = tasks(spec, pts, [i for i in range(spec.count) if i not in done])
+    pool = executor or SerialExecutor()
+    shipment = ship(spec)
+    if isinstance(pool, SerialExecutor):
+        # It runs a task at submission: a window of one records each draw as it ends,
+        # so a Ctrl-C loses only the draw that was running.
+        window = 1
+    computed: list[int] = []
+    pending: set[Future[Any]] = set()
+    it = iter(todo)
+    try:
+        while True:
+            while len(pending) < window and (task := next(it, None)) is not None:
+                pending.add(_submit(pool, shipment, task, pts, len(done), spec.count))
+            if not pending:
+                break
+            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                for rec in _records_of(fut, len(done), spec.count):
+                    done[rec["draw"]] = rec
+                    computed.append(rec["draw"])
+                    if folder is not None:
+                        _append(folder, rec)
+                    if progress is not None:
+                        progress(len(done), spec.count, "draws")
+    finally:
+        for fut in pending:
+            fut.cancel()
+    result = SweepResult(spec, tuple(done[i] for i in sorted(done)), tuple(sorted(computed)),
+                         folder)
+    if folder is not None:
+        result.write(folder)
+    return result

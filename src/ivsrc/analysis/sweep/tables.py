@@ -1,0 +1,170 @@
+"""A sweep's tables: the tidy table (one row per draw and joint), its summary, the files.
+
+Written at the end of a sweep, each whole: ``sweep.csv`` (every float at full
+precision, read back exactly), ``sweep.parquet`` (pyarrow, the optional
+``sweep`` extra) and ``summary.json``. The columns are
+:mod:`ivsrc.columns`'s: ``draw``, the swept dimensions, ``joint`` and the results.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ...columns import RESULTS
+from ...errors import ParameterError
+from ...outputs import write_text_atomic
+from .spec import SweepSpec
+
+__all__ = ["SweepResult", "check_tables", "TABLES", "FIGURES"]
+
+#: The tables written at the end, and the figures of ``ivsrc sweep --plot``.
+TABLES = ("sweep.csv", "sweep.parquet", "summary.json")
+FIGURES = ("sweep_cdf.png", "sweep_scatter.png")
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """A finished sweep: the tidy table, its summary, and what this call computed.
+
+    Attributes:
+        spec: The sweep.
+        records: One record per draw, sorted by draw (see :func:`run_draw`).
+        computed: Draws this call simulated (the others were read back by resume).
+        out: The output folder (None when not written).
+    """
+
+    spec: SweepSpec
+    records: tuple[dict[str, Any], ...]
+    computed: tuple[int, ...]
+    out: Path | None = None
+
+    @property
+    def joint_names(self) -> list[str]:
+        """Controlled joints in the model's order (the records' order)."""
+        for rec in self.records:
+            if not rec["error"]:
+                return list(rec["joint_names"])
+        return list(self.spec.scenario.robot.load().joint_names)
+
+    def _shown(self) -> list[tuple[int, str]]:
+        """(record index, name) of each joint in the table's order: ``spec.joints`` as given."""
+        names = self.joint_names
+        given = self.spec.scenario.robot.joints
+        order = list(given) if given else names
+        return [(names.index(name), name) for name in order]
+
+    def columns(self) -> dict[str, list[Any]]:
+        """The tidy table, column by column: one row per draw and joint."""
+        dims = [d.name for d in self.spec.dimensions]
+        cols: dict[str, list[Any]] = {k: [] for k in ["draw", *dims, "joint", *RESULTS]}
+        for rec in self.records:
+            for j, joint in self._shown():
+                cols["draw"].append(rec["draw"])
+                for d in dims:
+                    cols[d].append(rec["params"][d])
+                cols["joint"].append(joint)
+                for key in RESULTS[:-2]:
+                    cols[key].append(math.nan if rec["error"] else rec[key][j])
+                cols["settled"].append(None if rec["error"] else rec["settled"][j])
+                cols["error"].append(rec["error"])
+        return cols
+
+    def summary(self) -> dict[str, Any]:
+        """Per joint: quantiles of ``max |q - q_s*|``, the worst draw, and counts.
+
+        Counted: draws over eps1, over their own theory bound (:func:`theory_bound`),
+        and not settled.
+        """
+        good = [r for r in self.records if not r["error"]]
+        out: dict[str, Any] = {"draws": len(self.records), "errors": len(self.records)
+                               - len(good), "eps1_deg": None if self.spec.eps1 is None
+                               else math.degrees(self.spec.eps1), "joints": {}}
+        for j, joint in self._shown():
+            dev = np.array([r["max_deviation_deg"][j] for r in good])
+            if dev.size == 0:
+                out["joints"][joint] = None
+                continue
+            worst = good[int(np.argmax(dev))]
+            q = np.quantile(dev, [0.5, 0.9, 0.99])
+            out["joints"][joint] = {
+                "median_deg": float(q[0]), "p90_deg": float(q[1]), "p99_deg": float(q[2]),
+                "max_deg": float(dev.max()), "worst_draw": worst["draw"],
+                "worst_params": worst["params"],
+                "over_eps1": None if self.spec.eps1 is None
+                else int(np.sum(dev > math.degrees(self.spec.eps1))),
+                "theory_bound_max_deg": max((r["theory_bound_deg"][j] for r in good
+                                             if r["theory_bound_deg"][j] is not None),
+                                            default=None),
+                "over_theory_bound": int(sum(r["theory_bound_deg"][j] is not None
+                                             and r["max_deviation_deg"][j]
+                                             > r["theory_bound_deg"][j] for r in good)),
+                "not_settled": int(sum(not r["settled"][j] for r in good))}
+        return out
+
+    def write(self, out: str | os.PathLike[str]) -> list[Path]:
+        """Write ``sweep.csv``, ``sweep.parquet`` and ``summary.json`` into ``out``, each whole."""
+        folder = Path(out)
+        cols = self.columns()
+        paths = [folder / "sweep.csv", folder / "sweep.parquet", folder / "summary.json"]
+        write_text_atomic(paths[0], _csv(cols), name="out")
+        _write_parquet(paths[1], cols)
+        write_text_atomic(paths[2], json.dumps(self.summary(), indent=2, allow_nan=False) + "\n",
+                          name="out")
+        return paths
+
+
+def _csv(cols: dict[str, list[Any]]) -> str:
+    keys = list(cols)
+    lines = [",".join(keys)]
+    for row in zip(*cols.values(), strict=True):
+        lines.append(",".join(_cell(x) for x in row))
+    return "\n".join(lines) + "\n"
+
+
+def _cell(x: Any) -> str:
+    if x is None:
+        return ""
+    if isinstance(x, float):
+        return "" if math.isnan(x) else repr(x)  # repr: every bit, read back exactly
+    if isinstance(x, str):
+        return '"' + x.replace('"', '""') + '"' if ("," in x or '"' in x or "\n" in x) else x
+    return str(x)
+
+
+def _write_parquet(path: Path, cols: dict[str, list[Any]]) -> None:
+    import tempfile
+
+    check_tables()
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from ...outputs import publish
+
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    types = {"draw": pa.int64(), "joint": pa.string(), "settled": pa.bool_(),
+             "error": pa.string()}
+    schema = pa.schema([(k, types.get(k, pa.float64())) for k in cols])
+    try:
+        pq.write_table(pa.table(cols, schema=schema), tmp)
+        publish(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def check_tables() -> None:
+    """Fail before any draw if the Parquet writer is missing."""
+    try:
+        import pyarrow  # noqa: F401
+    except ImportError:
+        raise ParameterError("out", "sweep.parquet", "written with pyarrow installed: pip "
+                             "install 'ivsrc[sweep]'") from None

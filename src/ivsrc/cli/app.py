@@ -1,0 +1,70 @@
+"""The command line's one entry: run the command the flags name, its errors as one line.
+
+Exit status: 0 done; 1 no design (``design``) or an infeasible motion
+(``check``); 2 bad input, or a motion ``simulate`` refuses as infeasible;
+3 a ``simulate`` run that did not settle (final error over ``--settle-tol``)
+or diverged, or a sweep whose every draw failed; 4 a sweep whose executor
+failed (``--resume`` continues it); 130 interrupted (Ctrl-C).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from collections.abc import Callable, Sequence
+
+from ivsrc._parser import EXIT_BAD_INPUT, EXIT_INTERRUPTED, parse
+from ivsrc.errors import DivergedError, ExecutorError, IvsrcError, interrupted
+
+from . import check, design, reproduce, simulate, sweep
+from .common import BOX_FLAGS, FLAGS, error_line
+
+__all__ = ["main", "run_args", "COMMANDS"]
+
+#: Each command's main.
+COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
+    "simulate": simulate.main, "design": design.main, "check": check.main,
+    "reproduce": reproduce.main, "sweep": sweep.main}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``ivsrc`` command; returns the exit status (the module's)."""
+    return run_args(parse(argv))
+
+
+def _names(args: argparse.Namespace) -> dict[str, str]:
+    """The flag of each library name, for this command and run."""
+    box = {} if args.command == "simulate" else BOX_FLAGS
+    return {**FLAGS, **box, **(simulate.names(args) if args.command != "reproduce" else {})}
+
+
+def run_args(args: argparse.Namespace) -> int:
+    """Run the command ``args`` names (parsed by :func:`ivsrc._parser.parse`); the exit status."""
+    try:
+        return COMMANDS[args.command](args)
+    except DivergedError as exc:
+        print(error_line(exc, _names(args)), file=sys.stderr)
+        return simulate.EXIT_NOT_SETTLED
+    except ExecutorError as exc:
+        print(error_line(exc, _names(args)), file=sys.stderr)
+        return sweep.EXIT_EXECUTOR
+    except IvsrcError as exc:
+        print(error_line(exc, _names(args)), file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        # Ctrl-C: one line, the shell's status for SIGINT; files are written whole or not at all.
+        print("ivsrc: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except SystemError as exc:
+        # A Ctrl-C that lands inside a compiled kernel's call surfaces as a SystemError
+        # whose cause is the KeyboardInterrupt (numba); it is still an interruption.
+        if not interrupted(exc):
+            raise
+        print("ivsrc: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:
+        # The reader closed the pipe (`| head`): stop quietly, as a Unix tool does.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 0

@@ -1,0 +1,177 @@
+"""``ivsrc simulate``: the flags' scenario, its checks before the run, the run, the table."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+import numpy as np
+
+from ivsrc import InfeasibleError, ParameterError, Scenario, SimulationResult, check_feasibility
+from ivsrc._choices import RECORD_FPS
+from ivsrc.analysis.preflight import (
+    check_inside_limits,
+    reference_limits,
+    sampled_loop_report,
+    truth_corners,
+)
+from ivsrc.model.parameters import ParameterSet
+from ivsrc.scenario.scenario import Parts
+from ivsrc.sim.simulate import check_run_size
+
+from .common import check_outputs, number, write_json
+from .flags import Flags, read
+from .order import JointOrder
+
+__all__ = ["main", "run", "names"]
+
+#: Exit status of a run that did not settle or diverged.
+EXIT_NOT_SETTLED = 3
+
+
+def names(args: argparse.Namespace) -> dict[str, str]:
+    """This run's names for library parameters that no flag alone sets."""
+    if getattr(args, "q0_deg", None) is None and not getattr(args, "scenario", None):
+        return {"theta0": "the start (the robot's reference configuration; --q0-deg sets it)"}
+    return {}
+
+
+def _check_record(args: argparse.Namespace) -> float | None:
+    """--fps and --no-loop: given with --record, and a frame rate the samples can feed."""
+    if args.record:
+        fps = number("--fps", RECORD_FPS if args.fps is None else args.fps, unit="1/s", low=0.0)
+        h = number("--h", args.h, unit="s", low=0.0)
+        if fps * h > 1.0 + 1e-9:
+            raise ParameterError("--fps", fps, f"<= the sample rate 1/h = {1 / h:g} 1/s")
+        return fps
+    for flag, value in (("--no-loop", args.no_loop or None), ("--fps", args.fps)):
+        if value is not None:
+            raise ParameterError(flag, value, "given with --record (it says how the "
+                                 "recording plays)")
+    return None
+
+
+def preflight(args: argparse.Namespace, scenario: Scenario, parts: Parts) -> dict[str, object]:
+    """The checks before the run (refusals, the warning); the settings that say what was checked."""
+    if not args.allow_outside_limits:
+        check_inside_limits(parts.robot, parts.theta0, parts.reference, scenario.duration)
+    if not args.allow_infeasible and scenario.controller.prediction_surfaces(parts.robot.nv):
+        check = check_feasibility(scenario, parts=parts, uncertainty=[
+            ("nominal", ParameterSet()), *truth_corners(scenario)])
+        if not check.ok:
+            raise InfeasibleError(f"infeasible motion: {check.describe()}; --allow-infeasible "
+                                  "runs it anyway, ivsrc design --fit-limits finds a feasible "
+                                  "surface", check)
+    loop = sampled_loop_report(scenario, parts)
+    if loop.warning is not None and args.strict:
+        raise ParameterError("--h", scenario.h, f"a sample time the gains are stable at "
+                             f"(--strict): {loop.warning}")
+    if loop.warning is not None:
+        print(f"ivsrc: warning: {loop.warning}", file=sys.stderr)
+    t = scenario.h * np.arange(int(round(scenario.duration / scenario.h)) + 1)
+    return {"sampled_loop": loop.to_dict(), **reference_limits(parts.robot, parts.reference, t)}
+
+
+def run(args: argparse.Namespace) -> tuple[SimulationResult, Flags]:
+    """Build everything ``ivsrc simulate`` describes and run it; returns the result and flags.
+
+    Raises:
+        InfeasibleError: the predicted motion violates a limit (without --allow-infeasible).
+    """
+    check_outputs({"--json": args.json, "--record": args.record}, args.robot)
+    _check_record(args)
+    flags = read(args)
+    scenario = flags.scenario
+    check_run_size(scenario.duration, scenario.h, scenario.substeps, flags.robot.nv)
+    parts = scenario.build()
+    samples = scenario.check_size(parts)
+    delay = int(getattr(scenario.sensor, "delay_samples", 0))
+    if delay >= samples:
+        raise ParameterError("--delay-samples", delay,
+                             f"< the run's {samples} samples (--duration / --h)")
+    if args.record:
+        parts.robot.visual_model()  # meshes that cannot load fail here, before the simulation
+    return scenario.run(parts=parts, settings=preflight(args, scenario, parts)), flags
+
+
+def report(result: SimulationResult, order: JointOrder) -> str:
+    """The table ``ivsrc simulate`` prints: one row per joint, then what the run tracked."""
+    m = order.document(result.metrics())
+    joints = m["joint_names"]
+    width = max(5, max(len(j) for j in joints))
+    lines = []
+    if "m" in m["units"]:
+        lines.append("(lengths of the prismatic joints " + ", ".join(
+            j for j, u in zip(joints, m["units"], strict=True) if u == "m")
+            + " in m where the header says deg)")
+    lines.append(f"{'joint':<{width}}  max|q-q_s*| [deg]  |s(0)| [rad/s]  overshoot [deg]"
+                 "  peak |tau| [N m]  |tau|/limit  saturated [%]  final error [deg]  segments"
+                 "  torque noise [N m]")
+    for i, name in enumerate(joints):
+        over = "-" if m["overshoot_deg"] is None else f"{m['overshoot_deg'][i]:.5f}"
+        s0 = "-" if m["s0"] is None else f"{m['s0'][i]:.3g}"
+        lines.append(f"{name:<{width}}  {m['max_deviation_deg'][i]:17.5f}  {s0:>14}"
+                     f"  {over:>15}  {m['peak_torque'][i]:16.4f}"
+                     f"  {m['peak_torque_over_limit'][i]:11.3f}"
+                     f"  {100 * m['saturated_fraction'][i]:13.2f}"
+                     f"  {m['final_error_deg'][i]:17.3g}  {m['prediction_segments'][i]:8d}"
+                     f"  {m['torque_noise'][i]:18.3g}")
+    if result.settings.get("reference", "ConstantReference") != "ConstantReference":
+        track = ", ".join(f"{x:.4g}" for x in m["max_tracking_error_deg"])
+        within = "yes" if result.settings.get("reference_within_limits") else "NO"
+        lines.append(f"tracking {result.settings['reference']}: max|q-q_d| [deg]: {track}; the "
+                     f"reference stays within the URDF's position and velocity limits: {within}")
+    if result.last_saturation is not None:
+        after = ", ".join(f"{x:.4g}" for x in m["max_deviation_after_saturation_deg"])
+        lines.append(f"torque limited until t = {result.last_saturation:.3f} s; after it, "
+                     f"max|q-q_s*| of the segment in force [deg]: {after}")
+    return "\n".join(lines)
+
+
+def notes(flags: Flags) -> list[str]:
+    """What the model leaves out of the URDF, and where a payload sits, said after the table."""
+    robot, settings = flags.robot, flags.scenario
+    out = []
+    if any(p.payloads for _, p in settings.phases()):
+        frame = next((load.frame for _, p in settings.phases() for load in p.payloads
+                      if load.frame), None)
+        out.append(f"note: the payload sits at frame {frame or robot.tip_frame}")
+    if robot.welded:
+        out.append(f"note: joints of more than one degree of freedom are welded to the world: "
+                   f"{', '.join(robot.welded)}")
+    if robot.mimic_locked:
+        out.append(f"note: mimic joints are locked at the reference: "
+                   f"{', '.join(robot.mimic_locked)}")
+    return out
+
+
+def unsettled(result: SimulationResult) -> str:
+    """'' when every joint settled, else the worst joint's final error against its tolerance."""
+    m = result.metrics()
+    if m["settled"]:
+        return ""
+    excess = np.array(m["final_error_deg"]) / np.array(m["settle_tolerance_deg"])
+    i = int(np.argmax(excess))
+    return (f"joint {result.joint_names[i]} ends {m['final_error_deg'][i]:.4g} deg from the "
+            f"target, over the tolerance {m['settle_tolerance_deg'][i]:.4g} deg (--settle-tol; "
+            "a longer --duration, other gains or a feasible motion may help)")
+
+
+def main(args: argparse.Namespace) -> int:
+    """``ivsrc simulate``: run, print the table and notes, write the JSON and recording."""
+    result, flags = run(args)
+    print("\n".join([report(result, flags.order), *notes(flags)]))
+    late = unsettled(result)
+    write_json(args.json, flags.order.document(result.to_dict()))
+    if args.record:
+        from ivsrc.viz.recording import record
+
+        fps = _check_record(args)
+        rec = record(result, flags.robot, args.record, fps=fps or RECORD_FPS,
+                     loop=not args.no_loop)
+        print(f"wrote {rec.path} ({rec.size_bytes / 1e6:.1f} MB, {rec.frames} frames "
+              f"at {rec.fps:g} fps)")
+    if late:
+        print(f"ivsrc: not settled: {late}", file=sys.stderr)
+        return EXIT_NOT_SETTLED
+    return 0
