@@ -145,6 +145,7 @@ nitpick_ignore = [
         # the standard library
         "abc.ABC",
         "collections.abc.Callable",
+        "collections.abc.Iterable",
         "collections.abc.Mapping",
         "collections.abc.Sequence",
         "concurrent.futures.Executor",
@@ -154,6 +155,8 @@ nitpick_ignore = [
         "pathlib.Path",
         # numpy, Pinocchio, matplotlib, Meshcat
         "numpy.ndarray",
+        "np.ndarray",  # as written in annotations autodoc cannot evaluate
+        "pin.Model",
         "pinocchio.ModelPool",
         "pinocchio.pinocchio_pywrap_default.GeometryModel",
         "pinocchio.pinocchio_pywrap_default.Model",
@@ -202,11 +205,12 @@ class IvsrcExports(SphinxDirective):
         rows = []
         for name in sorted(ivsrc.__all__, key=str.lower):
             obj = getattr(ivsrc, name)
-            role = "py:class" if isinstance(obj, type) else "py:func"
-            module = obj.__module__
-            rows.append(
-                f"   * - ``ivsrc.{name}``\n     - :{role}:`{module}.{obj.__qualname__}`"
-            )
+            module = f"ivsrc.{ivsrc._EXPORTS[name]}"
+            role = ("py:class" if isinstance(obj, type) else "py:func" if callable(obj)
+                    else "py:data")
+            where = (f"{module}.{name}" if role == "py:data"
+                     else f"{obj.__module__}.{obj.__qualname__}")
+            rows.append(f"   * - ``ivsrc.{name}``\n     - :{role}:`{where}`")
         rst = [
             ".. list-table::",
             "   :header-rows: 1",

@@ -13,7 +13,7 @@ from collections.abc import Iterable
 
 __all__ = ["KEYS", "RESULTS", "parameter_columns"]
 
-#: The columns that name a row: the draw and the joint.
+#: The columns that name a row (the draw and the joint).
 KEYS = ("draw", "joint")
 #: Per-joint result columns, after the keys and the parameters. ``theory_bound_deg`` is
 #: what Theorems 1 and 2 promise for the disturbance the draw met.

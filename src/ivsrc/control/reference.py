@@ -36,10 +36,9 @@ __all__ = ["Reference", "ReferenceSpec", "ReferenceSample", "ConstantReference",
 class ReferenceSample(NamedTuple):
     """A reference at one time (arrays of length ``n``) or at many (shape ``(T, n)``).
 
-    Attributes:
-        theta: Desired joint coordinates ``theta_d`` [rad or m].
-        dtheta: Desired velocities ``dtheta_d`` [rad/s or m/s].
-        ddtheta: Desired accelerations ``ddtheta_d`` [rad/s^2 or m/s^2].
+    ``theta`` are the desired joint coordinates ``theta_d`` [rad or m], ``dtheta``
+    the velocities ``dtheta_d`` [rad/s or m/s], ``ddtheta`` the accelerations
+    ``ddtheta_d`` [rad/s^2 or m/s^2].
     """
 
     theta: np.ndarray
@@ -68,7 +67,7 @@ class Reference(ReferenceSpec):
 
     The built-in references are frozen dataclasses whose fields are their
     arguments: a scenario file writes them field by field, a sweep changes one
-    with :func:`dataclasses.replace`, and a pickle carries the arguments only
+    with ``dataclasses.replace``, and a pickle carries the arguments only
     (the reference is made again from them on the other side).
 
     Attributes:
@@ -101,7 +100,7 @@ class Reference(ReferenceSpec):
 
     @property
     def goal(self) -> np.ndarray | None:
-        """Where the motion ends [rad or m]: the target, the last waypoint (None: no end)."""
+        """Where the motion ends [rad or m]; the target or the last waypoint, None for no end."""
         return None
 
     def __add__(self, other: object) -> SumReference:

@@ -5,7 +5,7 @@ with a ``build`` (or ``bind``) method that makes the part once the robot,
 the reference, the nominal model and the sample time are known. Specs are
 values: picklable (a sweep sends them to its workers), comparable, written
 to and read from a scenario file field by field, and changed one field at a
-time with :func:`dataclasses.replace` (a sweep's dimension).
+time with ``dataclasses.replace`` (a sweep's dimension).
 
 - :class:`ControllerSpec`: ``build(robot, reference, h, nominal=, observer=)``
   -> a :class:`~ivsrc.control.controller.Controller` (IVSRC, the baselines).

@@ -109,7 +109,7 @@ class Robot:
 
     @cached_property
     def identity(self) -> tuple[object, ...]:
-        """What makes two loads the same robot: file, joints, the locked pose and gravity.
+        """What makes two loads the same robot (file, joints, the locked pose and gravity).
 
         A key for caches of anything computed from the model: two reductions of one
         URDF that lock the other joints at different poses are different arms.
@@ -279,7 +279,7 @@ def load_robot(
     """Load a robot and reduce it to the controlled joints.
 
     Args:
-        robot: A name from :func:`robot_names`, or a path to a URDF file or an
+        robot: A name from :func:`~ivsrc.model.registry.robot_names`, or a path to a URDF file or an
             MJCF file (read by Pinocchio's MJCF parser; no meshes for the viewer).
         joints: Names of the 1-DOF joints to control, in any order (the
             model keeps URDF order). Default: the registry's arm joints, or
@@ -335,7 +335,7 @@ class RobotSpec:
     """A robot by description: what :func:`load_robot` is called with (a scenario's robot).
 
     Attributes:
-        name: A registry name (:func:`robot_names`) or a URDF or MJCF path.
+        name: A registry name (:func:`~ivsrc.model.registry.robot_names`) or a URDF or MJCF path.
         joints: The controlled joints, in any order (None: the registry's or every 1-DOF one).
         package_dirs: Extra folders resolving ``package://`` URIs.
         gravity: Magnitude of gravity along -z [m/s^2] (None: the robot's default).

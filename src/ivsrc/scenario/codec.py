@@ -26,7 +26,7 @@ from .kinds import PART_FIELDS, ROLES, kind_of, resolve
 
 __all__ = ["encode", "decode_scenario", "decode_part", "PARTS"]
 
-#: Every role's base class: a dataclass of one of these is written with its kind.
+#: Every role's base class; a dataclass of one of these is written with its kind.
 PARTS = tuple(ROLES.values())
 
 

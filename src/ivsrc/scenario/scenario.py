@@ -9,7 +9,7 @@ makes the parts, :meth:`Scenario.run` runs them and returns the
 :class:`~ivsrc.sim.result.SimulationResult`, whose settings record the
 scenario, so a run can be made again from its own output. Every tool takes a
 scenario: ``simulate``, ``check``, ``design``, ``sweep`` (a scenario plus
-dimensions, each a field path changed with :func:`dataclasses.replace`) and
+dimensions, each a field path changed with ``dataclasses.replace``) and
 the reproduction; the command line maps its flags to one.
 
 Defaults: the paper's case 1 (``two_link`` from rest at 0 to (90, -60) deg,

@@ -74,12 +74,7 @@ def friction_torque(viscous: np.ndarray, coulomb: np.ndarray, v: np.ndarray,
 
 
 class PlantState(NamedTuple):
-    """A plant's state.
-
-    Attributes:
-        q: Configuration (length ``nq``).
-        v: Velocity [rad/s] (length ``nv``).
-    """
+    """A plant's state: the configuration ``q`` (length ``nq``), the velocity ``v`` [rad/s]."""
 
     q: np.ndarray
     v: np.ndarray

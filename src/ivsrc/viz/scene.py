@@ -136,7 +136,8 @@ class Scene:
 
     Args:
         robot: The robot whose visual model is shown.
-        viewer: A ``meshcat.Visualizer`` (live, or on a :class:`RecordingWindow`).
+        viewer: A ``meshcat.Visualizer`` (live, or on a
+            :class:`~ivsrc.viz.recording.RecordingWindow`).
         ghost: Whether to add the ghost.
     """
 
@@ -224,7 +225,7 @@ class Scene:
         Pinocchio's camera helpers raise), so a live scene keeps that pivot,
         the robot's base, and stands back far enough for the whole sweep.
         A recording also moves the pivot to the sweep's centre
-        (:func:`record` does it in its page).
+        (:func:`~ivsrc.viz.recording.record` does it in its page).
 
         Returns:
             The sweep's centre [m] (world frame, z up) and radius [m].

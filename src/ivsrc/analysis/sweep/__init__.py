@@ -1,7 +1,7 @@
 """Robustness sweeps: many full simulations of one scenario over a box, resumable, on any executor.
 
 The paper promises the same predicted motion for every plant inside a box.
-:func:`sweep` measures that promise: ``draws`` seeded points of the box
+:func:`~ivsrc.analysis.sweep.engine.sweep` measures that promise: ``draws`` seeded points of the box
 (uniform or a Latin hypercube) or a grid, each a full closed-loop simulation
 of the scenario with the point's values, give a tidy table (one row per draw
 and joint) and a summary (quantiles of the deviation per joint, the worst

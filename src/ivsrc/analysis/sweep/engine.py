@@ -214,7 +214,8 @@ def sweep(spec: SweepSpec, out: str | os.PathLike[str] | None = None, *,
             memory and lost work).
 
     Returns:
-        The :class:`SweepResult` (tables written into ``out`` when given).
+        The :class:`~ivsrc.analysis.sweep.tables.SweepResult` (tables written into
+        ``out`` when given).
     """
     from ..executors import SerialExecutor
 

@@ -2,7 +2,7 @@
 
 A :class:`Dimension` is a range of one field of the scenario: a field path
 (``"controller.kx1"``, ``"truth.mass_scale"``, ``"reference.frequency"``, ...;
-any part's field, yours included, changed with :func:`dataclasses.replace`)
+any part's field, yours included, changed with ``dataclasses.replace``)
 or one of the named dimensions of :data:`DIMENSIONS` (``mass_error`` is
 ``truth.mass_scale = 1 + e``, ``payload`` a point mass at ``payload_frame``,
 ``noise_q`` the sensor's position noise, ``link:<name>`` one link's mass

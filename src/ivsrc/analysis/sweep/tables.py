@@ -35,7 +35,8 @@ class SweepResult:
 
     Attributes:
         spec: The sweep.
-        records: One record per draw, sorted by draw (see :func:`run_draw`).
+        records: One record per draw, sorted by draw (see
+            :func:`~ivsrc.analysis.sweep.draw.run_draw`).
         computed: Draws this call simulated (the others were read back by resume).
         out: The output folder (None when not written).
     """
@@ -79,8 +80,8 @@ class SweepResult:
     def summary(self) -> dict[str, Any]:
         """Per joint: quantiles of ``max |q - q_s*|``, the worst draw, and counts.
 
-        Counted: draws over eps1, over their own theory bound (:func:`theory_bound`),
-        and not settled.
+        Counted: draws over eps1, over their own theory bound
+        (:func:`~ivsrc.analysis.sweep.draw.theory_bound`), and not settled.
         """
         good = [r for r in self.records if not r["error"]]
         out: dict[str, Any] = {"draws": len(self.records), "errors": len(self.records)
