@@ -173,3 +173,22 @@ def test_jerk_limited_waypoints_outside_the_range_are_refused(panda):
     bad[3] = 0.5  # panda_joint4 must stay below -0.0698 rad
     with pytest.raises(ivsrc.ParameterError, match="waypoint 1 at 0.5 rad on panda_joint4"):
         JerkLimitedReference.from_robot(panda, [panda.theta_ref, bad], 5.0, 50.0)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(st.floats(-3.0, 3.0), min_size=1, max_size=4),
+       st.floats(0.1, 5.0))
+def test_references_with_equal_arguments_are_equal(target, time):
+    """Two references made from the same arguments are equal and hash alike; others differ."""
+    start = np.zeros(len(target))
+    a = QuinticReference([0.0, time], [start, target])
+    b = QuinticReference((0.0, time), [start.copy(), list(target)])
+    assert a == b and hash(a) == hash(b)
+    assert a != QuinticReference([0.0, time], [start, np.add(target, 0.5)])
+    assert a != ivsrc.ConstantReference(target)
+
+
+def test_a_reference_that_is_not_a_dataclass_is_equal_only_to_itself():
+    """A user's plain Reference subclass keeps identity equality (its fields are unknown)."""
+    ramp = Ramp([0.0], [1.0])
+    assert ramp == ramp and ramp != Ramp([0.0], [1.0])

@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import numpy as np
 
 from .. import _validate
+from .._equality import FieldEquality
 from ..errors import ParameterError, PartError, ShapeError
 
 if TYPE_CHECKING:
@@ -62,13 +63,14 @@ def _rebuild(cls: type, values: dict[str, Any]) -> Any:
     return cls(**values)
 
 
-class Reference(ReferenceSpec):
+class Reference(FieldEquality, ReferenceSpec):
     """The desired motion of ``n`` joints (an extension point of the loop).
 
     The built-in references are frozen dataclasses whose fields are their
     arguments: a scenario file writes them field by field, a sweep changes one
-    with ``dataclasses.replace``, and a pickle carries the arguments only
-    (the reference is made again from them on the other side).
+    with ``dataclasses.replace``, a pickle carries the arguments only
+    (the reference is made again from them on the other side), and two are
+    equal when their arguments are.
 
     Attributes:
         n: Number of joints.

@@ -114,7 +114,8 @@ class Scenario:
     substeps: int = 1
     seed: int = 0
     settle_tolerance: tuple[float, ...] | None = None
-    paths: tuple[str, ...] = ()
+    # Where the parts' modules are found, not what the run is: not compared.
+    paths: tuple[str, ...] = field(default=(), compare=False)
 
     def __post_init__(self) -> None:
         _validate.instance("robot", self.robot, RobotSpec, "an ivsrc.RobotSpec")

@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any, ClassVar, cast
 import numpy as np
 
 from .. import _validate
+from .._equality import FieldEquality
 from ..model.robot import Robot
 from . import _kernels
 
@@ -83,7 +84,7 @@ class IdealActuator(Actuator):
 
 
 @dataclass(frozen=True, eq=False)
-class TorqueLimit(Actuator):
+class TorqueLimit(FieldEquality, Actuator):
     """Saturates each joint's torque at ``+-limit``: what a current-limited drive applies.
 
     Args:
