@@ -58,14 +58,14 @@ def test_a_scenario_round_trips_through_toml_and_json(tmp_path, custom):
 def test_a_scenario_read_back_from_its_file_equals_the_one_written(tmp_path):
     """read_scenario(write_scenario(s)) == s, with array-valued parts (reference, limit)."""
     scenario = ivsrc.Scenario(
-        theta0=(0.0, 0.0), reference=ivsrc.ConstantReference(np.deg2rad([90.0, -60.0])),
+        theta0=(0.0, 0.0), reference=ivsrc.ConstantReference(PAPER_TARGET),
         controller=ivsrc.IVSRCSpec(kx1=(20.0, 30.0)), actuator=ivsrc.TorqueLimit([12.0, 5.0]),
         truth=ivsrc.ParameterSet.from_errors(mass_error=0.1))
     ivsrc.write_scenario(scenario, tmp_path / "s.toml")
     back = ivsrc.read_scenario(tmp_path / "s.toml")
     assert back == scenario
     assert back != dataclasses.replace(
-        scenario, reference=ivsrc.ConstantReference(np.deg2rad([90.0, -61.0])))
+        scenario, reference=ivsrc.ConstantReference(np.add(PAPER_TARGET, [0.0, 0.01])))
 
 
 def test_every_json_records_the_scenario_and_reruns_it_exactly(tmp_path):

@@ -50,7 +50,8 @@ from .constants import (
 )
 
 __all__ = ["build_parser", "parse", "defaults", "EXIT_STATUS", "EXIT_BAD_INPUT", "EXIT_INTERRUPTED",
-           "DEFAULT_OBSERVER_BANDWIDTH", "NOT_ON", "SCENARIO_COMMANDS"]
+           "EXIT_NOT_SETTLED", "EXIT_EXECUTOR", "EXIT_ALL_FAILED", "DEFAULT_OBSERVER_BANDWIDTH",
+           "NOT_ON", "COMMANDS", "SCENARIO_COMMANDS"]
 
 #: What ``ivsrc --help`` says first.
 DESCRIPTION = """\
@@ -81,8 +82,16 @@ EXIT_STATUS = """exit status:
   4    sweep: a worker or the cluster failed (the finished draws are kept; --resume)
   130  interrupted (Ctrl-C; a sweep keeps its finished draws: --resume)"""
 
+#: Exit status of a simulate run that did not settle or diverged.
+EXIT_NOT_SETTLED = 3
+#: Exit status of a sweep whose every draw failed.
+EXIT_ALL_FAILED = 3
+#: Exit status of a sweep whose executor failed.
+EXIT_EXECUTOR = 4
 #: Exit status after Ctrl-C (128 + SIGINT, as a shell reports it).
 EXIT_INTERRUPTED = 130
+#: The commands, each one module of :mod:`ivsrc.cli` (imported when it runs).
+COMMANDS = ("simulate", "design", "check", "sweep", "reproduce")
 #: The commands that map their flags to a scenario.
 SCENARIO_COMMANDS = ("simulate", "design", "check", "sweep")
 _NO_RECORDING = "it writes no animation (ivsrc simulate --record animates a run)"

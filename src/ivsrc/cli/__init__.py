@@ -10,11 +10,9 @@ public API and the parser only (``tests/test_layout.py`` checks it).
 
 from __future__ import annotations
 
-from ivsrc._parser import EXIT_BAD_INPUT, EXIT_INTERRUPTED
+from ivsrc._parser import EXIT_BAD_INPUT, EXIT_EXECUTOR, EXIT_INTERRUPTED, EXIT_NOT_SETTLED
 
 from .app import COMMANDS, main, run_args
-from .simulate import EXIT_NOT_SETTLED
-from .sweep import EXIT_EXECUTOR
 
 __all__ = ["main", "run_args", "COMMANDS", "EXIT_BAD_INPUT", "EXIT_INTERRUPTED",
            "EXIT_NOT_SETTLED", "EXIT_EXECUTOR"]

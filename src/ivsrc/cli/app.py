@@ -10,22 +10,24 @@ failed (``--resume`` continues it); 130 interrupted (Ctrl-C).
 from __future__ import annotations
 
 import argparse
+import importlib
 import os
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 
-from ivsrc._parser import EXIT_BAD_INPUT, EXIT_INTERRUPTED, parse
+from ivsrc._parser import (
+    COMMANDS,
+    EXIT_BAD_INPUT,
+    EXIT_EXECUTOR,
+    EXIT_INTERRUPTED,
+    EXIT_NOT_SETTLED,
+    parse,
+)
 from ivsrc.errors import DivergedError, ExecutorError, IvsrcError, interrupted
 
-from . import check, design, reproduce, simulate, sweep
 from .common import BOX_FLAGS, FLAGS, error_line
 
 __all__ = ["main", "run_args", "COMMANDS"]
-
-#: Each command's main.
-COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
-    "simulate": simulate.main, "design": design.main, "check": check.main,
-    "reproduce": reproduce.main, "sweep": sweep.main}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -35,20 +37,25 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _names(args: argparse.Namespace) -> dict[str, str]:
     """The flag of each library name, for this command and run."""
+    from .simulate import names
+
     box = {} if args.command == "simulate" else BOX_FLAGS
-    return {**FLAGS, **box, **(simulate.names(args) if args.command != "reproduce" else {})}
+    return {**FLAGS, **box, **(names(args) if args.command != "reproduce" else {})}
 
 
 def run_args(args: argparse.Namespace) -> int:
     """Run the command ``args`` names (parsed by :func:`ivsrc._parser.parse`); the exit status."""
     try:
-        return COMMANDS[args.command](args)
+        # Only the command that runs is imported: a simulate loads no sweep, no design.
+        command = importlib.import_module(f"{__package__}.{args.command}")
+        status: int = command.main(args)
+        return status
     except DivergedError as exc:
         print(error_line(exc, _names(args)), file=sys.stderr)
-        return simulate.EXIT_NOT_SETTLED
+        return EXIT_NOT_SETTLED
     except ExecutorError as exc:
         print(error_line(exc, _names(args)), file=sys.stderr)
-        return sweep.EXIT_EXECUTOR
+        return EXIT_EXECUTOR
     except IvsrcError as exc:
         print(error_line(exc, _names(args)), file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -9,6 +9,7 @@ import numpy as np
 
 from ivsrc import InfeasibleError, ParameterError, Scenario, SimulationResult, check_feasibility
 from ivsrc._choices import RECORD_FPS
+from ivsrc._parser import EXIT_NOT_SETTLED
 from ivsrc.analysis.preflight import (
     check_inside_limits,
     reference_limits,
@@ -24,10 +25,6 @@ from .flags import Flags, read
 from .order import JointOrder
 
 __all__ = ["main", "run", "names"]
-
-#: Exit status of a run that did not settle or diverged.
-EXIT_NOT_SETTLED = 3
-
 
 def names(args: argparse.Namespace) -> dict[str, str]:
     """This run's names for library parameters that no flag alone sets."""

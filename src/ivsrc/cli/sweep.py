@@ -17,6 +17,7 @@ from ivsrc import (
     build_model,
     sweep,
 )
+from ivsrc._parser import EXIT_ALL_FAILED
 from ivsrc.analysis.executors import make_executor
 from ivsrc.analysis.preflight import check_inside_limits
 from ivsrc.analysis.sweep import DEFAULT_DRAWS, DIMENSIONS, FIGURES, TABLES, check_tables
@@ -26,12 +27,8 @@ from ivsrc.sim.simulate import check_run_size
 from .common import bar, number
 from .flags import Flags, read
 
-__all__ = ["main", "run", "dimensions", "EXIT_EXECUTOR"]
+__all__ = ["main", "run", "dimensions"]
 
-#: Exit status of a sweep whose executor failed.
-EXIT_EXECUTOR = 4
-#: Exit status of a sweep whose every draw failed.
-EXIT_ALL_FAILED = 3
 #: The range flags, the dimension each sweeps.
 RANGES = (("--mass-uncertainty", "mass_error"), ("--payload", "payload"),
           ("--viscous", "viscous"), ("--coulomb", "coulomb"), ("--noise-q", "noise_q"),
