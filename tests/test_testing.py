@@ -122,7 +122,8 @@ def _run(robot, **parts):
      "plant must be a plant whose first step returns a finite q"),
     (lambda r: _run(r, plant=_BadPlant(r, lambda q, v: [q, v])),
      r"plant must be a plant whose step returns \(q, v\)"),
-    (lambda r: _run(r, sensor=_BadSensor()), r"sensor must be a sensor whose v is a float array"),
+    (lambda r: _run(r, sensor=_BadSensor()),
+     r"sensor must be a sensor whose measure returns v as a float array"),
     (lambda r: _run(r, actuator=_BadActuator()), "actuator must be a part whose torque is a "
                                                  "float array"),
 ])

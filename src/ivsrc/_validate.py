@@ -73,3 +73,25 @@ def instance(name: str, value: object, cls: type | tuple[type, ...], expected: s
     """
     if not isinstance(value, cls):
         raise PartError(name, value, expected)
+
+
+def joint_state(name: str, pair: object, nq: int, nv: int, whose: str,
+                call: str) -> tuple[np.ndarray, np.ndarray]:
+    """A part's ``(q, v)``, checked where it first comes out: float arrays of ``nq``, ``nv``.
+
+    ``whose`` and ``call`` name the part and its method in the message
+    (``"a plant"``, ``"step"``).
+
+    Raises:
+        PartError: naming the part and what it returned.
+    """
+    if not isinstance(pair, tuple) or len(pair) != 2:
+        raise PartError(name, pair, f"{whose} whose {call} returns (q, v)")
+    for what, arr, size in (("q", pair[0], nq), ("v", pair[1], nv)):
+        if not isinstance(arr, np.ndarray) or arr.shape != (size,) or arr.dtype.kind != "f":
+            raise PartError(name, arr, f"{whose} whose {call} returns {what} as a float "
+                            f"array of shape ({size},)")
+        if not np.all(np.isfinite(arr)):
+            raise PartError(name, arr, f"{whose} whose first {call} returns a finite {what}")
+    return pair[0], pair[1]
+

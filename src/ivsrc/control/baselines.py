@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 import pinocchio as pin
@@ -300,7 +300,28 @@ class SMCSpec(ControllerSpec):
 
 
 @dataclass(frozen=True)
-class PDSpec(ControllerSpec):
+class _PDLawSpec(ControllerSpec):
+    """A PD-shaped law's settings: ``kp = p^2 m``, ``kd = 2 p m`` from a double pole ``p``."""
+
+    uses_observer: ClassVar[bool] = False
+    poles: float | tuple[float, ...] = PAPER_POLE
+    kp: float | tuple[float, ...] | None = None
+    kd: float | tuple[float, ...] | None = None
+
+    def prediction_surfaces(self, n: int) -> list[IntegralSlidingSurface]:
+        """IVSRC's surfaces of the same poles (what it is scored against)."""
+        return surfaces_from_poles(self.poles, n)
+
+    def gains(self, n: int, scale: np.ndarray | float) -> tuple[Any, Any]:
+        """``(kp, kd)``: the given ones, or those of the poles times ``scale``."""
+        p = np.array(per_joint("controller.poles", self.poles, n))
+        kp = p**2 * scale if self.kp is None else self.kp
+        kd = 2.0 * p * scale if self.kd is None else self.kd
+        return kp, kd
+
+
+@dataclass(frozen=True)
+class PDSpec(_PDLawSpec):
     """PD + gravity's settings: each joint alone a double pole at ``-p`` on the nominal inertia.
 
     Attributes:
@@ -312,31 +333,20 @@ class PDSpec(ControllerSpec):
     """
 
     kind: ClassVar[str] = "pd"
-    uses_observer: ClassVar[bool] = False
-    poles: float | tuple[float, ...] = PAPER_POLE
-    kp: float | tuple[float, ...] | None = None
-    kd: float | tuple[float, ...] | None = None
-
-    def prediction_surfaces(self, n: int) -> list[IntegralSlidingSurface]:
-        """IVSRC's surfaces of the same poles (what it is scored against)."""
-        return surfaces_from_poles(self.poles, n)
 
     def build(self, robot: Robot, reference: Reference, h: float, *,
               nominal: ParameterSet | None = None,
               observer: ObserverSpec | None = None) -> PDGravity:
         """The :class:`PDGravity` (it has no observer)."""
         _no_observer(self, observer, "none")
-        n = robot.nv
-        p = np.array(per_joint("controller.poles", self.poles, n))
         m = diagonal_inertia(robot, nominal, reference) if None in (self.kp, self.kd) else 1.0
-        kp = p**2 * m if self.kp is None else self.kp
-        kd = 2.0 * p * m if self.kd is None else self.kd
+        kp, kd = self.gains(robot.nv, m)
         return PDGravity(robot, reference, kp=kp, kd=kd, h=h, nominal=nominal,
-                         prediction=_scored_against(self.poles, reference, n))
+                         prediction=_scored_against(self.poles, reference, robot.nv))
 
 
 @dataclass(frozen=True)
-class CTSpec(ControllerSpec):
+class CTSpec(_PDLawSpec):
     """Computed torque's settings: the outer loop a double pole at ``-p``.
 
     Attributes:
@@ -347,23 +357,13 @@ class CTSpec(ControllerSpec):
     """
 
     kind: ClassVar[str] = "ct"
-    uses_observer: ClassVar[bool] = False
-    poles: float | tuple[float, ...] = PAPER_POLE
-    kp: float | tuple[float, ...] | None = None
-    kd: float | tuple[float, ...] | None = None
-
-    def prediction_surfaces(self, n: int) -> list[IntegralSlidingSurface]:
-        """IVSRC's surfaces of the same poles (what it is scored against)."""
-        return surfaces_from_poles(self.poles, n)
 
     def build(self, robot: Robot, reference: Reference, h: float, *,
               nominal: ParameterSet | None = None,
               observer: ObserverSpec | None = None) -> ComputedTorque:
         """The :class:`ComputedTorque` on the nominal model (it has no observer)."""
         _no_observer(self, observer, "none")
-        p = np.array(per_joint("controller.poles", self.poles, robot.nv))
-        kp = p**2 if self.kp is None else self.kp
-        kd = 2.0 * p if self.kd is None else self.kd
+        kp, kd = self.gains(robot.nv, 1.0)
         return ComputedTorque(robot, reference, kp=kp, kd=kd, h=h, nominal=nominal,
                               prediction=_scored_against(self.poles, reference, robot.nv))
 

@@ -37,7 +37,7 @@ import scipy.linalg
 
 from .. import _validate
 from .._choices import COULOMB_VELOCITY as COULOMB_VELOCITY
-from ..errors import ParameterError, PartError
+from ..errors import ParameterError
 from ..model.parameters import ParameterSet, build_model
 from ..model.robot import Robot
 from . import _kernels
@@ -91,15 +91,7 @@ def check_state(name: str, state: object, robot: Robot) -> PlantState:
         PartError: naming the plant and what it returned.
     """
     model = robot.model
-    if not isinstance(state, tuple) or len(state) != 2:
-        raise PartError(name, state, "a plant whose step returns (q, v)")
-    for what, arr, size in (("q", state[0], model.nq), ("v", state[1], model.nv)):
-        if not isinstance(arr, np.ndarray) or arr.shape != (size,) or arr.dtype.kind != "f":
-            raise PartError(name, arr, f"a plant whose step returns {what} as a float array of "
-                            f"shape ({size},)")
-        if not np.all(np.isfinite(arr)):
-            raise PartError(name, arr, f"a plant whose first step returns a finite {what}")
-    return PlantState(state[0], state[1])
+    return PlantState(*_validate.joint_state(name, state, model.nq, model.nv, "a plant", "step"))
 
 
 class Plant(ABC):

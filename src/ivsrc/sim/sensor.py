@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
-from ..errors import PartError
+from .. import _validate
 
 if TYPE_CHECKING:
     from ..model.robot import Robot
@@ -81,12 +81,4 @@ def check_measurement(name: str, sample: object, robot: Robot) -> tuple[np.ndarr
         PartError: naming the sensor and what it returned.
     """
     model = robot.model
-    if not isinstance(sample, tuple) or len(sample) != 2:
-        raise PartError(name, sample, "a sensor whose measure returns (q, v)")
-    for what, arr, size in (("q", sample[0], model.nq), ("v", sample[1], model.nv)):
-        if not isinstance(arr, np.ndarray) or arr.shape != (size,) or arr.dtype.kind != "f":
-            raise PartError(name, arr, f"a sensor whose {what} is a float array of shape "
-                            f"({size},)")
-        if not np.all(np.isfinite(arr)):
-            raise PartError(name, arr, f"a sensor whose first {what} is finite")
-    return sample[0], sample[1]
+    return _validate.joint_state(name, sample, model.nq, model.nv, "a sensor", "measure")
