@@ -13,7 +13,7 @@ import pytest
 import ivsrc
 from ivsrc._choices import CONTROLLERS as NAMES
 from ivsrc.cli import main
-from ivsrc.constants import PAPER_H, PAPER_POLE, PAPER_TARGET
+from ivsrc.constants import PAPER_H, PAPER_KX1, PAPER_KX2, PAPER_POLE, PAPER_TARGET
 from ivsrc.control.baselines import first_order_rate_matching
 
 SHORT = ["--duration", "1.5", "--settle-tol", "30"]
@@ -62,6 +62,30 @@ def test_time_delay_control_is_ivsrc_without_its_switching_term():
     assert np.all(res.max_deviation > ivsrc_run.max_deviation)  # the switching term helps
     assert main(["simulate", "--kx1", "0", "--kx2", "0", "--duration", "1",
                  "--settle-tol", "30"]) == 0
+
+
+def test_no_switching_is_reported_as_a_marginal_loop_not_an_unstable_one(capsys):
+    """kx1 = kx2 = 0: the sampled loop has its pole at z = 1; the warning says so, and why."""
+    from ivsrc.analysis.preflight import sampled_loop_report
+
+    tdc = ivsrc.Scenario(controller=ivsrc.IVSRCSpec(kx1=(0.0, PAPER_KX1), kx2=(0.0, PAPER_KX2)))
+    report = sampled_loop_report(tdc, tdc.build())
+    assert report.check is not None and report.check.marginal == (0,)
+    assert not report.check.ok and report.check.only_marginal
+    assert report.warning is not None and "marginal: kx1 = kx2 = 0 on joint1" in report.warning
+    assert "unstable" not in report.warning
+    assert report.check.describe().startswith("sampled loop: MARGINAL")
+    assert main(["check", "--kx1", "0", "--kx2", "0"]) == 0  # Theorem 2 takes kx2 = 0
+    assert "must be > 0" not in capsys.readouterr().err
+
+
+def test_a_design_from_no_switching_starts_from_a_positive_slope():
+    """design from kx1 = kx2 = 0 raises kx1 from 5 % of the cap and says so; it meets eps1."""
+    tdc = ivsrc.Scenario(controller=ivsrc.IVSRCSpec(kx1=0.0, kx2=0.0))
+    box = ivsrc.UncertaintySet(mass_error=(-0.1, 0.1))
+    report = ivsrc.design(tdc, eps1=math.radians(0.2), uncertainty=box)
+    assert report.ok and all(k > 0 for k in report.kx1)
+    assert any("kx1 = kx2 = 0 given" in c for c in report.choices)
 
 
 def test_the_baselines_are_tuned_from_the_poles():

@@ -167,3 +167,28 @@ def test_eta_stays_right_where_alpha1_squared_overflows(kx1, kx2, delta, n):
         assert eta == pytest.approx(delta * n / (kx2 - n), rel=1e-9, abs=1e-300)
     elif kx2 < n * (1 - 1e-9):
         assert eta >= min((n - kx2) / kx1 * (1 - 1e-9), math.inf)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(0.1, 1e4), st.floats(1e-4, 10.0), st.floats(1e-3, 1e4))
+def test_eta_without_a_continuous_term_is_n_over_kx1(kx1, delta, n):
+    """kx2 = 0 (a linear switching term only): eta = N / kx1, where kx1 |s| meets N."""
+    assert theorem2(kx1, 0.0, delta, n).eta == pytest.approx(n / kx1, rel=1e-9)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(0.01, 1e3), st.floats(1e-4, 10.0), st.floats(1e-3, 1e3))
+def test_eta_without_a_linear_term_is_finite_only_above_the_disturbance(kx2, delta, n):
+    """kx1 = 0: eta = delta N / (kx2 - N) where kx2 > N; no bound (inf) where kx2 <= N."""
+    eta = theorem2(0.0, kx2, delta, n).eta
+    if kx2 > n:
+        assert eta == pytest.approx(delta * n / (kx2 - n), rel=1e-9)
+        assert n - kx2 * eta / (eta + delta) == pytest.approx(0.0, abs=1e-9 * n)
+    else:
+        assert eta == math.inf
+
+
+def test_no_switching_bounds_nothing_against_a_disturbance():
+    """kx1 = kx2 = 0: eta is inf for any N > 0 (and 0 when there is no disturbance)."""
+    assert theorem2(0.0, 0.0, PAPER_DELTA, 1e-6).eta == math.inf
+    assert theorem2(0.0, 0.0, PAPER_DELTA, 0.0).eta == 0.0

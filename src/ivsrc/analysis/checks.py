@@ -73,6 +73,9 @@ class ObserverCheck:
     configurations: int
 
 
+#: A spectral radius at most this far above 1 is a marginal joint's pole at ``z = 1``
+#: (its round-off), not an unstable one.
+MARGINAL_TOLERANCE = 1e-9
 #: ``(corner label, theta, J_N(theta), J(theta))``: one inertia pair of the checks.
 InertiaPair = tuple[str, np.ndarray, np.ndarray, np.ndarray]
 
@@ -168,7 +171,8 @@ class SampledLoopCheck:
         radius: Largest spectral radius of the linearized arm loop over the
             given inertia pairs (``None`` without them): exact for any surfaces
             and slopes, inertia coupling included.
-        ok: ``radius < 1`` where evaluated, else ``slope_h < limit`` on every joint.
+        ok: ``radius < 1`` where evaluated, else ``slope_h < limit`` on every joint;
+            False where a joint has no switching slope (``marginal``).
         margin: ``1 - radius``, else ``1 - max(slope_h / limit)``; None where a
             joint has no stable slope at all (``limit`` 0).
         limit_cycle: Per joint, the predicted amplitude [rad/s] of the period-2
@@ -178,6 +182,9 @@ class SampledLoopCheck:
         rho_max: Largest.
         worst_q: Configuration of the largest radius [rad] (or None).
         worst_corner: Its corner (or None).
+        marginal: Joints with ``kx1 = kx2 = 0``: nothing drives their ``s`` back to 0
+            (a pole at ``z = 1``; time-delay control on the integral surface), so
+            ``s`` keeps what the observer's lag leaves and Theorem 2 bounds nothing.
     """
 
     slope_h: list[float]
@@ -192,12 +199,24 @@ class SampledLoopCheck:
     rho_max: float = 1.0
     worst_q: list[float] | None = None
     worst_corner: str | None = None
+    marginal: tuple[int, ...] = ()
+
+    @property
+    def only_marginal(self) -> bool:
+        """Whether the loop fails only by its marginal joints (no other joint unstable)."""
+        if not self.marginal:
+            return False
+        if self.radius is not None:
+            return self.radius <= 1.0 + MARGINAL_TOLERANCE
+        return all(x < y for i, (x, y) in enumerate(zip(self.slope_h, self.limit, strict=True))
+                   if i not in self.marginal)
 
     def describe(self) -> str:
         """One line: pass or fail, the slopes against the limits, what happens past them."""
         slopes = ", ".join(f"{x:.3g}" for x in self.slope_h)
         limits = ", ".join(f"{x:.3g}" for x in self.limit)
-        line = (f"sampled loop: {'pass' if self.ok else 'FAIL'}, h (kx1 + kx2/delta) = "
+        status = "pass" if self.ok else "MARGINAL" if self.only_marginal else "FAIL"
+        line = (f"sampled loop: {status}, h (kx1 + kx2/delta) = "
                 f"{slopes} against the limit {limits} (Kp included, rho in "
                 f"[{self.rho_min:.3g}, {self.rho_max:.3g}], delay {self.delay})")
         if self.radius is not None:
@@ -246,11 +265,12 @@ def sampled_loop_check(surfaces: Sequence[IntegralSlidingSurface], kx1: _validat
         flip_amplitude(k1[i], k2[i], dl[i], hi, h, surfaces[i].kp)
         if delay == 0 and h * slope[i] >= limit[i] and bounds[i].kind == "flip" else None
         for i in range(n)]
+    marginal = tuple(int(i) for i in np.flatnonzero(slope == 0.0))
     common = {"slope_h": (h * slope).tolist(), "limit": limit,
               "kind": [b.kind for b in bounds], "limit_cycle": cycles, "delay": delay,
-              "rho_min": float(lo), "rho_max": float(hi)}
+              "rho_min": float(lo), "rho_max": float(hi), "marginal": marginal}
     if pairs is None:
-        return SampledLoopCheck(radius=None, ok=bool(ratio < 1.0),
+        return SampledLoopCheck(radius=None, ok=bool(ratio < 1.0) and not marginal,
                                 margin=1.0 - ratio if math.isfinite(ratio) else None, **common)
     kp = [srf.kp for srf in surfaces]
     ki = [srf.ki for srf in surfaces]
@@ -259,7 +279,7 @@ def sampled_loop_check(surfaces: Sequence[IntegralSlidingSurface], kx1: _validat
     radii = spectral_radius(stack)
     worst = int(np.argmax(radii))
     r = float(radii[worst])
-    return SampledLoopCheck(radius=r, ok=bool(r < 1.0), margin=1.0 - r,
+    return SampledLoopCheck(radius=r, ok=bool(r < 1.0) and not marginal, margin=1.0 - r,
                             worst_q=np.asarray(pairs[worst][1]).tolist(),
                             worst_corner=pairs[worst][0], **common)
 

@@ -76,6 +76,9 @@ SAFETY = 0.9
 MAX_ROUNDS = 30
 #: A joint is stuck when its switching share ``kx2/delta`` is under this fraction of the cap.
 STUCK_SHARE = 0.05
+#: Given no switching at all (``kx1 = kx2 = 0``), the design starts its slope at this
+#: fraction of the cap (there is nothing to scale up).
+ZERO_START_SHARE = 0.05
 
 
 @dataclass(frozen=True)
@@ -370,6 +373,11 @@ class _Procedure:
         """
         k1, k2, dl, cap, names = self.k1, self.k2, self.dl, self.cap, self.robot.joint_names
         slope = float(np.max(k1 + k2 / dl))
+        if slope == 0.0:
+            slope = ZERO_START_SHARE * cap
+            self.choices.append(f"kx1 = kx2 = 0 given (no switching): the design starts from "
+                                f"kx1 = {slope:.4g} 1/s, {ZERO_START_SHARE:.0%} of the "
+                                "sampled-loop cap")
         for i in range(self.robot.nv):
             if k2[i] / dl[i] >= 0.5 * cap:
                 new = 0.25 * cap * dl[i]
@@ -428,9 +436,11 @@ class _Procedure:
         for i in (stuck or failing.tolist()):
             self.problems.append(
                 f"{self.robot.joint_names[i]}: max |q - q_s*| = {math.degrees(worst[i]):.4g} deg "
-                f"> eps1 = {math.degrees(self.eps1):.4g} deg at the sampled-loop cap "
-                f"(h (kx1 + kx2/delta) = {self.h * self.slope:.3g}, {SAFETY:g} of the sampled "
-                f"loop's limit {self.limit:.3g} for rho in [{self.obs.rho_min:.3g}, "
+                f"> eps1 = {math.degrees(self.eps1):.4g} deg "
+                f"{'at' if self.slope >= self.cap * (1 - 1e-9) else 'under'} the sampled-loop "
+                f"cap (h (kx1 + kx2/delta) = {self.h * self.slope:.3g}; the cap is "
+                f"{SAFETY:g} of the sampled loop's limit {self.limit:.3g} for rho in "
+                f"[{self.obs.rho_min:.3g}, "
                 f"{self.obs.rho_max:.3g}]); a smaller h raises the cap about as 1/h, a nominal "
                 "model closer to the truth raises the limit, slower surface poles lower the "
                 "disturbance")

@@ -157,6 +157,11 @@ def _loop_warning(check: SampledLoopCheck, robot: Robot, h: float) -> str | None
         return (f"the sampled loop is unstable at every switching slope ({where}): {cause}; "
                 "a smaller h, a slower pole"
                 + (", no delay or a lighter nominal model" if check.delay else "") + " fix it")
+    if check.only_marginal:
+        names = ", ".join(robot.joint_names[i] for i in check.marginal)
+        return (f"the sampled loop is marginal: kx1 = kx2 = 0 on {names}, so nothing drives "
+                "s back to 0 (time-delay control on the integral surface); s keeps what the "
+                "observer's lag leaves and Theorem 2 bounds nothing; kx1 > 0 regulates it")
     if not check.ok:
         cycle = check.limit_cycle[worst]
         return (f"the sampled loop is unstable: {slope} against its limit "

@@ -265,7 +265,7 @@ def flip_amplitude(kx1: float, kx2: float, delta: float, rho: float, h: float,
     boundary (then ``|s|`` grows without this bound).
     """
     kx1, kx2, delta, rho, h, kp = (
-        _validate.scalar(name, x, low=0.0, low_open=name != "kx1") for name, x in
+        _validate.scalar(name, x, low=0.0, low_open=name not in ("kx1", "kx2")) for name, x in
         (("kx1", kx1), ("kx2", kx2), ("delta", delta), ("rho", rho), ("h", h), ("Kp", kp)))
     room = (4.0 / rho - 2.0) / h - kp - kx1
     if room <= 0:
@@ -328,7 +328,7 @@ def sampled_eta(kx1: float, kx2: float, delta: float, n_bound: float, h: float) 
     h = _validate.scalar("h", h, unit="s", low=0.0)
     slope_h = h * (kx1 + kx2 / delta)
     if slope_h <= 1.0 or n_bound == 0.0:  # monotone, or s stays at 0
-        return SampledEta(t2.eta, t2.eta, slope_h, slope_h <= 1.0, True)
+        return SampledEta(t2.eta, t2.eta, slope_h, slope_h <= 1.0, math.isfinite(t2.eta))
 
     def excess(eta: float) -> float:
         return _fold(kx1, kx2, delta, h, eta) + h * n_bound - eta

@@ -254,9 +254,10 @@ class Theorem2:
     """Theorem 2's numbers for one joint (Eq. 40, errata 6).
 
     Attributes:
-        alpha1: ``delta/2 + (kx2 - N)/(2 kx1)`` [rad/s].
-        beta1: ``delta N / kx1`` [rad^2/s^2].
-        eta: Ultimate bound on ``|s|`` [rad/s].
+        alpha1: ``delta/2 + (kx2 - N)/(2 kx1)`` [rad/s] (inf where ``kx1 = 0``).
+        beta1: ``delta N / kx1`` [rad^2/s^2] (inf where ``kx1 = 0``).
+        eta: Ultimate bound on ``|s|`` [rad/s] (inf: none, e.g. ``kx1 = kx2 = 0``
+            against a disturbance).
         condition_39: Whether ``kx2 >= N - kx1 delta`` holds.
     """
 
@@ -270,15 +271,19 @@ def theorem2(kx1: float, kx2: float, delta: float, n_bound: float) -> Theorem2:
     """Theorem 2 for one joint.
 
     Args:
-        kx1: Linear switching gain [1/s], > 0.
-        kx2: Continuous switching gain [rad/s^2], > 0.
+        kx1: Linear switching gain [1/s], >= 0.
+        kx2: Continuous switching gain [rad/s^2], >= 0.
         delta: Boundary layer [rad/s], > 0.
         n_bound: ``N``, bound on the resultant disturbance ``|n1|`` [rad/s^2], >= 0.
     """
-    kx1 = _validate.scalar("kx1", kx1, unit="1/s", low=0.0)
-    kx2 = _validate.scalar("kx2", kx2, unit="rad/s^2", low=0.0)
+    kx1 = _validate.scalar("kx1", kx1, unit="1/s", low=0.0, low_open=False)
+    kx2 = _validate.scalar("kx2", kx2, unit="rad/s^2", low=0.0, low_open=False)
     delta = _validate.scalar("delta", delta, unit="rad/s", low=0.0)
     n = _validate.scalar("N", n_bound, unit="rad/s^2", low=0.0, low_open=False)
+    if kx1 == 0.0:
+        # kx2 s/(|s| + delta) = N at |s| = eta; it saturates at kx2, so kx2 <= N bounds nothing.
+        eta = delta * n / (kx2 - n) if kx2 > n else 0.0 if n == 0.0 else math.inf
+        return Theorem2(alpha1=math.inf, beta1=math.inf, eta=eta, condition_39=kx2 >= n)
     alpha1 = delta / 2.0 + (kx2 - n) / (2.0 * kx1)
     beta1 = delta * n / kx1
     root = math.sqrt(alpha1 * alpha1 + beta1) if abs(alpha1) < _SQUARE_MAX else math.inf
