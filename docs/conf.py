@@ -262,9 +262,11 @@ def _public_bases(app: Sphinx, name: str, obj: object, options: Any, bases: list
     """
 
     def public(base: type) -> list[type]:
-        if not base.__name__.startswith("_"):
+        private = base.__name__.startswith("_") or any(
+            part.startswith("_") for part in base.__module__.split("."))
+        if not private:
             return [base]
-        return [b for parent in base.__bases__ for b in public(parent)]
+        return [b for parent in base.__bases__ if parent is not object for b in public(parent)]
 
     shown: list[type] = []
     for base in bases:
