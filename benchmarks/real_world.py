@@ -1,11 +1,12 @@
 """Real joints and real sensors, measured: the numbers behind docs/friction.md and docs/sensors.md.
 
-    python benchmarks/real_world.py     # about 40 s; writes real_world.{json,md} here
+    python benchmarks/real_world.py     # about a minute; writes real_world.{json,md} here
                                         # and docs/figures/noise_tradeoff.png
 
-1. Friction on two_link case 2 (h = 2 ms): the paper's gains, and gains
-   from ``design`` with Coulomb 1 N m and viscous 0.5 N m s/rad in the box.
-2. The plant's sub-steps under stiff Coulomb friction against a reference
+1. Friction on two_link case 2 (h = 2 ms): the paper's gains under dry friction
+   and under the tanh law, and gains from ``design`` with Coulomb 1 N m and
+   viscous 0.5 N m s/rad in the box.
+2. The tanh law's sub-steps under stiff Coulomb friction against a reference
    with 40x more of them.
 3. The noise trade-off on two_link case 2 with 17-bit encoders and
    backward-difference velocity at h = 1 ms: torque noise and deviation over
@@ -19,6 +20,7 @@ from __future__ import annotations
 import json
 import math
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -27,10 +29,7 @@ import ivsrc
 import ivsrc.sim.plant as plant_module
 from ivsrc.constants import (
     PAPER_EPS1,
-    PAPER_GAINS,
     PAPER_H,
-    PAPER_POLE,
-    PAPER_Q0,
     PAPER_TARGET,
 )
 from ivsrc.outputs import write_text_atomic
@@ -43,39 +42,45 @@ FIGURE = Path(__file__).resolve().parent.parent / "docs" / "figures" / "noise_tr
 BANDWIDTHS = [math.inf, 200.0, 100.0, 50.0, 30.0, 20.0, 10.0, 5.0]
 
 
-def _case2(h: float, **gains) -> ivsrc.IVSRC:
-    robot = ivsrc.load_robot("two_link")
-    options = {**PAPER_GAINS, **gains}
-    return ivsrc.IVSRC(robot, PAPER_TARGET, h=h, surfaces=ivsrc.surfaces_from_poles(PAPER_POLE, 2),
-                       **options)
+def _case2(h: float = PAPER_H, **changes) -> ivsrc.Scenario:
+    """two_link case 2 (+10 % masses), the paper's gains, 3 s at ``h``; fields replaced."""
+    return replace(ivsrc.Scenario(truth=ivsrc.ParameterSet.from_errors(0.1), h=h), **changes)
+
+
+def _gains(report: ivsrc.DesignReport) -> ivsrc.IVSRCSpec:
+    return ivsrc.IVSRCSpec(kx1=tuple(report.kx1), kx2=tuple(report.kx2),
+                           delta=tuple(report.delta))
 
 
 def friction() -> dict:
-    robot = ivsrc.load_robot("two_link")
+    """Coulomb 1 + viscous 0.5 on case 2: the paper's gains under both laws, and a design."""
     truth = ivsrc.ParameterSet.from_errors(0.1, **FRICTION)
-    paper = ivsrc.simulate(ivsrc.PinocchioPlant(robot, truth), _case2(PAPER_H), PAPER_Q0, 3.0)
-    report = ivsrc.design(robot, PAPER_Q0, PAPER_TARGET, eps1=PAPER_EPS1, h=PAPER_H,
-                          surfaces=ivsrc.surfaces_from_poles(PAPER_POLE, 2),
+    runs = {law: _case2(truth=truth, plant=ivsrc.PinocchioPlantSpec(friction_model=law)).run()
+            for law in ("exact", "tanh")}
+    report = ivsrc.design(ivsrc.Scenario(), eps1=PAPER_EPS1,
                           uncertainty=ivsrc.UncertaintySet(mass_error=0.1, **FRICTION))
-    designed = ivsrc.simulate(ivsrc.PinocchioPlant(robot, truth), _case2(
-        PAPER_H, kx1=report.kx1, kx2=report.kx2, delta=report.delta), PAPER_Q0, 3.0)
-    return {"paper_max_deviation_deg": (paper.max_deviation * DEG).tolist(),
+    designed = _case2(truth=truth, controller=_gains(report)).run()
+    return {"paper_max_deviation_deg": (runs["exact"].max_deviation * DEG).tolist(),
+            "paper_tanh_max_deviation_deg": (runs["tanh"].max_deviation * DEG).tolist(),
+            "paper_final_error_deg": (runs["exact"].final_error * DEG).tolist(),
+            "paper_tanh_final_error_deg": (runs["tanh"].final_error * DEG).tolist(),
             "designed": {"kx1": report.kx1, "kx2": report.kx2, "delta": report.delta},
             "designed_max_deviation_deg": (designed.max_deviation * DEG).tolist(),
-            "plant_substeps": ivsrc.PinocchioPlant(robot, truth).substeps(PAPER_H)}
+            "plant_substeps": runs["exact"].settings["plant_substeps"],
+            "plant_substeps_tanh": runs["tanh"].settings["plant_substeps"]}
 
 
 def substeps() -> dict:
-    robot = ivsrc.load_robot("two_link")
+    """The tanh law's sub-steps on the same run, against 40x more of them."""
     truth = ivsrc.ParameterSet.from_errors(0.1, **FRICTION)
+    tanh = ivsrc.PinocchioPlantSpec(friction_model="tanh")
     out, ref, default = {}, None, plant_module.STIFF_STEP
     try:
         for step in (0.05, 0.5, 1.0, 2.0, 2.7):
             plant_module.STIFF_STEP = step
-            plant = ivsrc.PinocchioPlant(robot, truth)
-            res = ivsrc.simulate(plant, _case2(PAPER_H), PAPER_Q0, 3.0)
+            res = _case2(truth=truth, plant=tanh).run()
             ref = res.theta if ref is None else ref
-            out[str(step)] = {"substeps": plant.substeps(PAPER_H),
+            out[str(step)] = {"substeps": res.settings["plant_substeps"],
                               "max_abs_theta_minus_finest_deg":
                                   float(np.max(np.abs(res.theta - ref)) * DEG)}
     finally:
@@ -83,30 +88,24 @@ def substeps() -> dict:
     return out
 
 
-def _observer(bandwidth: float, disturbance: float):
+def _observer(bandwidth: float, disturbance: float) -> ivsrc.ObserverSpec:
     if math.isinf(bandwidth) and math.isinf(disturbance):
-        return None
-    return lambda model, h: ivsrc.FilteredTimeDelayObserver(model, h, bandwidth,
-                                                           disturbance_bandwidth=disturbance)
+        return ivsrc.TDEObserverSpec()
+    return ivsrc.FilteredObserverSpec(bandwidth, disturbance_bandwidth=disturbance)
 
 
 def tradeoff() -> list[dict]:
-    robot = ivsrc.load_robot("two_link")
-    sensor = ivsrc.JointSensor(robot, counts=COUNTS, velocity="difference")
-    truth = ivsrc.ParameterSet.from_errors(0.1)
+    sensor = ivsrc.JointSensorSpec(counts=COUNTS, velocity="difference")
     rows = []
     for disturbance in (math.inf, 50.0):
         for bw in BANDWIDTHS:
-            factory = _observer(bw, disturbance)
-            obs = None if factory is None else factory(robot.model, 0.001)
-            res = ivsrc.simulate(ivsrc.PinocchioPlant(robot, truth),
-                                 _case2(0.001, observer=obs), PAPER_Q0, 3.0, sensor=sensor)
-            gain = ivsrc.noise_gain(robot, PAPER_TARGET, h=0.001, observer=factory,
-                                    surfaces=ivsrc.surfaces_from_poles(PAPER_POLE, 2),
-                                    velocity="difference", **PAPER_GAINS)
+            scenario = _case2(0.001, sensor=sensor, observer=_observer(bw, disturbance))
+            parts = scenario.build()
+            res = scenario.run(parts=parts)
+            gain = ivsrc.noise_gain(scenario, PAPER_TARGET)
             rows.append({"bandwidth_hz": bw, "disturbance_bandwidth_hz": disturbance,
                          "torque_noise": res.torque_noise.tolist(),
-                         "predicted_torque_noise": gain.for_sensor(sensor).tolist(),
+                         "predicted_torque_noise": gain.for_sensor(parts.sensor).tolist(),
                          "max_deviation_deg": (res.max_deviation * DEG).tolist()})
     return rows
 
@@ -131,12 +130,10 @@ class LowPassVelocity(ivsrc.JointSensor):
 
 def plain_low_pass() -> list[dict]:
     robot = ivsrc.load_robot("two_link")
-    truth = ivsrc.ParameterSet.from_errors(0.1)
     rows = []
     for bw in (100.0, 50.0, 20.0):
         sensor = LowPassVelocity(robot, bw, 0.001, counts=COUNTS, velocity="difference")
-        res = ivsrc.simulate(ivsrc.PinocchioPlant(robot, truth), _case2(0.001), PAPER_Q0, 3.0,
-                             sensor=sensor)
+        res = _case2(0.001, sensor=sensor).run()
         rows.append({"bandwidth_hz": bw, "torque_noise": res.torque_noise.tolist(),
                      "max_deviation_deg": (res.max_deviation * DEG).tolist()})
     return rows
@@ -144,20 +141,12 @@ def plain_low_pass() -> list[dict]:
 
 def white_noise() -> list[dict]:
     """Gaussian velocity noise 0.01 rad/s (seeds 0-4): the noise gain's prediction and the runs."""
-    robot = ivsrc.load_robot("two_link")
-    truth = ivsrc.ParameterSet.from_errors(0.1)
     rows = []
     for bw in (math.inf, 20.0):
-        factory = _observer(bw, math.inf)
-        gain = ivsrc.noise_gain(robot, PAPER_TARGET, h=0.001, observer=factory,
-                                surfaces=ivsrc.surfaces_from_poles(PAPER_POLE, 2), **PAPER_GAINS)
-        sims = []
-        for seed in range(5):
-            sensor = ivsrc.JointSensor(robot, noise_v=0.01, seed=seed)
-            obs = None if factory is None else factory(robot.model, 0.001)
-            res = ivsrc.simulate(ivsrc.PinocchioPlant(robot, truth),
-                                 _case2(0.001, observer=obs), PAPER_Q0, 3.0, sensor=sensor)
-            sims.append(res.torque_noise[0])
+        base = _case2(0.001, observer=_observer(bw, math.inf))
+        gain = ivsrc.noise_gain(base, PAPER_TARGET)
+        sims = [replace(base, sensor=ivsrc.JointSensorSpec(noise_v=0.01), seed=seed).run()
+                .torque_noise[0] for seed in range(5)]
         rows.append({"bandwidth_hz": bw, "predicted_joint1": float(gain.torque_noise(
             noise_v=0.01)[0]), "simulated_joint1_seeds_0_4": sims})
     return rows
@@ -167,13 +156,13 @@ def panda_payload() -> dict:
     panda = ivsrc.load_robot("panda")
     truth = ivsrc.ParameterSet.from_errors(0.1)
     target = panda.theta_ref + PANDA_MOVES
+    base = ivsrc.Scenario(robot=ivsrc.RobotSpec("panda"), theta0=tuple(panda.theta_ref.tolist()),
+                          reference=ivsrc.ConstantReference(target), h=0.001)
     out = {}
-    for label, schedule in (("no payload", [(0.0, truth)]),
-                            ("1 kg from 1.0 s", [(0.0, truth), (1.0, ivsrc.ParameterSet.from_errors(
-                                0.1, payload=1.0))])):
-        ctrl = ivsrc.IVSRC(panda, target, h=0.001, surfaces=ivsrc.surfaces_from_poles(6.0, 7))
-        res = ivsrc.simulate(ivsrc.SwitchedPlant.from_parameters(panda, schedule), ctrl,
-                             panda.theta_ref, 3.0)
+    for label, schedule in (("no payload", ((0.0, truth),)),
+                            ("1 kg from 1.0 s", ((0.0, truth), (1.0, ivsrc.ParameterSet.from_errors(
+                                0.1, payload=1.0))))):
+        res = replace(base, truth=ivsrc.ParameterSchedule(schedule)).run()
         out[label] = {"max_deviation_deg": (res.max_deviation * DEG).tolist(),
                       "final_error_deg": (res.final_error * DEG).tolist(),
                       "finite": bool(np.isfinite(res.tau).all())}
@@ -215,13 +204,21 @@ def markdown(res: dict) -> str:
     f = res["friction"]
     lines = ["# Real joints and sensors, measured (benchmarks/real_world.py)", "",
              "## Friction, two_link case 2, Coulomb 1 N m + viscous 0.5 N m s/rad, h = 2 ms", "",
-             f"- paper's gains: max |q - q_s*| = {f['paper_max_deviation_deg'][0]:.4f}, "
-             f"{f['paper_max_deviation_deg'][1]:.4f} deg",
+             f"- paper's gains, dry friction (the default): max |q - q_s*| = "
+             f"{f['paper_max_deviation_deg'][0]:.4f}, {f['paper_max_deviation_deg'][1]:.4f} deg, "
+             f"final error {f['paper_final_error_deg'][0]:.2g}, "
+             f"{f['paper_final_error_deg'][1]:.2g} deg, "
+             f"{f['plant_substeps']} plant step(s) per sample",
+             f"- paper's gains, tanh law: {f['paper_tanh_max_deviation_deg'][0]:.4f}, "
+             f"{f['paper_tanh_max_deviation_deg'][1]:.4f} deg, final error "
+             f"{f['paper_tanh_final_error_deg'][0]:.2g}, "
+             f"{f['paper_tanh_final_error_deg'][1]:.2g} deg, "
+             f"{f['plant_substeps_tanh']} RK4 sub-steps per sample",
              f"- designed (eps1 = 0.2 deg, friction in the box): kx1 = {f['designed']['kx1']}, "
              f"kx2 = {f['designed']['kx2']}, delta = {f['designed']['delta']}: "
              f"{f['designed_max_deviation_deg'][0]:.4f}, {f['designed_max_deviation_deg'][1]:.4f}"
-             f" deg", f"- plant sub-steps per 2 ms sample: {f['plant_substeps']}", "",
-             "## Sub-steps under stiff friction (same run)", "",
+             f" deg", "",
+             "## The tanh law's sub-steps under stiff friction (same run)", "",
              "| STIFF_STEP | sub-steps per sample | max abs(q - q_finest) [deg] |", "|---|---|---|"]
     for step, r in res["substeps"].items():
         lines.append(f"| {step} | {r['substeps']} | {r['max_abs_theta_minus_finest_deg']:.2g} |")

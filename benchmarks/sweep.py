@@ -35,12 +35,17 @@ def panda_spec(draws: int = 200) -> SweepSpec:
     """The issue's sweep: Panda, +-10 % masses, 0-1 kg at the tool frame, 3 s at 1 ms."""
     robot = ivsrc.load_robot("panda")
     target = robot.theta_ref + np.deg2rad(TARGET_OFFSET_DEG)
-    return SweepSpec(robot="panda", target=tuple(target.tolist()),
-                     theta0=tuple(robot.theta_ref.tolist()),
-                     dimensions=(Dimension("mass_error", -0.1, 0.1),
-                                 Dimension("payload", 0.0, 1.0)),
-                     payload_frame=robot.tip_frame, draws=draws, duration=3.0, h=0.001,
-                     eps1=math.radians(0.05))
+    scenario = ivsrc.Scenario(robot=ivsrc.RobotSpec("panda"),
+                              theta0=tuple(robot.theta_ref.tolist()),
+                              reference=ivsrc.ConstantReference(target), duration=3.0, h=0.001)
+    return SweepSpec(scenario, (Dimension("mass_error", -0.1, 0.1),
+                                Dimension("payload", 0.0, 1.0)),
+                     payload_frame=robot.tip_frame, draws=draws, eps1=math.radians(0.05))
+
+
+def _short(spec: SweepSpec) -> SweepSpec:
+    """The spec with 10 ms runs (to start workers and load kernels)."""
+    return replace(spec, scenario=replace(spec.scenario, duration=0.01))
 
 
 def run(kind: str, spec: SweepSpec, out: Path) -> tuple[float, float]:
@@ -49,7 +54,7 @@ def run(kind: str, spec: SweepSpec, out: Path) -> tuple[float, float]:
     start = time.perf_counter()
     executor, close = make_executor(kind, 1 if kind == "serial" else WORKERS)
     try:
-        warm = replace(spec, draws=2 * WORKERS, duration=0.01)
+        warm = replace(_short(spec), draws=2 * WORKERS)
         for fut in [executor.submit(run_draw, warm, i, [0.0, 0.0]) for i in range(2 * WORKERS)]:
             fut.result()
         ready = time.perf_counter()
@@ -92,7 +97,7 @@ def workload_ceiling(spec: SweepSpec, draws: int = 40) -> float:
     the same draws in each of 2 processes at once (one task each, no executor round trips)."""
     pts = points(spec)[:draws].tolist()
     with ProcessPoolExecutor(WORKERS, mp_context=multiprocessing.get_context("spawn")) as pool:
-        list(pool.map(_in_a_row, [replace(spec, duration=0.01)] * WORKERS,
+        list(pool.map(_in_a_row, [_short(spec)] * WORKERS,
                       [[0]] * WORKERS, [[pts[0]]] * WORKERS))  # started, kernels loaded
         one = pool.submit(_in_a_row, spec, list(range(draws)), pts).result()
         both = [pool.submit(_in_a_row, spec, list(range(draws)), pts) for _ in range(WORKERS)]

@@ -48,9 +48,20 @@ def test_a_batch_equals_the_single_loop_on_every_robot(name, request):
     _assert_equal_runs(res, _alone(plant, _loops(robot, 3), robot.theta_ref, 0.6))
 
 
-def test_a_batch_with_sub_stepped_coulomb_friction_equals_the_single_loop(two_link):
-    """Friction at every RK4 stage and the plant's own sub-steps are the single loop's."""
+def test_dry_friction_runs_arm_by_arm_with_the_single_loops_results(two_link):
+    """The dry-friction step is not batched: simulate_batch runs each arm alone, same numbers."""
     plant = ivsrc.PinocchioPlant(two_link, ivsrc.ParameterSet(viscous=0.5, coulomb=1.0))
+    assert plant.dry is not None and not batchable(plant, _loops(two_link, 2))
+    res = simulate_batch(plant, _loops(two_link, 2), two_link.theta_ref, 0.4)
+    alone = [ivsrc.simulate(plant, c, two_link.theta_ref, 0.4) for c in _loops(two_link, 2)]
+    for a, b in zip(res, alone, strict=True):
+        np.testing.assert_array_equal(a.theta, b.theta)
+
+
+def test_a_batch_with_sub_stepped_coulomb_friction_equals_the_single_loop(two_link):
+    """tanh law: friction at every RK4 stage and the plant's sub-steps are the single loop's."""
+    plant = ivsrc.PinocchioPlant(two_link, ivsrc.ParameterSet(viscous=0.5, coulomb=1.0),
+                                 friction_model="tanh")
     assert plant.substeps(PAPER_H) > 1
     res = simulate_batch(plant, _loops(two_link, 2), two_link.theta_ref, 0.4, substeps=2)
     alone = [ivsrc.simulate(plant, c, two_link.theta_ref, 0.4, substeps=2)

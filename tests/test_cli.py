@@ -419,7 +419,8 @@ REAL_BAD = [
     (["simulate", "--viscous", "-1"], "--viscous must be >= 0"),
     (["simulate", "--coulomb", "1", "2", "3"], r"--coulomb must have shape \(2,\)"),
     (["simulate", "--armature", "nan"], "--armature must be finite"),
-    (["simulate", "--coulomb-velocity", "0"], "--coulomb-velocity must be > 0"),
+    (["simulate", "--friction-model", "tanh", "--coulomb-velocity", "0"],
+     "--coulomb-velocity must be > 0"),
     (["simulate", "--payload-at", "5", "1"], r"--payload-at T must be in \(0, 3\)"),
     (["simulate", "--payload-at", "1", "-1"], "--payload-at KG must be >= 0"),
     (["simulate", "--payload-at", "1", "1", "--payload-at", "1", "0"], "one change per time"),
@@ -457,7 +458,8 @@ def test_friction_and_sensor_settings_reach_the_json(tmp_path):
                     "--encoder-counts", "131072", "--velocity", "difference", status=3)
     s = data["settings"]
     assert s["coulomb"] == [1.0, 1.0] and s["viscous"] == [0.5, 0.5]
-    assert s["sensor"]["velocity"] == "difference" and s["plant_substeps"] > 1
+    assert s["sensor"]["velocity"] == "difference"
+    assert s["friction_model"] == "exact" and s["plant_substeps"] == 1
     assert len(data["torque_noise"]) == 2 and min(data["torque_noise"]) > 0
 
 

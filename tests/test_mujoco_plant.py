@@ -13,7 +13,7 @@ import pytest
 import ivsrc
 from ivsrc.cli import main
 from ivsrc.constants import PAPER_H, PAPER_Q0, PAPER_TARGET
-from ivsrc.sim.mujoco_plant import MujocoPlant, mjcf_from_model
+from ivsrc.sim.mujoco_plant import NOSLIP_ITERATIONS, MujocoPlant, mjcf_from_model
 
 TRUTH = ivsrc.ParameterSet(mass_scale=1.1)
 
@@ -94,10 +94,9 @@ def test_a_joint_that_does_not_map_is_refused_naming_it(two_link, tmp_path, edit
 @pytest.mark.parametrize(("kwargs", "match"), [
     ({"integrator": "euler"}, "integrator must be one of rk4, implicitfast"),
     ({"substeps": 0}, "substeps must be an integer >= 1"),
-    ({"parameters": ivsrc.ParameterSet(coulomb=1.0)}, "coulomb must be left out with the MuJoCo"),
 ])
 def test_bad_mujoco_plant_settings_are_refused(two_link, kwargs, match):
-    """Unknown integrator, no sub-steps, Coulomb friction: ParameterError naming the setting."""
+    """Unknown integrator, no sub-steps: ParameterError naming the setting."""
     with pytest.raises(ivsrc.ParameterError, match=match):
         MujocoPlant.from_robot(two_link, **kwargs)
 
@@ -121,8 +120,6 @@ def test_cli_simulate_on_mujoco_prints_the_readme_table_and_says_so(tmp_path, ca
 @pytest.mark.parametrize(("args", "message"), [
     (["simulate", "--mujoco-integrator", "rk4"],
      "--mujoco-integrator must be given with --plant mujoco"),
-    (["simulate", "--plant", "mujoco", "--coulomb", "1"],
-     "--coulomb must be left out with the MuJoCo plant"),
     (["design", "--robot", "two_link", "--mujoco-integrator", "implicitfast"],
      "--mujoco-integrator must be given with --plant mujoco"),
     (["sweep", "--mass-uncertainty", "0.1", "--mujoco-integrator", "rk4", "--executor", "serial",
@@ -316,14 +313,29 @@ def test_a_geared_motor_limits_the_joint_torque_by_gear_times_force(tmp_path):
     np.testing.assert_array_equal(plant.effort_limits, [np.inf, np.inf, 5.0])
 
 
-def test_a_mujoco_sweep_of_coulomb_friction_is_refused_before_any_draw(tmp_path, capsys):
-    """sweep --plant mujoco --coulomb 0 1: exit 2 naming --coulomb, nothing written."""
-    out = tmp_path / "s"
-    code = main(["sweep", "--plant", "mujoco", "--coulomb", "0", "1", "--draws", "2",
-                 "--executor", "serial", "--out", str(out), "--no-progress"])
-    err = capsys.readouterr().err.strip().splitlines()
-    assert code == 2 and "--coulomb must be left out with the MuJoCo plant" in err[-1]
-    assert not out.exists() or not any(out.iterdir())
+def test_coulomb_friction_is_mujocos_frictionloss_made_hard_by_its_no_slip_pass(two_link):
+    """The true arm's Coulomb friction is frictionloss, with no-slip iterations; none without."""
+    plant = MujocoPlant.from_robot(two_link, ivsrc.ParameterSet(coulomb=[1.0, 0.4]))
+    np.testing.assert_array_equal(plant.frictionloss, [1.0, 0.4])
+    assert plant.mj_model.opt.noslip_iterations == NOSLIP_ITERATIONS
+    assert MujocoPlant.from_robot(two_link).mj_model.opt.noslip_iterations == 0
+
+
+def test_the_dry_friction_step_and_mujoco_agree_on_z1_within_two_percent():
+    """z1, its URDF friction, the paper's gains: trajectories within 2 % of the deviation.
+
+    Pinocchio's friction step against MuJoCo's frictionloss with its no-slip pass, both
+    at 4 plant steps a sample (both first order in the step, they converge to one
+    trajectory as it shrinks: docs/engines.md has the table).
+    """
+    base = ivsrc.Scenario(robot=ivsrc.RobotSpec("z1"), substeps=4,
+                          reference=ivsrc.ConstantReference(
+                              np.deg2rad([30.0, 30.0, -30.0, 30.0, 30.0, 30.0])))
+    ours = base.run()
+    theirs = dataclasses.replace(base, plant=ivsrc.MujocoPlantSpec()).run()
+    gap = np.abs(ours.theta - theirs.theta).max(axis=0)
+    assert np.all(gap <= 0.02 * ours.max_deviation)
+    assert np.rad2deg(ours.max_deviation[-1]) > 1.0  # the wrist does stray: a real check
 
 
 def test_contacts_are_off_so_a_folding_arm_moves_as_the_controllers_model_says():

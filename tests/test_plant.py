@@ -93,7 +93,7 @@ FRICTION = ivsrc.ParameterSet(viscous=[0.5, 0.3], coulomb=[1.0, 0.4])
 
 def test_friction_torque_is_viscous_plus_regularized_coulomb(two_link):
     """friction_torque(v) = b v + c tanh(v / v_c), element by element, opposing v."""
-    plant = ivsrc.PinocchioPlant(two_link, FRICTION, coulomb_velocity=0.02)
+    plant = ivsrc.PinocchioPlant(two_link, FRICTION, coulomb_velocity=0.02, friction_model="tanh")
     v = np.array([0.05, -0.01])
     expected = np.array([0.5 * 0.05 + 1.0 * np.tanh(0.05 / 0.02),
                          0.3 * -0.01 + 0.4 * np.tanh(-0.01 / 0.02)])
@@ -101,8 +101,8 @@ def test_friction_torque_is_viscous_plus_regularized_coulomb(two_link):
 
 
 def test_friction_enters_the_dynamics_as_an_opposing_torque(two_link):
-    """One tiny step: the velocity change is ABA(q, v, tau - friction(v)) dt, not ABA(tau) dt."""
-    plant = ivsrc.PinocchioPlant(two_link, FRICTION)
+    """tanh law, one tiny step: the velocity change is ABA(q, v, tau - friction(v)) dt."""
+    plant = ivsrc.PinocchioPlant(two_link, FRICTION, friction_model="tanh")
     q, v, tau, dt = np.array([0.2, 0.3]), np.array([0.4, -0.6]), np.array([1.0, 0.5]), 1e-7
     _, v1 = plant.step(q, v, tau, dt)
     a = pin.aba(plant.model, plant.data, q, v, tau - plant.friction_torque(v))
@@ -124,8 +124,9 @@ def test_free_pendulum_with_viscous_friction_loses_energy_every_sample(two_link)
 
 
 def test_stiff_coulomb_friction_is_sub_stepped_to_the_accuracy_of_a_fine_reference(two_link):
-    """Coulomb 1 N m: the automatic sub-steps match 16x more of them to 1e-9 rad over 0.5 s."""
-    plant = ivsrc.PinocchioPlant(two_link, ivsrc.ParameterSet(viscous=0.5, coulomb=1.0))
+    """tanh law, Coulomb 1 N m: the automatic sub-steps match 16x more to 1e-9 rad over 0.5 s."""
+    plant = ivsrc.PinocchioPlant(two_link, ivsrc.ParameterSet(viscous=0.5, coulomb=1.0),
+                                 friction_model="tanh")
     assert plant.substeps(PAPER_H) > 10  # stiff near v = 0 on the light second link
     q0, v0, tau = np.array([0.3, 0.2]), np.array([0.05, -0.02]), np.array([0.3, 0.1])
 
@@ -164,8 +165,8 @@ def test_armature_adds_to_the_mass_matrix_diagonal(two_link):
 
 
 def test_compiled_friction_step_equals_the_general_one(panda):
-    """On a flat robot the kernel path and the pin.integrate path agree to rounding."""
-    plant = ivsrc.PinocchioPlant(panda, ivsrc.ParameterSet(coulomb=0.5))
+    """tanh law on a flat robot: the kernel path and the pin.integrate path agree to rounding."""
+    plant = ivsrc.PinocchioPlant(panda, ivsrc.ParameterSet(coulomb=0.5), friction_model="tanh")
     q, v, tau = panda.q_ref, np.full(7, 0.2), np.ones(7)
     qa, va = plant.step(q, v, tau, 1e-4)
     split = plant.substeps(1e-4)
@@ -197,7 +198,8 @@ def test_the_stiffness_cache_tells_apart_arms_locked_at_other_poses():
     b = ivsrc.load_robot("panda", joints=joints, reference=pose)
     assert np.array_equal(a.q_ref, b.q_ref) and a.identity != b.identity
     friction = ivsrc.ParameterSet(coulomb=0.2)
-    first, second = (ivsrc.PinocchioPlant(r, friction).stiffness_rate for r in (a, b))
+    first, second = (ivsrc.PinocchioPlant(r, friction, friction_model="tanh").stiffness_rate
+                     for r in (a, b))
     plant_module._RATES.clear()
-    fresh = ivsrc.PinocchioPlant(b, friction).stiffness_rate
+    fresh = ivsrc.PinocchioPlant(b, friction, friction_model="tanh").stiffness_rate
     assert second == fresh and first != fresh

@@ -10,10 +10,16 @@ from __future__ import annotations
 
 __all__ = ["CONTROLLERS", "COULOMB_VELOCITY", "DEFAULT_MARGIN", "DEFAULT_OBSERVER_BANDWIDTH",
            "OBSERVERS", "SWITCHING", "EXECUTORS", "FIGURE_DPI", "FIGURE_FORMATS",
-           "INTEGRATORS", "PLANTS", "RECORD_FPS", "VELOCITY_SOURCES"]
+           "INTEGRATORS", "PLANTS", "RECORD_FPS", "VELOCITY_SOURCES", "FRICTION_MODELS",
+           "DEFAULT_FRICTION_MODEL"]
 
-#: Default regularization velocity ``v_c`` of Coulomb friction [rad/s].
+#: Default regularization velocity ``v_c`` of Coulomb friction [rad/s] (the tanh law).
 COULOMB_VELOCITY = 0.01
+#: Laws of the Pinocchio plant's joint friction (:mod:`ivsrc.sim.dry_friction`):
+#: dry friction as a constraint (exact stick and slip), or the regularised tanh.
+FRICTION_MODELS = ("exact", "tanh")
+#: The law a plant uses unless told otherwise.
+DEFAULT_FRICTION_MODEL = "exact"
 #: Velocity filter bandwidth of the filtered observer without one given [Hz].
 DEFAULT_OBSERVER_BANDWIDTH = 20.0
 #: The controllers a scenario or ``--controller`` can name (:mod:`ivsrc.control.registry`).

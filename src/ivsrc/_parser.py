@@ -25,11 +25,13 @@ from . import __version__
 from ._choices import (
     CONTROLLERS,
     COULOMB_VELOCITY,
+    DEFAULT_FRICTION_MODEL,
     DEFAULT_MARGIN,
     DEFAULT_OBSERVER_BANDWIDTH,
     EXECUTORS,
     FIGURE_DPI,
     FIGURE_FORMATS,
+    FRICTION_MODELS,
     INTEGRATORS,
     OBSERVERS,
     PLANTS,
@@ -256,9 +258,13 @@ def _add_joint_physics(p: argparse.ArgumentParser, *, box: bool, sweep: bool = F
                    f"({span}; default: the URDF's <dynamics friction>)", metavar="C")
     _per_joint(p, "--armature", "rotor inertia [kg m^2] of the true arm, one value or one per "
                "joint (default: none; the controller does not know it)", metavar="I")
-    p.add_argument("--coulomb-velocity", type=float, default=COULOMB_VELOCITY, metavar="V",
-                   help="velocity [rad/s] over which Coulomb friction rises, c tanh(v / V) "
-                        f"[{COULOMB_VELOCITY:g}]")
+    p.add_argument("--friction-model", choices=FRICTION_MODELS, default=DEFAULT_FRICTION_MODEL,
+                   help="the Pinocchio plant's Coulomb friction: exact (a constraint on each "
+                        "joint: exact stick and slip, no sub-steps) or tanh (c tanh(v / V), "
+                        f"regularised: a joint at rest creeps) [{DEFAULT_FRICTION_MODEL}]")
+    p.add_argument("--coulomb-velocity", type=float, default=None, metavar="V",
+                   help="with --friction-model tanh: the velocity [rad/s] over which Coulomb "
+                        f"friction rises, c tanh(v / V) [{COULOMB_VELOCITY:g}]")
 
 
 def _add_sensor_and_observer(p: argparse.ArgumentParser, *, sweep: bool = False) -> None:

@@ -241,7 +241,8 @@ def required_torque(robot: Robot, pred: PredictedTrajectory, true: ParameterSet 
         pred: The predicted trajectory (positions, velocities, accelerations).
         true: The true arm's parameters (default: the URDF's).
         share: Per-sample margin added away from zero (``(T, n)``; the switching share).
-        coulomb_velocity: Regularization velocity of Coulomb friction [rad/s].
+        coulomb_velocity: Regularization velocity of Coulomb friction [rad/s] (0: the
+            dry law, ``c sign(v)``).
 
     Returns:
         Shape ``(T, n)``, one row per time of ``pred``.
@@ -337,7 +338,9 @@ def check_feasibility(scenario: Scenario, *,
     corners = _corners(uncertainty)
     eps1 = _validate.scalar("eps1", eps1, unit="rad", low=0.0)
     gamma = np.array([eps1 / _paper_factor(s.kp, s.ki) for s in surfaces])
-    vc = float(getattr(scenario.plant, "coulomb_velocity", COULOMB_VELOCITY))
+    # The plant's friction law: dry friction needs c as soon as a joint moves (v_c = 0).
+    vc = (0.0 if getattr(scenario.plant, "friction_model", "tanh") == "exact"
+          else float(getattr(scenario.plant, "coulomb_velocity", COULOMB_VELOCITY)))
     t = np.arange(check_run_size(duration, h, 1, n) + 1) * h
     pred = Prediction.from_start(surfaces, reference, start, vel0).trajectory(t)
     rows = zip(_positions(robot, pred), _velocities(robot, pred),

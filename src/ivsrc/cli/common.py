@@ -39,6 +39,7 @@ FLAGS: dict[str, str] = {
     "viscous": "--viscous", "coulomb": "--coulomb", "armature": "--armature",
     "truth.viscous, coulomb, armature, link_scales": "--viscous, --coulomb, --armature",
     "coulomb_velocity": "--coulomb-velocity", "plant.coulomb_velocity": "--coulomb-velocity",
+    "friction_model": "--friction-model", "plant.friction_model": "--friction-model",
     "integrator": "--mujoco-integrator", "plant.integrator": "--mujoco-integrator",
     "counts": "--encoder-counts", "noise_q": "--noise-q", "noise_v": "--noise-v",
     "velocity": "--velocity", "sensor.velocity": "--velocity",

@@ -37,7 +37,7 @@ ROBOT_FLAGS = ("joints", "package_dir", "q0_deg", "target_deg", "via_deg", "segm
                "seed", "viscous", "coulomb", "armature", "encoder_counts", "velocity",
                "noise_q", "noise_v", "delay_samples", "dropout", "observer", "fit_limits",
                "controller", "switching", "mjcf", "settle_tol", "frozen_inertia",
-               "coulomb_velocity")
+               "coulomb_velocity", "friction_model")
 #: Their flags where the attribute is not the flag's name.
 SPELLED = {"mass_error": "--mass-uncertainty"}
 

@@ -39,7 +39,7 @@ from ivsrc import (
     is_mjcf,
     read_scenario,
 )
-from ivsrc._choices import DEFAULT_OBSERVER_BANDWIDTH
+from ivsrc._choices import COULOMB_VELOCITY, DEFAULT_OBSERVER_BANDWIDTH
 from ivsrc._parser import defaults
 from ivsrc.constants import PAPER_ROBOT
 
@@ -57,7 +57,7 @@ SCENARIO_DESTS = (
     "payload_frame", "torque_limit", "no_torque_limit", "settle_tol", "plant",
     "mujoco_integrator", "encoder_counts", "velocity", "noise_v", "delay_samples", "dropout",
     "observer", "observer_bandwidth", "disturbance_bandwidth", "frozen_inertia", "armature",
-    "coulomb_velocity")
+    "coulomb_velocity", "friction_model")
 #: Flags of one value per joint (or one for all), read in ``--joints`` order.
 PER_JOINT = ("q0_deg", "target_deg", "max_vel", "max_acc", "max_jerk", "sine_deg", "pole",
              "kx1", "kx2", "delta", "torque_limit", "armature", "encoder_counts", "noise_v",
@@ -236,7 +236,17 @@ def _plant(args: argparse.Namespace) -> Any:
     if plant == "pinocchio":
         if integrator is not None:
             raise ParameterError("--mujoco-integrator", integrator, "given with --plant mujoco")
-        return PinocchioPlantSpec(coulomb_velocity=args.coulomb_velocity)
+        if args.coulomb_velocity is not None and args.friction_model != "tanh":
+            raise ParameterError("--coulomb-velocity", args.coulomb_velocity, "given with "
+                                 "--friction-model tanh (exact dry friction has no "
+                                 "regularization velocity)")
+        vc = COULOMB_VELOCITY if args.coulomb_velocity is None else args.coulomb_velocity
+        return PinocchioPlantSpec(coulomb_velocity=vc, friction_model=args.friction_model)
+    for flag, value in (("--friction-model", None if args.friction_model == "exact"
+                         else args.friction_model), ("--coulomb-velocity", args.coulomb_velocity)):
+        if value is not None:
+            raise ParameterError(flag, value, "left out with --plant mujoco (MuJoCo's friction "
+                                 "is its frictionloss constraint)")
     return MujocoPlantSpec(integrator=integrator or "rk4", mjcf=mjcf)
 
 

@@ -62,7 +62,7 @@ def _plant(plant: Plant, h: float, substeps: int) -> dict[str, Any]:
     first = plant.plants[0] if isinstance(plant, SwitchedPlant) else plant
     if isinstance(first, MujocoPlant):
         return {"plant": "mujoco", "mujoco_integrator": first.integrator,
-                "viscous": first.viscous.tolist(), "coulomb": [0.0] * first.robot.nv,
+                "viscous": first.viscous.tolist(), "coulomb": first.frictionloss.tolist(),
                 "mujoco_frictionloss": first.frictionloss.tolist(),
                 "mujoco_stiffness": first.stiffness.tolist(),
                 "armature": first.armature.tolist(), "plant_substeps": first.substeps(h)}
@@ -70,6 +70,7 @@ def _plant(plant: Plant, h: float, substeps: int) -> dict[str, Any]:
         return {"plant": "pinocchio", "viscous": first.viscous.tolist(),
                 "coulomb": first.coulomb.tolist(),
                 "armature": np.asarray(first.model.armature).tolist(),
+                "friction_model": first.friction_model,
                 "coulomb_velocity": first.coulomb_velocity,
                 "plant_substeps": first.substeps(h / substeps)}
     return {"plant": type(first).__name__, "plant_substeps": first.substeps(h / substeps)}

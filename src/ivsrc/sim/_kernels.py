@@ -125,3 +125,148 @@ def batch_exceeds(tau: np.ndarray, limit: np.ndarray,
         for i in range(tau.shape[1]):
             if abs(tau[b, i]) > limit[i]:
                 ok[b] = False
+
+
+@numba.njit(cache=True)
+def _dry_sweep(a: np.ndarray, r: np.ndarray, t: np.ndarray,
+               v: np.ndarray) -> float:  # pragma: no cover - compiled
+    """One coordinate-descent sweep on ``0.5 v'Av - r'v + sum t_i |v_i|``; the largest change.
+
+    Each joint's exact minimizer with the others held is a soft threshold, so a
+    joint whose net impulse is under its friction impulse gets exactly 0.
+    """
+    n = r.shape[0]
+    change = 0.0
+    for i in range(n):
+        p = r[i]
+        for j in range(n):
+            if j != i:
+                p -= a[i, j] * v[j]
+        if p > t[i]:
+            new = (p - t[i]) / a[i, i]
+        elif p < -t[i]:
+            new = (p + t[i]) / a[i, i]
+        else:
+            new = 0.0
+        d = abs(new - v[i]) * a[i, i]
+        if d > change:
+            change = d
+        v[i] = new
+    return change
+
+
+@numba.njit(cache=True)
+def _dry_polish(a: np.ndarray, r: np.ndarray, t: np.ndarray, v: np.ndarray,
+                out: np.ndarray) -> bool:  # pragma: no cover - compiled
+    """The exact minimizer for ``v``'s stick/slip pattern, into ``out``, if it is consistent.
+
+    Slipping joints keep their direction and carry ``-t_i sign(v_i)``; stuck ones
+    stay at 0. Consistent: every slipping joint still moves its way, and every
+    stuck joint's impulse is within its friction impulse (the optimality conditions).
+    """
+    n = r.shape[0]
+    idx = np.empty(n, dtype=np.int64)
+    m = 0
+    for i in range(n):
+        out[i] = 0.0
+        if v[i] != 0.0:
+            idx[m] = i
+            m += 1
+    if m > 0:
+        sub = np.empty((m, m))
+        rhs = np.empty(m)
+        for p in range(m):
+            i = idx[p]
+            rhs[p] = r[i] - t[i] if v[i] > 0.0 else r[i] + t[i]
+            for k in range(m):
+                sub[p, k] = a[i, idx[k]]
+        x = np.linalg.solve(sub, rhs)
+        for p in range(m):
+            i = idx[p]
+            if x[p] == 0.0 or (x[p] > 0.0) != (v[i] > 0.0):
+                return False
+            out[i] = x[p]
+    for i in range(n):
+        if v[i] == 0.0:
+            f = -r[i]
+            for j in range(n):
+                f += a[i, j] * out[j]
+            if abs(f) > t[i] * (1.0 + 1e-12):
+                return False
+    return True
+
+
+@numba.njit(cache=True)
+def _dry_solve(a: np.ndarray, r: np.ndarray, t: np.ndarray, v: np.ndarray, scale: float,
+               max_sweeps: int) -> int:  # pragma: no cover - compiled
+    """Sweeps from ``v`` (in place), polished after 1, 2, 4, ... sweeps; the sweeps used.
+
+    Negative: the polish found the exact minimizer; else the sweeps stopped changing
+    ``v`` (to 1e-15 of ``scale``) or ran out.
+    """
+    out = np.empty(r.shape[0])
+    check = 1
+    for k in range(1, max_sweeps + 1):
+        change = _dry_sweep(a, r, t, v)
+        if k == check:
+            check *= 2
+            if _dry_polish(a, r, t, v, out):
+                v[:] = out
+                return -k
+        if change <= 1e-15 * scale:
+            return k
+    return max_sweeps
+
+
+@numba.njit(cache=True)
+def dry_friction_step(m: np.ndarray, q: np.ndarray, q1: np.ndarray, v0: np.ndarray,
+                      v1: np.ndarray, viscous: np.ndarray, coulomb: np.ndarray, dt: float,
+                      max_sweeps: int) -> tuple[np.ndarray, np.ndarray, int]:  # pragma: no cover
+    """Implicit viscous and exact dry friction over ``dt`` after the smooth step ``(q1, v1)``.
+
+    The friction torque ``f`` is held over the step and taken at the end velocity:
+    ``M (v+ - v1) = dt f`` with ``f_i = -b_i v+_i - c_i sign(v+_i)``, and
+    ``|f_i| <= c_i`` where ``v+_i = 0`` (stuck). That is the minimizer of
+    ``0.5 v'(M + dt B)v - (M v1)'v + dt sum c_i |v_i|``, strictly convex, found by
+    coordinate descent from ``v1`` and polished to the exact stick/slip pattern.
+    The position takes the held force's share, ``q+ = q1 + dt/2 (v+ - v1)``, except
+    that a joint at rest at both ends of the step has not moved (``q+_i = q_i``: the
+    friction that held it cancelled the net torque all along, not on average).
+
+    Args:
+        m: ``M(q1)`` (armature included).
+        q: The step's start (flat), or zeros with ``q1`` the tangent step (else).
+        q1: The smooth step's end (flat), or ``difference(q, q1)`` (else).
+        v0: The step's start velocity [rad/s].
+        v1: The smooth step's end velocity [rad/s].
+        viscous: ``b`` per joint [N m s/rad].
+        coulomb: ``c`` per joint [N m].
+        dt: The step [s].
+        max_sweeps: Most coordinate-descent sweeps.
+
+    Returns:
+        ``q+`` (flat; the tangent step from the start else), ``v+``, and the sweeps
+        used (negative where the polish made it exact).
+    """
+    n = v1.shape[0]
+    a = m.copy()
+    r = np.empty(n)
+    t = np.empty(n)
+    scale = 0.0
+    for i in range(n):
+        a[i, i] += dt * viscous[i]
+        s = 0.0
+        for j in range(n):
+            s += m[i, j] * v1[j]
+        r[i] = s
+        t[i] = dt * coulomb[i]
+        scale = max(scale, abs(s) + t[i])
+    v = v1.copy()
+    used = _dry_solve(a, r, t, v, scale, max_sweeps)
+    q_out = np.empty(n)
+    for i in range(n):
+        if v[i] == 0.0 and v0[i] == 0.0:
+            q_out[i] = q[i]
+        else:
+            q_out[i] = q1[i] + 0.5 * dt * (v[i] - v1[i])
+    return q_out, v, used

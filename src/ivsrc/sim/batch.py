@@ -16,7 +16,7 @@ accelerations differ in the last bits (about 1e-14 relative) and
 trajectories agree to 1e-12, not bit for bit (``tests/test_batch.py``).
 
 Only what the fast path covers is batched: a :class:`~ivsrc.sim.plant.PinocchioPlant` with
-``nq == nv``, :class:`~ivsrc.control.controller.IVSRC` controllers with the
+``nq == nv`` and no dry friction, :class:`~ivsrc.control.controller.IVSRC` controllers with the
 paper's observer (``J_N`` at the measured configuration, one nominal model
 for all), the exact state, and the whole command applied or a
 :class:`~ivsrc.sim.actuator.TorqueLimit`. Anything else runs arm by arm
@@ -58,7 +58,8 @@ REFERENCE_CHUNK = 256
 def batchable(plant: Plant, controllers: Sequence[Controller],
               actuator: Actuator | None = None) -> bool:
     """Whether :func:`simulate_batch` steps these loops together (else one by one)."""
-    if type(plant) is not PinocchioPlant or plant.model.nq != plant.model.nv:
+    if type(plant) is not PinocchioPlant or plant.model.nq != plant.model.nv \
+            or plant.dry is not None:  # the dry-friction step is the single plant's
         return False
     if actuator is not None and type(actuator) not in (IdealActuator, TorqueLimit):
         return False

@@ -42,7 +42,12 @@ from ..model.parameters import ParameterSet, build_model
 from ..model.robot import Robot
 from .plant import Plant, PlantSpec, PlantState
 
-__all__ = ["MujocoPlant", "MujocoPlantSpec", "INTEGRATORS", "PLANTS", "mjcf_from_model"]
+__all__ = ["MujocoPlant", "MujocoPlantSpec", "INTEGRATORS", "PLANTS", "mjcf_from_model",
+           "NOSLIP_ITERATIONS"]
+
+#: MuJoCo no-slip iterations of an arm with joint friction (``frictionloss``): they make
+#: the soft friction constraint hard (5 and 100 give the same z1 run, docs/engines.md).
+NOSLIP_ITERATIONS = 20
 
 #: Pinocchio joint types written as MuJoCo joints: (MJCF type, axis or None for unaligned).
 _JOINTS = {"JointModelRX": ("hinge", (1, 0, 0)), "JointModelRY": ("hinge", (0, 1, 0)),
@@ -97,7 +102,8 @@ def mjcf_from_model(model: pin.Model, name: str = "ivsrc") -> str:
                  f'quat="{_vec([quat.w, quat.x, quat.y, quat.z])}">',
                  f'{pad}  <joint name="{model.names[j]}" type="{mj_type}" axis="{_vec(axis)}" '
                  f'damping="{float(model.damping[model.idx_vs[j]])!r}" '
-                 f'armature="{float(model.armature[model.idx_vs[j]])!r}"/>',
+                 f'armature="{float(model.armature[model.idx_vs[j]])!r}" '
+                 f'frictionloss="{float(model.friction[model.idx_vs[j]])!r}"/>',
                  f'{pad}  <inertial pos="{_vec(inertia.lever)}" '
                  f'mass="{max(inertia.mass, 1e-9)!r}" fullinertia="'
                  f'{_vec([i3[0, 0], i3[1, 1], i3[2, 2], i3[0, 1], i3[0, 2], i3[1, 2]])}"/>']
@@ -106,9 +112,12 @@ def mjcf_from_model(model: pin.Model, name: str = "ivsrc") -> str:
         return "\n".join(lines)
 
     tree = "\n".join(body(j, 2) for j in children.get(0, []))
+    # frictionloss is a soft constraint unless MuJoCo's no-slip pass makes it hard: with it,
+    # a joint under its friction level sticks, as on the Pinocchio plant (docs/engines.md).
+    noslip = f' noslip_iterations="{NOSLIP_ITERATIONS}"' if np.any(model.friction > 0) else ""
     return (f'<mujoco model="{name}">\n'
             '  <compiler angle="radian" inertiafromgeom="false" boundinertia="1e-12"/>\n'
-            f'  <option gravity="{_vec(model.gravity.linear)}"/>\n'
+            f'  <option gravity="{_vec(model.gravity.linear)}"{noslip}/>\n'
             f"  <worldbody>\n{tree}\n  </worldbody>\n</mujoco>\n")
 
 
@@ -172,9 +181,6 @@ class MujocoPlant(Plant):
         params = ParameterSet() if parameters is None else parameters
         _validate.instance("parameters", params, ParameterSet, "an ivsrc.ParameterSet")
         model = build_model(robot, params)
-        if np.any(model.friction > 0):
-            raise ParameterError("coulomb", "given", "left out with the MuJoCo plant (MuJoCo's "
-                                 "frictionloss is another law than ivsrc's tanh one)")
         plant = cls(robot, mujoco.MjModel.from_xml_string(mjcf_from_model(model)),
                     integrator=integrator, substeps=substeps)
         plant.parameters = params

@@ -7,7 +7,11 @@ configuration is ``(cos, sin)``) work. With the torque constant over the
 step, ABA is smooth in the state and RK4's error is ``O(dt^5)`` per step.
 
 Joint friction (the parameter set's, by default the URDF's ``<dynamics
-damping friction>``) acts on every stage::
+damping friction>``) has two laws. By default (``friction_model="exact"``)
+Coulomb friction is a constraint on each joint, applied after each RK4 step of
+the frictionless dynamics with the viscous part implicit in the same step:
+exact stick and slip, no stiffness, no sub-steps (:mod:`ivsrc.sim.dry_friction`).
+A viscous-only arm, and ``friction_model="tanh"``, act on every RK4 stage::
 
     tau_joint = tau - b v - c tanh(v / v_c)
 
@@ -37,10 +41,12 @@ import scipy.linalg
 
 from .. import _validate
 from .._choices import COULOMB_VELOCITY as COULOMB_VELOCITY
+from .._choices import DEFAULT_FRICTION_MODEL, FRICTION_MODELS
 from ..errors import ParameterError
 from ..model.parameters import ParameterSet, build_model
 from ..model.robot import Robot
 from . import _kernels
+from .dry_friction import DryFriction
 
 __all__ = ["Plant", "PlantState", "PlantSpec", "PinocchioPlant", "PinocchioPlantSpec",
            "COULOMB_VELOCITY", "STIFF_STEP", "friction_torque", "check_state"]
@@ -67,10 +73,20 @@ def friction_torque(viscous: np.ndarray, coulomb: np.ndarray, v: np.ndarray,
         viscous: ``b`` [N m s/rad] per joint.
         coulomb: ``c`` [N m] per joint.
         v: Velocities [rad/s], shape ``(nv,)`` or ``(T, nv)``.
-        coulomb_velocity: ``v_c`` [rad/s], > 0.
+        coulomb_velocity: ``v_c`` [rad/s], >= 0; 0 is dry friction's ``c sign(v)``
+            (the ``v_c -> 0`` limit, 0 at rest).
     """
     v = np.asarray(v, dtype=float)
+    if coulomb_velocity == 0.0:
+        return viscous * v + coulomb * np.sign(v)
     return viscous * v + coulomb * np.tanh(v / coulomb_velocity)
+
+
+def _friction_model(name: str, value: object) -> str:
+    if value not in FRICTION_MODELS:
+        raise ParameterError(name, value, " or ".join(repr(m) for m in FRICTION_MODELS)
+                             + " (dry friction as a constraint, or the regularised tanh law)")
+    return str(value)
 
 
 class PlantState(NamedTuple):
@@ -142,19 +158,24 @@ class PinocchioPlantSpec(PlantSpec):
     """Pinocchio's ABA with ivsrc's RK4 (:class:`PinocchioPlant`), the default plant.
 
     Attributes:
-        coulomb_velocity: Regularization velocity ``v_c`` of Coulomb friction [rad/s], > 0.
+        coulomb_velocity: Regularization velocity ``v_c`` of the ``tanh`` law [rad/s], > 0.
+        friction_model: ``"exact"`` (dry friction as a constraint,
+            :mod:`ivsrc.sim.dry_friction`) or ``"tanh"`` (regularised, sub-stepped).
     """
 
     kind: ClassVar[str] = "pinocchio"
     coulomb_velocity: float = COULOMB_VELOCITY
+    friction_model: str = DEFAULT_FRICTION_MODEL
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "coulomb_velocity", _validate.scalar(
             "plant.coulomb_velocity", self.coulomb_velocity, unit="rad/s", low=0.0))
+        _friction_model("plant.friction_model", self.friction_model)
 
     def build(self, robot: Robot, truth: ParameterSet) -> PinocchioPlant:
         """A :class:`PinocchioPlant`."""
-        return PinocchioPlant(robot, truth, coulomb_velocity=self.coulomb_velocity)
+        return PinocchioPlant(robot, truth, coulomb_velocity=self.coulomb_velocity,
+                              friction_model=self.friction_model)
 
 
 class PinocchioPlant(Plant):
@@ -163,11 +184,19 @@ class PinocchioPlant(Plant):
     Args:
         robot: The robot.
         parameters: True parameters (default: the URDF's, friction included).
-        coulomb_velocity: Regularization velocity ``v_c`` of Coulomb friction [rad/s], > 0.
+        coulomb_velocity: Regularization velocity ``v_c`` of the ``tanh`` law [rad/s], > 0.
+        friction_model: ``"exact"``: Coulomb friction as a constraint after each RK4
+            step (:class:`~ivsrc.sim.dry_friction.DryFriction`, viscous implicit in it);
+            ``"tanh"``: ``c tanh(v / v_c)`` and ``b v`` at every RK4 stage, sub-stepped.
+            Without Coulomb friction both are the same step.
+
+    Attributes:
+        dry: The friction step under dry friction (None: the stage law, or none).
     """
 
     def __init__(self, robot: Robot, parameters: ParameterSet | None = None, *,
-                 coulomb_velocity: float = COULOMB_VELOCITY) -> None:
+                 coulomb_velocity: float = COULOMB_VELOCITY,
+                 friction_model: str = DEFAULT_FRICTION_MODEL) -> None:
         parameters = ParameterSet() if parameters is None else parameters
         _validate.instance("robot", robot, Robot, "an ivsrc.Robot (load_robot)")
         _validate.instance("parameters", parameters, ParameterSet, "an ivsrc.ParameterSet")
@@ -175,6 +204,7 @@ class PinocchioPlant(Plant):
         self.parameters = parameters
         self.coulomb_velocity = _validate.scalar("coulomb_velocity", coulomb_velocity,
                                                  unit="rad/s", low=0.0)
+        self.friction_model = _friction_model("friction_model", friction_model)
         self.model = build_model(robot, self.parameters)
         self.data = self.model.createData()
         self._flat = self.model.nq == self.model.nv
@@ -193,6 +223,13 @@ class PinocchioPlant(Plant):
         self._fstages = [np.empty((3, nv)) for _ in range(3)]
         self._frows = [tuple(buf) for buf in self._fstages]
         self.stiffness_rate = 0.0
+        self._splits: dict[float, int] = {}
+        self.dry: DryFriction | None = None
+        if self.friction_model == "exact" and self.coulomb.any():
+            # Dry friction as a constraint: one friction step per plant step, no sub-steps.
+            self.dry = DryFriction(self.model, self.viscous, self.coulomb)
+            self.step = self._dry_step  # type: ignore[method-assign]
+            return
         if self._has_friction:
             # The robot's identity holds the pose the other joints are locked at: two
             # reductions of one URDF locked elsewhere are different arms.
@@ -203,7 +240,6 @@ class PinocchioPlant(Plant):
                     _RATES.clear()
                 rate = _RATES[key] = self._stiffness_rate()
             self.stiffness_rate = rate
-        self._splits: dict[float, int] = {}
         if not self._has_friction:
             # The frictionless step is the hot path: bound here, it costs no extra call.
             self.step = self._rk4  # type: ignore[method-assign]
@@ -215,12 +251,21 @@ class PinocchioPlant(Plant):
 
     @property
     def friction_law(self) -> np.ndarray | None:
-        """Rows ``[b, c, 1/v_c]`` per joint of the friction law, or None without friction."""
-        return self._law if self._has_friction else None
+        """Rows ``[b, c, 1/v_c]`` per joint of the RK4 stages' friction law, or None.
+
+        None without friction and under dry friction (:attr:`dry`), whose step is not
+        a law of the stage state.
+        """
+        return self._law if self._has_friction and self.dry is None else None
 
     def friction_torque(self, v: np.ndarray) -> np.ndarray:
-        """Friction torque ``b v + c tanh(v / v_c)`` [N m] at velocity ``v`` [rad/s] (opposes v)."""
-        return friction_torque(self.viscous, self.coulomb, v, self.coulomb_velocity)
+        """Friction torque [N m] of a joint moving at ``v`` [rad/s] (it opposes ``v``).
+
+        ``b v + c tanh(v / v_c)`` under the ``tanh`` law, ``b v + c sign(v)`` under dry
+        friction (at rest it is whatever holds the joint, up to ``c``: 0 here).
+        """
+        vc = 0.0 if self.dry is not None else self.coulomb_velocity
+        return friction_torque(self.viscous, self.coulomb, v, vc)
 
     def _stiffness_rate(self) -> float:
         """The friction's fastest mode [1/s]: the largest eigenvalue of ``M(q)^-1 B`` seen.
@@ -245,8 +290,8 @@ class PinocchioPlant(Plant):
         return rate
 
     def substeps(self, dt: float) -> int:
-        """RK4 sub-steps this plant takes in a step of ``dt`` [s] (1 without friction)."""
-        if not self._has_friction:
+        """RK4 sub-steps this plant takes in a step of ``dt`` [s] (1 without a stiff law)."""
+        if not self._has_friction or self.dry is not None:
             return 1
         split = self._splits.get(dt)
         if split is None:
@@ -295,6 +340,12 @@ class PinocchioPlant(Plant):
             q, v = finish(q, v, v2, v3, v4, a1, a2, a3, a4, sixth)
         return PlantState(q, v)
 
+    def _dry_step(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float
+                  ) -> PlantState:
+        """RK4 of the frictionless dynamics over ``dt`` [s], then the friction step."""
+        q1, v1 = self._rk4(q, v, tau, dt)
+        return PlantState(*self.dry.after(q, v, q1, v1, dt))  # type: ignore[union-attr]
+
     def _rk4(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float) -> PlantState:
         """One RK4 step of length ``dt`` [s] under constant torque ``tau``, no friction."""
         m, d, aba = self.model, self.data, pin.aba
@@ -318,10 +369,10 @@ class PinocchioPlant(Plant):
 
     def _rk4_general(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float
                      ) -> PlantState:
-        """One RK4 step through ``pin.integrate`` (any joint), friction at every stage."""
+        """One RK4 step through ``pin.integrate`` (any joint), the stage friction law at each."""
         m, d, aba, integ = self.model, self.data, pin.aba, pin.integrate
         half = 0.5 * dt
-        f = self.friction_torque if self._has_friction else None
+        f = self.friction_torque if self.friction_law is not None else None
         a1 = aba(m, d, q, v, tau if f is None else tau - f(v))
         v2 = v + half * a1
         a2 = aba(m, d, integ(m, q, half * v), v2, tau if f is None else tau - f(v2))

@@ -14,6 +14,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from .. import _validate
+from .._choices import DEFAULT_FRICTION_MODEL
 from ..errors import ParameterError
 from ..model.parameters import ParameterSet
 from ..model.robot import Robot
@@ -59,9 +60,11 @@ class SwitchedPlant(Plant):
 
     @classmethod
     def from_parameters(cls, robot: Robot, schedule: Sequence[tuple[float, ParameterSet]], *,
-                        coulomb_velocity: float = COULOMB_VELOCITY) -> SwitchedPlant:
+                        coulomb_velocity: float = COULOMB_VELOCITY,
+                        friction_model: str = DEFAULT_FRICTION_MODEL) -> SwitchedPlant:
         """One :class:`~ivsrc.sim.plant.PinocchioPlant` per ``(time [s], parameters)`` phase."""
-        return cls([(t, PinocchioPlant(robot, p, coulomb_velocity=coulomb_velocity))
+        return cls([(t, PinocchioPlant(robot, p, coulomb_velocity=coulomb_velocity,
+                                       friction_model=friction_model))
                     for t, p in schedule])
 
     @property
