@@ -416,6 +416,13 @@ def test_contradictory_or_orphan_timing_flags_exit_2(args, message, capsys):
 
 
 REAL_BAD = [
+    (["design", "--robot", "two_link", "--workers", "2"],
+     "--workers must be given with --executor process or dask"),
+    (["design", "--robot", "two_link", "--dask", "local"],
+     "--dask must be given with --executor dask"),
+    (["design", "--executor", "process"], "--executor must be used with --robot"),
+    (["simulate", "--plant", "mujoco", "--friction-model", "tanh"],
+     "--friction-model must be left out with --plant mujoco"),
     (["simulate", "--viscous", "-1"], "--viscous must be >= 0"),
     (["simulate", "--coulomb", "1", "2", "3"], r"--coulomb must have shape \(2,\)"),
     (["simulate", "--armature", "nan"], "--armature must be finite"),

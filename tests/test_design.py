@@ -210,3 +210,41 @@ def test_no_stable_slope_is_said_as_such(two_link):
                  eps1=math.radians(0.2), uncertainty=UncertaintySet(mass_error=0.1), samples=10)
     assert not rep.ok and rep.observer.weighted_ok and rep.rounds == 0
     assert any("unstable at every switching slope" in p for p in rep.problems), rep.problems
+
+
+def test_a_design_on_a_process_pool_is_the_serial_design(paper_design):
+    """Case 3's design with its corners on a 2-process pool: the same report, number for number."""
+    from ivsrc.analysis.executors import make_executor
+
+    executor, close = make_executor("process", 2)
+    try:
+        pooled = design(ivsrc.Scenario(), eps1=math.radians(0.2), uncertainty=PAPER_BOX,
+                        samples=100, executor=executor)
+    finally:
+        close()
+    assert pooled.to_dict() == paper_design.to_dict()
+
+
+def test_progress_is_told_of_every_corner_of_every_round():
+    """progress(done, corners, label): 1..K per round, 'round r' labels, then the round's worst."""
+    calls: list[tuple[int, int, str]] = []
+    rep = design(ivsrc.Scenario(), eps1=math.radians(0.2), uncertainty=PAPER_BOX, samples=20,
+                 progress=lambda done, total, label: calls.append((done, total, label)))
+    corners = len(PAPER_BOX.corners())
+    per_round = [c for c in calls if c[2] == "round 1"]
+    assert [c[0] for c in per_round] == list(range(1, corners + 1))
+    ends = [c for c in calls if ": kx1" in c[2]]
+    assert len(ends) == rep.rounds and ends[-1][2].startswith(f"round {rep.rounds}: ")
+
+
+def test_the_urdf_friction_is_a_range_in_the_box():
+    """z1 declares friction: the box spans it from 0 (friction=0, friction=urdf) unless given."""
+    z1 = ivsrc.load_robot("z1")
+    box = UncertaintySet(mass_error=0.1)
+    labels = [label for label, _ in box.corners(z1)]
+    assert len(labels) == 2 * len(box.corners()) and labels[0].endswith("friction=0")
+    none, urdf = box.corners(z1)[:2]
+    assert none[1].coulomb == 0.0 and none[1].viscous == 0.0 and urdf[1].coulomb is None
+    assert not any("friction" in label for label, _ in box.corners(ivsrc.load_robot("two_link")))
+    given = UncertaintySet(mass_error=0.1, coulomb=0.5)
+    assert [label for label, _ in given.corners(z1)] == [label for label, _ in given.corners()]

@@ -427,6 +427,20 @@ def _add_design(sub: argparse._SubParsersAction[_Parser]) -> None:
                      help="factor that certifies eps1 from eta: K/kappa or the tight one [paper]")
     des.add_argument("--samples", type=int, default=200,
                      help="random configurations for the observer check [200]")
+    _add_executor(des, default="serial", what="the corners of each round")
+    des.add_argument("--no-progress", action="store_true",
+                     help="no progress bar (one is drawn on stderr when it is a terminal)")
+
+
+def _add_executor(p: argparse.ArgumentParser, *, default: str, what: str) -> None:
+    """Where a command's independent runs go: --executor, --dask, --workers."""
+    p.add_argument("--executor", choices=EXECUTORS, default=default,
+                   help=f"where {what} run [{default}"
+                        + (": one worker per core]" if default == "process" else "]"))
+    p.add_argument("--dask", metavar="local|ADDRESS",
+                   help="with --executor dask: start a LocalCluster, or join a scheduler "
+                        "(tcp://host:8786) [local]")
+    p.add_argument("--workers", type=int, help="worker processes [one per core]")
 
 
 def _add_check_and_reproduce(sub: argparse._SubParsersAction[_Parser]) -> None:
@@ -497,12 +511,7 @@ def _add_sweep_run(sw: argparse.ArgumentParser) -> None:
     sw.add_argument("--epsilon1-deg", type=float, default=math.degrees(PAPER_EPS1),
                     help=f"accuracy the summary counts against [deg] "
                          f"[{math.degrees(PAPER_EPS1):g}]")
-    sw.add_argument("--executor", choices=EXECUTORS, default="process",
-                    help="where the draws run [process: one worker per core]")
-    sw.add_argument("--dask", metavar="local|ADDRESS",
-                    help="with --executor dask: start a LocalCluster, or join a scheduler "
-                         "(tcp://host:8786) [local]")
-    sw.add_argument("--workers", type=int, help="worker processes [one per core]")
+    _add_executor(sw, default="process", what="the draws")
     sw.add_argument("--out", required=True, metavar="DIR", help="output folder (new or empty, "
                     "or the sweep's own with --resume)")
     sw.add_argument("--resume", action="store_true", help="continue the sweep recorded in "

@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from concurrent.futures import Executor
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any, Literal
 
@@ -64,6 +65,7 @@ from .checks import (
     sample_configurations,
     sampled_loop_check,
 )
+from .corners import simulate_all
 from .noise import NoiseGain, noise_gain
 from .sampled_loop import MAX_DELAY, SampledEta, boundary_over, sampled_eta
 from .theorems import Theorem1, Theorem2, theorem1, theorem2
@@ -213,7 +215,8 @@ class DesignReport:
 def design(scenario: Scenario, *, eps1: float, uncertainty: UncertaintySet | None = None,
            bound: Literal["paper", "tight"] = "paper", max_rounds: int = MAX_ROUNDS,
            samples: int = 200, seed: int = 0,
-           progress: Callable[[int, int, str], None] | None = None) -> DesignReport:
+           progress: Callable[[int, int, str], None] | None = None,
+           executor: Executor | None = None) -> DesignReport:
     """Robustness design: per-joint gains that keep ``|q - q_s*| <= eps1`` over the box.
 
     The scenario gives the robot, the motion, the performance design (the
@@ -231,7 +234,11 @@ def design(scenario: Scenario, *, eps1: float, uncertainty: UncertaintySet | Non
         max_rounds: Most simulation rounds before giving up.
         samples: Random configurations for the observer check.
         seed: Their seed.
-        progress: Called as ``progress(round, max_rounds, message)`` after each round.
+        progress: Called as ``progress(done, corners, message)`` as each corner of a
+            round finishes (the message names the round, and at its end the worst
+            deviation).
+        executor: Where the corners run (None: one after the other here; any
+            :mod:`ivsrc.analysis.executors` executor, with the same results).
 
     Returns:
         A :class:`DesignReport`; ``report.ok`` says whether there is a design.
@@ -243,12 +250,12 @@ def design(scenario: Scenario, *, eps1: float, uncertainty: UncertaintySet | Non
     rounds, start = 0, dict[str, list[float]]()
     while True:  # the rounds of the module docstring's steps 4-6
         rounds += 1
-        runs = proc.simulate_corners()
+        runs = proc.simulate_corners(executor, progress, f"round {rounds}")
         devs = {label: r.max_deviation.tolist() for label, r in runs.items()}
         start, worst = (devs if rounds == 1 else start), np.max(list(devs.values()), axis=0)
         failing = np.flatnonzero(worst > proc.eps1)
         if progress is not None:
-            progress(rounds, max_rounds, proc.describe(worst))
+            progress(len(runs), len(runs), f"round {rounds}: {proc.describe(worst)}")
         if failing.size == 0:
             return proc.report(True, proc.certify(runs, devs, worst), devs, start, rounds)
         stuck = proc.adapt(failing)
@@ -337,7 +344,7 @@ class _Procedure:
         # Six significant digits keep the reported gains readable (520, not 519.9999999999966).
         cap = float(f"{SAFETY * limit / h:.6g}")
         return cls(scenario=scenario, robot=robot, theta0=start, qd=qd, surfaces=surfaces,
-                   eps1=eps1, corners=box.corners(), bound=bound, delay=delay,
+                   eps1=eps1, corners=box.corners(robot), bound=bound, delay=delay,
                    th1=[theorem1(s) for s in surfaces], obs=obs, pairs=pairs, limit=limit,
                    cap=cap, k1=k1, k2=k2, dl=dl)
 
@@ -398,10 +405,13 @@ class _Procedure:
                        kx2=tuple(self.k2.tolist()), delta=tuple(self.dl.tolist()))
         return replace(self.scenario, controller=spec)
 
-    def simulate_corners(self) -> dict[str, SimulationResult]:
+    def simulate_corners(self, executor: Executor | None = None,
+                         progress: Callable[[int, int, str], None] | None = None,
+                         label: str = "") -> dict[str, SimulationResult]:
         """Every corner of the box, simulated with the current gains (the whole command applied)."""
         base = replace(self.gains_scenario(), actuator=IdealActuator())
-        runs = {label: replace(base, truth=params).run() for label, params in self.corners}
+        runs = simulate_all([(name, replace(base, truth=params)) for name, params in self.corners],
+                            executor, progress=progress, label=label)
         self.torque_noise = np.max([r.torque_noise for r in runs.values()], axis=0)
         return runs
 

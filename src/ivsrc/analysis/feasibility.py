@@ -185,12 +185,12 @@ def _paper_factor(kp: float, ki: float) -> float:
     return theorem1(IntegralSlidingSurface(kp, ki)).eps1_over_gamma
 
 
-def _corners(uncertainty: UncertaintySet | Corners | None) -> list[
-        tuple[str, ParameterSet]]:
+def _corners(uncertainty: UncertaintySet | Corners | None, robot: Robot | None = None
+             ) -> list[tuple[str, ParameterSet]]:
     if uncertainty is None:
         return [("nominal", ParameterSet())]
     if isinstance(uncertainty, UncertaintySet):
-        return uncertainty.corners()
+        return uncertainty.corners(robot)
     out = list(uncertainty)
     for item in out:
         if not (isinstance(item, tuple) and len(item) == 2
@@ -335,7 +335,7 @@ def check_feasibility(scenario: Scenario, *,
     limit = torque_limits(scenario, robot, None if parts is None else parts.plant)
     gains = scenario.controller.switching_gains(n)
     k1, k2, dl = (np.zeros(n), np.zeros(n), np.ones(n)) if gains is None else gains
-    corners = _corners(uncertainty)
+    corners = _corners(uncertainty, robot)
     eps1 = _validate.scalar("eps1", eps1, unit="rad", low=0.0)
     gamma = np.array([eps1 / _paper_factor(s.kp, s.ki) for s in surfaces])
     # The plant's friction law: dry friction needs c as soon as a joint moves (v_c = 0).
@@ -415,7 +415,7 @@ def simulated_peak(scenario: Scenario, uncertainty: UncertaintySet | Corners | N
     limit = torque_limits(scenario, robot)
     base = replace(scenario, actuator=IdealActuator())
     worst, joint = 0.0, robot.joint_names[0]
-    for _, params in _corners(uncertainty):
+    for _, params in _corners(uncertainty, robot):
         peak, where = _corner_peak(base, params, limit)
         if peak > worst:
             worst, joint = peak, where
@@ -547,7 +547,8 @@ class _Scales:
         scenario = self._at(scale)
         base = replace(scenario, actuator=IdealActuator())
         limit = torque_limits(scenario, scenario.robot.load())
-        corners = sorted(_corners(self.uncertainty), key=lambda c: c[0] not in self._first)
+        corners = sorted(_corners(self.uncertainty, scenario.robot.load()),
+                         key=lambda c: c[0] not in self._first)
         for label, params in corners:
             if _corner_peak(base, params, limit)[0] > ceiling:
                 self._first[:] = [label]

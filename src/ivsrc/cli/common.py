@@ -18,7 +18,8 @@ from typing import Any
 from ivsrc.errors import IvsrcError, OutputPathError, ParameterError
 from ivsrc.outputs import check_distinct, check_writable, write_text_atomic
 
-__all__ = ["FLAGS", "BOX_FLAGS", "error_line", "number", "write_json", "bar", "check_outputs"]
+__all__ = ["FLAGS", "BOX_FLAGS", "error_line", "number", "write_json", "bar", "check_outputs",
+           "executor_of"]
 
 #: Library parameter (or scenario field path) -> the flag that sets it.
 FLAGS: dict[str, str] = {
@@ -126,3 +127,15 @@ def bar(disable: bool) -> tuple[Callable[[int, int, str], None], Callable[[], No
             b.close()
 
     return progress, close
+
+
+def executor_of(args: Any) -> tuple[Any, Callable[..., None]]:
+    """The executor --executor/--workers/--dask name, and the function that shuts it down."""
+    from ivsrc.analysis.executors import make_executor
+
+    if args.executor == "serial" and args.workers is not None:
+        raise ParameterError("--workers", args.workers, "given with --executor process or dask")
+    if args.executor != "dask" and args.dask is not None:
+        raise ParameterError("--dask", args.dask, "given with --executor dask")
+    return make_executor(args.executor, args.workers, args.dask or "local")
+

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from typing import Any
 
 import numpy as np
@@ -22,7 +23,7 @@ from ivsrc.analysis.feasibility import torque_limits, with_poles
 from ivsrc.analysis.preflight import check_inside_limits
 from ivsrc.scenario.describe import describe
 
-from .common import check_outputs, number, write_json
+from .common import bar, check_outputs, executor_of, number, write_json
 from .flags import Flags, read
 from .order import JointOrder
 
@@ -37,7 +38,8 @@ ROBOT_FLAGS = ("joints", "package_dir", "q0_deg", "target_deg", "via_deg", "segm
                "seed", "viscous", "coulomb", "armature", "encoder_counts", "velocity",
                "noise_q", "noise_v", "delay_samples", "dropout", "observer", "fit_limits",
                "controller", "switching", "mjcf", "settle_tol", "frozen_inertia",
-               "coulomb_velocity", "friction_model")
+               "coulomb_velocity", "friction_model", "executor", "dask", "workers",
+               "no_progress")
 #: Their flags where the attribute is not the flag's name.
 SPELLED = {"mass_error": "--mass-uncertainty"}
 
@@ -102,7 +104,25 @@ def run(args: argparse.Namespace) -> tuple[dict[str, Any], DesignReport | None, 
     if not args.allow_outside_limits:
         check_inside_limits(robot, parts.theta0, parts.reference, scenario.duration)
     the_box = box(args, flags.order)
-    options = {"uncertainty": the_box, "bound": args.bound, "samples": args.samples}
+    executor, close = executor_of(args)
+    progress, close_bar = bar(args.no_progress or not sys.stderr.isatty())
+    options = {"uncertainty": the_box, "bound": args.bound, "samples": args.samples,
+               "executor": executor, "progress": progress}
+    try:
+        result = _designed(args, flags, parts, eps1, options)
+    except BaseException:
+        close_bar()
+        close(True)  # Ctrl-C or a failure: stop the workers now
+        raise
+    close_bar()
+    close(False)
+    return result
+
+
+def _designed(args: argparse.Namespace, flags: Flags, parts: Any, eps1: float,
+              options: dict[str, Any]) -> tuple[dict[str, Any], DesignReport | None, Flags]:
+    """The design (after --fit-limits when asked) and its JSON document."""
+    scenario, robot = flags.scenario, flags.robot
     out: dict[str, Any] = {}
     if args.fit_limits:
         limit = torque_limits(scenario, robot, parts.plant)

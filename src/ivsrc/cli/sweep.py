@@ -18,13 +18,12 @@ from ivsrc import (
     sweep,
 )
 from ivsrc._parser import EXIT_ALL_FAILED
-from ivsrc.analysis.executors import make_executor
 from ivsrc.analysis.preflight import check_inside_limits
 from ivsrc.analysis.sweep import DEFAULT_DRAWS, DIMENSIONS, FIGURES, TABLES, check_tables
 from ivsrc.outputs import check_folder, check_writable
 from ivsrc.sim.simulate import check_run_size
 
-from .common import bar, number
+from .common import bar, executor_of, number
 from .flags import Flags, read
 
 __all__ = ["main", "run", "dimensions"]
@@ -104,10 +103,6 @@ def _check_run_flags(args: argparse.Namespace) -> None:
             if value is not None:
                 raise ParameterError(flag, value, "left out with --grid (a grid has K points "
                                      "per swept parameter)")
-    if args.executor == "serial" and args.workers is not None:
-        raise ParameterError("--workers", args.workers, "given with --executor process or dask")
-    if args.executor != "dask" and args.dask is not None:
-        raise ParameterError("--dask", args.dask, "given with --executor dask")
     for key in ("kx1", "kx2", "delta"):
         if getattr(args, key) is not None and getattr(args, f"{key}_range") is not None:
             raise ParameterError(f"--{key}", getattr(args, key), f"left out with --{key}-range "
@@ -153,7 +148,7 @@ def run(args: argparse.Namespace) -> tuple[SweepResult, Flags]:
     for name in outputs:  # a folder being resumed: every output must be ours to replace
         if Path(args.out).is_dir():
             check_writable(Path(args.out) / name, "--out")
-    executor, close = make_executor(args.executor, args.workers, args.dask or "local")
+    executor, close = executor_of(args)
     progress, close_bar = bar(args.no_progress)
     try:
         result = sweep(spec, args.out, executor=executor, resume=args.resume,

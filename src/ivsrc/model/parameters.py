@@ -280,8 +280,9 @@ class UncertaintySet:
         payload_frame: Frame of the payload (default: the robot's tip frame).
         payload_offset: Offset in that frame [m].
         viscous: Viscous friction [N m s/rad] up to this (one value or one per
-            joint): the box has corners without it and with it; ``None`` keeps
-            the URDF's in every corner.
+            joint): the box has corners without it and with it; ``None``: the
+            URDF's, from 0 up to it where the robot's URDF declares any
+            (:meth:`corners` given the robot), else in every corner.
         coulomb: Coulomb friction [N m], likewise.
     """
 
@@ -301,18 +302,24 @@ class UncertaintySet:
         object.__setattr__(self, "payload", _interval(
             "payload", self.payload, symmetric=False, unit="kg", low=0.0, low_open=False))
 
-    def corners(self) -> list[tuple[str, ParameterSet]]:
+    def corners(self, robot: Robot | None = None) -> list[tuple[str, ParameterSet]]:
         """The box's corners and its nominal point, as ``(label, ParameterSet)``.
 
         The label reads like the CLI flags, e.g. ``"mass_error=+0.1 payload=1kg"``;
-        with friction in the box, `` friction=0`` or `` friction=max`` follows.
+        with friction in the box, `` friction=0`` or `` friction=max`` follows
+        (`` friction=urdf`` for the URDF's, spanned from 0 when ``robot``, whose
+        URDF declares friction, is given and the box names none: a real joint's
+        friction is known no better than its masses).
         """
         out: list[tuple[str, ParameterSet]] = []
         seen: set[tuple[float, float]] = set()
         m_lo, m_hi = self.mass_error  # type: ignore[misc]
         p_lo, p_hi = self.payload  # type: ignore[misc]
         boxed = self.viscous is not None or self.coulomb is not None
-        levels = [("", None, None)] if not boxed else [
+        urdf = not boxed and robot is not None and bool(
+            np.any(robot.model.damping) or np.any(robot.model.friction))
+        levels = [(" friction=0", 0.0, 0.0), (" friction=urdf", None, None)] if urdf else [
+            ("", None, None)] if not boxed else [
             (" friction=0", None if self.viscous is None else 0.0,
              None if self.coulomb is None else 0.0),
             (" friction=max", self.viscous, self.coulomb)]

@@ -7,20 +7,18 @@ and does not stop the sweep. Draws that differ only in the controller's
 gains run as one batch (:func:`run_draws`, :mod:`ivsrc.sim.batch`), equal to
 the draws run alone to 1e-12.
 
-What a worker receives is a :class:`Shipment`: the pickled spec with the
-folders of the user's parts and the robots registered by name, unpacked
-there in that order, so a part of yours and a robot you registered run on any
-executor, a Dask cluster's spawned workers included.
+What a worker receives is a :class:`~ivsrc.analysis.parcel.Parcel`: the
+pickled spec with the folders of the user's parts and the robots registered
+by name, unpacked there in that order, so a part of yours and a robot you
+registered run on any executor, a Dask cluster's spawned workers included.
 """
 
 from __future__ import annotations
 
 import functools
 import math
-import pickle
-import sys
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -28,54 +26,25 @@ import numpy as np
 from ... import columns
 from ...control.controller import IVSRC
 from ...errors import IvsrcError, interrupted
-from ...model.registry import RobotEntry, register_robot, user_entries
 from ...scenario.scenario import Scenario
 from ...sim.batch import simulate_batch
 from ...sim.result import SimulationResult
+from ..parcel import Parcel, pack, unpack
 from .spec import SweepSpec, apply
 
-__all__ = ["Shipment", "ship", "run_task", "run_draw", "run_draws", "draw_scenario",
-           "theory_bound"]
+__all__ = ["ship", "run_task", "run_draw", "run_draws", "draw_scenario", "theory_bound"]
 
 
-@dataclass(frozen=True)
-class Shipment:
-    """A sweep's spec as a worker receives it (see the module).
-
-    Attributes:
-        paths: Folders put first on the worker's ``sys.path``.
-        robots: Robots registered by name in the sweep's process.
-        spec: The pickled :class:`~ivsrc.analysis.sweep.spec.SweepSpec`.
-    """
-
-    paths: tuple[str, ...]
-    robots: tuple[tuple[str, RobotEntry], ...]
-    spec: bytes
+def ship(spec: SweepSpec) -> Parcel:
+    """The parcel of ``spec`` for the workers (:mod:`ivsrc.analysis.parcel`)."""
+    return pack(spec, spec.scenario.paths)
 
 
-def ship(spec: SweepSpec) -> Shipment:
-    """The shipment of ``spec`` for the workers."""
-    return Shipment(spec.scenario.paths, tuple(user_entries().items()), pickle.dumps(spec))
-
-
-@functools.lru_cache(maxsize=4)
-def _unpack(shipment: Shipment) -> SweepSpec:
-    for path in reversed(shipment.paths):
-        if path not in sys.path:
-            sys.path.insert(0, path)
-    for name, entry in shipment.robots:
-        register_robot(name, entry.urdf, joints=entry.joints, srdf=entry.srdf,
-                       state=entry.state, reference=entry.reference, tip=entry.tip,
-                       gravity=entry.gravity, replace=True)
-    spec = pickle.loads(shipment.spec)
-    assert isinstance(spec, SweepSpec)
-    return spec
-
-
-def run_task(shipment: Shipment, batched: bool, indices: Sequence[int],
+def run_task(shipment: Parcel, batched: bool, indices: Sequence[int],
              values: Sequence[Sequence[float]]) -> list[dict[str, Any]]:
     """One task in a worker: its draws as a batch, or one after the other; their records."""
-    spec = _unpack(shipment)
+    spec = unpack(shipment)
+    assert isinstance(spec, SweepSpec)
     if batched:
         return run_draws(spec, indices, values)
     return [run_draw(spec, i, v) for i, v in zip(indices, values, strict=True)]

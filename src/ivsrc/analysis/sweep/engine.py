@@ -34,7 +34,8 @@ from ...model.parameters import ParameterSet
 from ...outputs import check_folder, write_text_atomic
 from ...sim.plant import PinocchioPlantSpec
 from ...sim.sensor import PerfectSensor
-from .draw import Shipment, run_task, ship
+from ..parcel import Parcel
+from .draw import run_task, ship
 from .spec import CONTROLLER_DIMENSIONS, SweepSpec, points
 from .tables import SweepResult, check_tables
 
@@ -174,7 +175,7 @@ def batchable_spec(spec: SweepSpec) -> bool:
                     for d in spec.dimensions))
 
 
-def _submit(pool: Executor, shipment: Shipment, task: Task, pts: np.ndarray, done: int,
+def _submit(pool: Executor, shipment: Parcel, task: Task, pts: np.ndarray, done: int,
             total: int) -> Future[Any]:
     try:
         return pool.submit(run_task, shipment, task.batched, list(task.draws),
