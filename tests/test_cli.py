@@ -665,3 +665,19 @@ def test_theorems_without_an_invariant_interval_certify_nothing(tmp_path):
     data = json.loads(out.read_text())
     assert data["certified"] is False and data["certified_eps1_deg"] is None
     assert data["sampled_eta"] is None and data["sampled_loop_ok"] is False
+
+
+def test_a_broken_promise_exits_3_and_says_so(tmp_path, capsys):
+    """--epsilon1-deg: the JSON's promise block; kept: exit 0, broken (case 3): exit 3."""
+    kept = tmp_path / "kept.json"
+    assert main(["simulate", "--epsilon1-deg", "0.2", "--json", str(kept)]) == 0
+    assert json.loads(kept.read_text())["promise"]["kept"] is True
+    assert "promise kept" in capsys.readouterr().out
+    broken = tmp_path / "broken.json"
+    assert main(["simulate", "--mass-error", "0.1", "--payload", "1", "--epsilon1-deg", "0.2",
+                 "--json", str(broken)]) == 3
+    promise = json.loads(broken.read_text())["promise"]
+    assert not promise["kept"] and promise["worst_joint"] == "joint2"
+    captured = capsys.readouterr()
+    assert "promise broken: joint2 strays 1.442 deg" in captured.out
+    assert captured.err.strip() == "ivsrc: promise broken (see above)"

@@ -103,7 +103,8 @@ def test_encoder_makes_torque_noise_the_perfect_sensor_does_not(two_link, paper_
     noisy = ivsrc.simulate(plant, paper_controller(two_link, h=0.001), [0, 0], 2.0,
                            sensor=JointSensor(two_link, counts=COUNTS, velocity="difference"))
     clean = ivsrc.simulate(plant, paper_controller(two_link, h=0.001), [0, 0], 2.0)
-    assert noisy.torque_noise[0] > 1.0 > 1e3 * clean.torque_noise[0]
+    # The clean run's increments are its smooth motion's own (about 0.01 N m a sample).
+    assert noisy.torque_noise[0] > 1.0 and noisy.torque_noise[0] > 100 * clean.torque_noise[0]
 
 
 @pytest.mark.parametrize("kwargs, match", [

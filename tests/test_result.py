@@ -176,3 +176,71 @@ def test_plot_draws_the_results_own_arrays(two_link):
         np.testing.assert_allclose(axes[2, j].lines[0].get_ydata(), r.tau[:, j])
         assert "q - q_s*" in axes[1, j].get_ylabel()
         assert len(axes[2, j].lines) == 3  # the torque and the limit at +- 50 N m
+
+
+def _torques(tau: np.ndarray, v: np.ndarray | None = None) -> ivsrc.SimulationResult:
+    zeros = np.zeros_like(tau)
+    return ivsrc.SimulationResult(t=np.arange(tau.shape[0]) * 0.01, theta=zeros,
+                                  v=zeros if v is None else v, tau=tau, s=zeros,
+                                  theta_pred=zeros, v_pred=zeros, target=np.zeros(tau.shape[1]),
+                                  joint_names=tuple(f"j{i}" for i in range(tau.shape[1])))
+
+
+def test_torque_noise_spans_the_whole_run():
+    """Chatter in the first half only (an encoder moving, then still): it counts in full."""
+    rng = np.random.default_rng(1)
+    tau = np.zeros((2000, 1))
+    tau[:1000, 0] = rng.normal(0.0, 1.0, 1000)
+    res = _torques(tau)
+    expected = np.std(np.diff(tau, axis=0))
+    assert res.torque_noise[0] == pytest.approx(expected, rel=1e-12)
+    assert res.torque_noise[0] > 0.9  # the second half's silence does not hide it
+
+
+def test_torque_noise_while_moving_counts_only_the_moving_samples():
+    """Noise where the arm moves, silence where it rests: the moving figure is the noise's."""
+    rng = np.random.default_rng(2)
+    tau = np.zeros((3001, 1))
+    tau[:1001, 0] = rng.normal(0.0, 1.0, 1001)
+    v = np.zeros_like(tau)
+    v[:1001] = 0.5  # moving for the first 1001 samples, then at rest
+    res = _torques(tau, v)
+    moving = np.std(np.diff(tau[:1002, 0]))  # the increments from each moving sample
+    assert res.torque_noise_moving[0] == pytest.approx(moving, rel=1e-12)
+    assert res.torque_noise_moving[0] > 1.5 * res.torque_noise[0]
+
+
+def test_peak_torque_step_is_the_largest_increment():
+    """peak_torque_step is max_k |tau[k+1] - tau[k]| per joint."""
+    tau = np.array([[0.0, 1.0], [3.0, 1.5], [2.0, -1.0], [2.5, -1.0]])
+    np.testing.assert_allclose(_torques(tau).peak_torque_step, [3.0, 2.5])
+
+
+def test_a_re_seeded_run_is_scored_against_the_prediction_made_before_it_moved():
+    """Limits re-seed joint 1: the score is against the first segment, not the re-seeded ones.
+
+    The re-seeded segments give the smaller max_deviation_from_segments.
+    """
+    scenario = ivsrc.Scenario(truth=ivsrc.ParameterSet.from_errors(0.1, 1.0),
+                              actuator=ivsrc.TorqueLimit([12.0, 5.0]))
+    res = scenario.run()
+    assert res.prediction_segments[0] > 1 and res.theta_promised is not None
+    first = ivsrc.predict_trajectory(ivsrc.surfaces_from_poles(6.0, 2), res.theta[0],
+                                     res.target, res.t)
+    np.testing.assert_allclose(res.promised, first.theta, atol=1e-12)
+    np.testing.assert_allclose(res.max_deviation, np.max(np.abs(res.theta - first.theta), 0))
+    assert res.max_deviation[0] > res.max_deviation_from_segments[0]
+    assert res.reseed_times[0] and res.reseed_times[0][0] == res.segment_starts[0][1]
+
+
+def test_the_promise_names_the_worst_joint_and_when():
+    """promise(eps1): kept iff every joint stays within eps1; the worst joint and its time."""
+    q = np.array([[0.0, 0.0], [0.3, 0.05], [0.1, 0.2]])
+    res = synthetic(q, np.zeros(2))  # deviation = q / 2
+    broken = res.promise(0.1)
+    assert not broken["kept"] and broken["worst_joint"] == "j0"
+    assert broken["worst_time"] == pytest.approx(0.1) and broken["worst_deg"] == pytest.approx(
+        np.rad2deg(0.15))
+    assert res.promise([0.2, 0.2])["kept"]
+    with pytest.raises(ivsrc.ShapeError, match="eps1 must have shape"):
+        res.promise([0.1, 0.1, 0.1])

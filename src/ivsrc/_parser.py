@@ -79,8 +79,8 @@ EXIT_STATUS = """exit status:
   0    done
   1    design: no gains meet the accuracy; check: the motion is infeasible
   2    bad input (one line, naming the flag), or a motion simulate refuses as infeasible
-  3    simulate: the run did not settle (--settle-tol) or the closed loop diverged;
-       sweep: every draw failed
+  3    simulate: the run did not settle (--settle-tol), the closed loop diverged, or
+       it broke the promise --epsilon1-deg gives; sweep: every draw failed
   4    sweep: a worker or the cluster failed (the finished draws are kept; --resume)
   130  interrupted (Ctrl-C; a sweep keeps its finished draws: --resume)"""
 
@@ -398,6 +398,10 @@ def _add_simulate(sub: argparse._SubParsersAction[_Parser]) -> None:
                           "warning and running it")
     sim.add_argument("--allow-infeasible", action="store_true",
                      help="simulate even if the predicted motion violates a limit of the arm")
+    sim.add_argument("--epsilon1-deg", type=float, nargs="+", metavar="DEG",
+                     help="the accuracy promised: the run is scored against the trajectory "
+                          "predicted before the motion, the JSON says whether the promise was "
+                          "kept, and a broken one exits 3; one value or one per joint")
 
 
 def _add_design(sub: argparse._SubParsersAction[_Parser]) -> None:

@@ -23,7 +23,8 @@ PER_JOINT_KEYS = frozenset({
     "max_tracking_error_deg", "max_deviation_after_saturation_deg", "q0", "target", "q0_deg",
     "target_deg", "pole", "kx1", "kx2", "delta", "torque_limit",
     "reference_velocity_over_limit", "viscous", "coulomb", "armature", "settle_tolerance",
-    "encoder_counts", "noise_q", "noise_v",
+    "encoder_counts", "noise_q", "noise_v", "torque_noise_moving", "peak_torque_step",
+    "max_deviation_from_segments_deg", "reseed_times", "eps1_deg",
     # design: report, corners' deviations, noise gains
     "start_max_deviation_deg", "slope_h", "poles", "per_joint_position",
     "per_joint_velocity", "predicted_torque_noise", "limit", "kind", "limit_cycle",

@@ -4,10 +4,18 @@ from __future__ import annotations
 
 import argparse
 import sys
+from typing import Any
 
 import numpy as np
 
-from ivsrc import InfeasibleError, ParameterError, Scenario, SimulationResult, check_feasibility
+from ivsrc import (
+    InfeasibleError,
+    ParameterError,
+    Scenario,
+    ShapeError,
+    SimulationResult,
+    check_feasibility,
+)
 from ivsrc._choices import RECORD_FPS
 from ivsrc._parser import EXIT_NOT_SETTLED
 from ivsrc.analysis.preflight import (
@@ -78,6 +86,7 @@ def run(args: argparse.Namespace) -> tuple[SimulationResult, Flags]:
     check_outputs({"--json": args.json, "--record": args.record}, args.robot)
     _check_record(args)
     flags = read(args)
+    promised_accuracy(args, flags)  # a wrong one fails before the run
     scenario = flags.scenario
     check_run_size(scenario.duration, scenario.h, scenario.substeps, flags.robot.nv)
     parts = scenario.build()
@@ -89,6 +98,17 @@ def run(args: argparse.Namespace) -> tuple[SimulationResult, Flags]:
     if args.record:
         parts.robot.visual_model()  # meshes that cannot load fail here, before the simulation
     return scenario.run(parts=parts, settings=preflight(args, scenario, parts)), flags
+
+
+def promised_accuracy(args: argparse.Namespace, flags: Flags) -> np.ndarray | None:
+    """--epsilon1-deg per joint [rad] in the model's order, or None."""
+    if args.epsilon1_deg is None:
+        return None
+    eps = flags.order.to_model([number("--epsilon1-deg", x, unit="deg", low=0.0)
+                                for x in args.epsilon1_deg])
+    if len(eps) not in (1, flags.robot.nv):
+        raise ShapeError("--epsilon1-deg", (flags.robot.nv,), (len(eps),))
+    return np.radians(np.broadcast_to(eps, flags.robot.nv)).copy()
 
 
 def report(result: SimulationResult, order: JointOrder) -> str:
@@ -122,7 +142,27 @@ def report(result: SimulationResult, order: JointOrder) -> str:
         after = ", ".join(f"{x:.4g}" for x in m["max_deviation_after_saturation_deg"])
         lines.append(f"torque limited until t = {result.last_saturation:.3f} s; after it, "
                      f"max|q-q_s*| of the segment in force [deg]: {after}")
+    reseeded = [(j, ts) for j, ts in zip(joints, m["reseed_times"], strict=True) if ts]
+    if reseeded:
+        where = "; ".join(f"{j} {len(ts)}x from t = {ts[0]:.3f} s" for j, ts in reseeded)
+        segs = ", ".join(f"{x:.4g}" for x in m["max_deviation_from_segments_deg"])
+        lines.append(f"prediction re-seeded (anti-windup): {where}; against the re-seeded "
+                     f"segments max|q-q_s*| [deg]: {segs} (the table scores the prediction "
+                     "made before the motion)")
     return "\n".join(lines)
+
+
+def promise_line(promise: dict[str, Any]) -> str:
+    """One line: whether the run kept the accuracy promised before the motion."""
+    eps = promise["eps1_deg"]
+    shown = f"{eps[0]:g}" if len(set(eps)) == 1 else ", ".join(f"{x:g}" for x in eps)
+    if promise["kept"]:
+        return (f"promise kept: within eps1 = {shown} deg of the trajectory predicted before "
+                f"the motion on every joint (closest: {promise['worst_joint']}, "
+                f"{promise['worst_deg']:.4g} deg at t = {promise['worst_time']:.3f} s)")
+    return (f"promise broken: {promise['worst_joint']} strays {promise['worst_deg']:.4g} deg "
+            f"from the trajectory predicted before the motion at t = "
+            f"{promise['worst_time']:.3f} s (eps1 = {shown} deg)")
 
 
 def notes(flags: Flags) -> list[str]:
@@ -157,9 +197,15 @@ def unsettled(result: SimulationResult) -> str:
 def main(args: argparse.Namespace) -> int:
     """``ivsrc simulate``: run, print the table and notes, write the JSON and recording."""
     result, flags = run(args)
-    print("\n".join([report(result, flags.order), *notes(flags)]))
+    out = result.to_dict()
+    lines = [report(result, flags.order), *notes(flags)]
+    eps = promised_accuracy(args, flags)
+    if eps is not None:
+        out["promise"] = result.promise(eps)
+        lines.append(promise_line(out["promise"]))
+    print("\n".join(lines))
     late = unsettled(result)
-    write_json(args.json, flags.order.document(result.to_dict()))
+    write_json(args.json, flags.order.document(out))
     if args.record:
         from ivsrc.viz.recording import record
 
@@ -170,5 +216,8 @@ def main(args: argparse.Namespace) -> int:
               f"at {rec.fps:g} fps)")
     if late:
         print(f"ivsrc: not settled: {late}", file=sys.stderr)
+        return EXIT_NOT_SETTLED
+    if "promise" in out and not out["promise"]["kept"]:
+        print("ivsrc: promise broken (see above)", file=sys.stderr)
         return EXIT_NOT_SETTLED
     return 0

@@ -89,6 +89,15 @@ class Telemetry:
         """The trajectory predicted for times ``t`` [s], or None if there is none."""
         return None
 
+    def promise(self, t: np.ndarray) -> PredictedTrajectory | None:
+        """The trajectory predicted before the motion, at times ``t`` [s] (or None).
+
+        What the run is scored against. It is :meth:`prediction` unless the
+        controller re-seeds its prediction on the way (IVSRC's anti-windup): then
+        only the first segments, made before the arm moved.
+        """
+        return self.prediction(t)
+
 
 def check_torque(name: str, tau: object, n: int) -> np.ndarray:
     """A part's torque, checked where it first comes out: ``n`` finite numbers.
@@ -473,6 +482,10 @@ class IVSRC(Controller, Telemetry):
             ParameterError: the controller has not stepped since :meth:`reset`.
         """
         return self._prediction.trajectory(t)
+
+    def promise(self, t: np.ndarray) -> PredictedTrajectory:
+        """The trajectory predicted at :meth:`reset`, before the motion (first segments only)."""
+        return self._prediction.first().trajectory(t)
 
     @property
     def switching(self) -> SwitchingLaw:

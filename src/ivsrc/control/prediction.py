@@ -112,6 +112,13 @@ class Prediction:
         """Per joint, its segments in time order."""
         return tuple(tuple(seg) for seg in self._segments)
 
+    def first(self) -> Prediction:
+        """The prediction made before the motion: every joint's first segment only."""
+        out = Prediction.__new__(Prediction)
+        out.n, out.reference, out._kp, out._ki = self.n, self.reference, self._kp, self._ki
+        out._segments = [seg[:1] for seg in self._segments]
+        return out
+
     @property
     def started(self) -> bool:
         """Whether every joint has a segment."""

@@ -22,14 +22,15 @@ from ..outputs import write_atomic, write_text_atomic
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-__all__ = ["SimulationResult", "SETTLE_TOLERANCE", "SETTLE_FRACTION", "NPZ_FORMAT"]
+__all__ = ["SimulationResult", "SETTLE_TOLERANCE", "SETTLE_FRACTION", "NPZ_FORMAT",
+           "MOVING_SPEED"]
 
 #: Version of the ``.npz`` layout :meth:`SimulationResult.to_npz` writes.
 NPZ_FORMAT = 1
 #: The arrays of a result, always present.
 _ARRAYS = ("t", "theta", "v", "tau", "s", "theta_pred", "v_pred", "target", "saturated")
 #: The arrays a result may lack (None).
-_OPTIONAL = ("torque_limit", "theta_d", "prismatic")
+_OPTIONAL = ("torque_limit", "theta_d", "prismatic", "theta_promised")
 _DEG = 180.0 / math.pi
 
 #: Smallest default final-error tolerance of :meth:`SimulationResult.settled` [rad] (0.1 deg).
@@ -38,6 +39,18 @@ SETTLE_TOLERANCE = math.radians(0.1)
 SETTLE_TOLERANCE_M = 1e-4
 #: Default tolerance as a fraction of each joint's move ``|target - q(0)|``.
 SETTLE_FRACTION = 0.01
+#: True joint speed above which the arm counts as moving [rad/s or m/s] (0.057 deg/s).
+MOVING_SPEED = 1e-3
+
+
+def _increment_spread(tau: np.ndarray, keep: np.ndarray | None = None) -> np.ndarray:
+    """Standard deviation of ``tau``'s sample-to-sample increments (those ``keep`` marks)."""
+    steps = np.diff(tau, axis=0)
+    if keep is not None:
+        steps = steps[keep]
+    if steps.shape[0] < 2:
+        return np.zeros(tau.shape[1])
+    return np.std(steps, axis=0)
 
 
 @dataclass(frozen=True, eq=False)
@@ -57,8 +70,9 @@ class SimulationResult:
         tau: Applied torques [N m].
         s: Sliding-surface values [rad/s] (NaN for controllers without one).
         theta_pred: Predicted (ideal sliding) coordinates ``q_s*`` [rad], as
-            the controller predicted them (``theta`` itself for a controller
-            that predicts nothing).
+            the controller predicted them, segment by segment where it
+            re-seeded its prediction on the way (``theta`` itself for a
+            controller that predicts nothing).
         v_pred: Predicted velocities [rad/s].
         target: Reference at the end [rad], shape ``(n,)`` (the target ``qd``).
         joint_names: Controlled joints.
@@ -73,6 +87,9 @@ class SimulationResult:
             metres, and the metrics' ``*_deg`` values for it are in metres too.
         theta_d: The reference ``q_d(t)`` [rad], shape ``(T, n)`` (the target
             repeated for regulation), or None.
+        theta_promised: The trajectory predicted before the motion [rad] where
+            the prediction was re-seeded on the way (None: it was not, and the
+            promise is ``theta_pred``). The run is scored against it.
     """
 
     t: np.ndarray
@@ -90,20 +107,63 @@ class SimulationResult:
     torque_limit: np.ndarray | None = None
     theta_d: np.ndarray | None = None
     prismatic: np.ndarray | None = None
+    theta_promised: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.saturated is None:
             object.__setattr__(self, "saturated", np.zeros(self.theta.shape, dtype=bool))
 
     @property
+    def promised(self) -> np.ndarray:
+        """``q_s*`` as predicted before the motion [rad], shape ``(T, n)``: the yardstick."""
+        return self.theta_pred if self.theta_promised is None else self.theta_promised
+
+    @property
     def deviation(self) -> np.ndarray:
-        """``q - q_s*`` [rad], shape ``(T, n)``."""
-        return self.theta - self.theta_pred
+        """``q - q_s*`` [rad], shape ``(T, n)``, against the prediction made before the motion."""
+        return self.theta - self.promised
 
     @property
     def max_deviation(self) -> np.ndarray:
-        """Max over samples of ``|q - q_s*|`` per joint [rad]."""
+        """Max over samples of ``|q - q_s*|`` per joint [rad] (the promise's score)."""
         return np.max(np.abs(self.deviation), axis=0)
+
+    @property
+    def deviation_from_segments(self) -> np.ndarray:
+        """``q - q_s*`` [rad] against the prediction segment in force (re-seeded on the way)."""
+        return self.theta - self.theta_pred
+
+    @property
+    def max_deviation_from_segments(self) -> np.ndarray:
+        """Max over samples of ``|q - q_s*|`` against the segments in force, per joint [rad]."""
+        return np.max(np.abs(self.deviation_from_segments), axis=0)
+
+    @property
+    def reseed_times(self) -> tuple[tuple[float, ...], ...]:
+        """Per joint, the times [s] its prediction was re-seeded (every segment but the first)."""
+        if not self.segment_starts:
+            return tuple(() for _ in self.joint_names)
+        return tuple(tuple(starts[1:]) for starts in self.segment_starts)
+
+    def promise(self, eps1: _validate.ArrayLike) -> dict[str, Any]:
+        """Whether the arm stayed within ``eps1`` [rad] of the prediction made before it moved.
+
+        Args:
+            eps1: Accuracy [rad], one value or one per joint, > 0.
+
+        Returns:
+            JSON-ready ``{eps1_deg, kept, worst_joint, worst_time, worst_deg}``: the
+            joint furthest over (or nearest to) its ``eps1`` and when.
+        """
+        n = self.theta.shape[1]
+        eps = _validate.vector("eps1", eps1, n, unit="rad", broadcast=True, low=0.0)
+        dev = np.abs(self.deviation)
+        share = np.max(dev, axis=0) / eps
+        j = int(np.argmax(share))
+        k = int(np.argmax(dev[:, j]))
+        return {"eps1_deg": (eps * _DEG).tolist(), "kept": bool(np.all(share <= 1.0)),
+                "worst_joint": self.joint_names[j], "worst_time": float(self.t[k]),
+                "worst_deg": float(dev[k, j] * _DEG)}
 
     @property
     def s0(self) -> np.ndarray:
@@ -214,21 +274,44 @@ class SimulationResult:
         """
         last = self.last_saturation
         rows = self.t > last if last is not None else slice(None)
-        dev = np.abs(self.deviation[rows])
+        dev = np.abs(self.deviation_from_segments[rows])
         return np.max(dev, axis=0) if dev.size else np.zeros(self.theta.shape[1])
 
     @property
     def torque_noise(self) -> np.ndarray:
         """Standard deviation of the sample-to-sample torque increment per joint [N m].
 
-        Over the second half of the run, where a settling motion's own torque
-        changes little: what is left is chatter, the noise the measurement
-        puts into the torque (``docs/sensors.md``).
+        Over the whole run, the motion included: chatter, the noise the measurement
+        puts into the torque (``docs/sensors.md``), with the smooth motion's own
+        rate of change in quadrature (0.011 N m on two_link's case 1 at 1 ms, exact
+        measurements). What :func:`~ivsrc.analysis.noise.noise_gain` predicts.
         """
-        tail = self.tau[self.tau.shape[0] // 2:]
-        if tail.shape[0] < 3:
+        return _increment_spread(self.tau)
+
+    @property
+    def moving(self) -> np.ndarray:
+        """Per sample, whether the reference or the arm moves (any joint), shape ``(T,)``.
+
+        The arm moves where a joint's true speed exceeds :data:`MOVING_SPEED`; the
+        reference where ``q_d`` changes from one sample to the next.
+        """
+        arm = np.any(np.abs(self.v) > MOVING_SPEED, axis=1)
+        if self.theta_d is None:
+            return arm
+        steps = np.any(np.diff(self.theta_d, axis=0) != 0.0, axis=1)
+        return arm | np.r_[steps, False] | np.r_[False, steps]
+
+    @property
+    def torque_noise_moving(self) -> np.ndarray:
+        """:attr:`torque_noise` over the samples where the reference or the arm moves [N m]."""
+        return _increment_spread(self.tau, self.moving[:-1])
+
+    @property
+    def peak_torque_step(self) -> np.ndarray:
+        """Largest sample-to-sample change of the torque per joint [N m]."""
+        if self.tau.shape[0] < 2:
             return np.zeros(self.tau.shape[1])
-        return np.std(np.diff(tail, axis=0), axis=0)
+        return np.max(np.abs(np.diff(self.tau, axis=0)), axis=0)
 
     @property
     def rms_torque(self) -> np.ndarray:
@@ -256,12 +339,17 @@ class SimulationResult:
             "peak_torque": self.peak_torque.tolist(),
             "rms_torque": self.rms_torque.tolist(),
             "torque_noise": self.torque_noise.tolist(),
+            "torque_noise_moving": self.torque_noise_moving.tolist(),
+            "peak_torque_step": self.peak_torque_step.tolist(),
             "final_error_deg": (self.final_error * deg).tolist(),
             "settle_tolerance_deg": (self._tolerance() * deg).tolist(),
             "settled": self.settled(self._tolerance()),
             "peak_torque_over_limit": self.peak_torque_over_limit.tolist(),
             "saturated_fraction": self.saturated_fraction.tolist(),
             "prediction_segments": self.prediction_segments.tolist(),
+            "max_deviation_from_segments_deg":
+                (self.max_deviation_from_segments * deg).tolist(),
+            "reseed_times": [list(x) for x in self.reseed_times],
             "max_tracking_error_deg": None if self.theta_d is None
             else (self.max_tracking_error * deg).tolist(),
             "max_deviation_after_saturation_deg":

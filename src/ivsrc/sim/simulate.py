@@ -290,6 +290,12 @@ def make_result(robot: Robot, controller: Controller, actuator: Actuator, t: np.
         target = np.array(controller.reference.at(float(t[-1]))[0], dtype=float)
     else:
         theta_pred, v_pred, target = pred.theta, pred.v, pred.target.copy()
+    starts = (None if telemetry is None else telemetry.segment_starts) or ()
+    promised = None
+    if telemetry is not None and any(len(s) > 1 for s in starts):
+        # Re-seeded on the way: the score stays the prediction made before the motion.
+        made = telemetry.promise(t)
+        promised = None if made is None else made.theta
     h = float(t[1] - t[0])
     info: dict[str, Any] = {"h": h, "duration": float((t.size - 1) * h), "substeps": substeps,
                             "q0": start.tolist(),
@@ -298,8 +304,7 @@ def make_result(robot: Robot, controller: Controller, actuator: Actuator, t: np.
     return SimulationResult(t=t, theta=rec.theta, v=rec.v, tau=rec.tau, s=rec.s,
                             theta_pred=theta_pred, v_pred=v_pred, target=target,
                             joint_names=robot.joint_names, settings=info,
-                            segment_starts=(None if telemetry is None
-                                            else telemetry.segment_starts) or (),
+                            segment_starts=starts, theta_promised=promised,
                             saturated=rec.saturated, torque_limit=actuator.torque_limit,
                             prismatic=robot.prismatic,
                             theta_d=_reference(controller, t, theta_pred, robot.continuous))
