@@ -19,6 +19,7 @@ import argparse
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -70,14 +71,17 @@ def numbers(data: Any, path: str = "") -> dict[str, float]:
 def compare(old: dict[str, float], new: dict[str, float]) -> dict[str, Any]:
     """How many of the baseline's numbers the new run has, differ, and by how much at most."""
     missing = sorted(set(old) - set(new))
-    diffs = []
+    diffs, keys = [], set()
     for key, a in old.items():
         if key in new:
             b = new[key]
             same = a == b or (math.isnan(a) and math.isnan(b))
             diffs.append(0.0 if same else abs(a - b) / max(abs(a), abs(b), 1e-300))
+            if not same:
+                keys.add(re.sub(r"\[\d+\]", "", key))  # the metric, not the joint
     return {"numbers": len(diffs), "differ": sum(d > 0 for d in diffs),
-            "max_relative": max(diffs, default=0.0), "missing": missing[:5]}
+            "max_relative": max(diffs, default=0.0), "missing": missing[:5],
+            "keys": sorted(keys)}
 
 
 def scenario_file(run_json: Path, folder: Path) -> Path:
@@ -142,11 +146,13 @@ def _markdown(baseline: str, rows: dict[str, Any]) -> str:
              "Every number of the baseline's `--json` (or `results.json`) against the same key "
              f"now, by the flags and by the recorded scenario file (ceiling {CEILING:g}).", "",
              "| run | numbers | differ (flags) | max rel. (flags) | differ (file) "
-             "| max rel. (file) |", "|---|---|---|---|---|---|"]
+             "| max rel. (file) | the numbers that differ |", "|---|---|---|---|---|---|---|"]
     for name, row in rows.items():
         f, s = row["flags"], row.get("scenario_file")
+        keys = sorted(set(f["keys"]) | set(s["keys"] if s else ()))
         lines.append(f"| {name} | {f['numbers']} | {f['differ']} | {f['max_relative']:.3g} | "
-                     + (f"{s['differ']} | {s['max_relative']:.3g} |" if s else "- | - |"))
+                     + (f"{s['differ']} | {s['max_relative']:.3g} |" if s else "- | - |")
+                     + f" {', '.join(f'`{k}`' for k in keys) or '-'} |")
     return "\n".join(lines) + "\n"
 
 
