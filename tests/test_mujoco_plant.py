@@ -329,6 +329,7 @@ def test_the_dry_friction_step_and_mujoco_agree_on_z1_within_two_percent():
     trajectory as it shrinks: docs/engines.md has the table).
     """
     base = ivsrc.Scenario(robot=ivsrc.RobotSpec("z1"), substeps=4,
+                          nominal=ivsrc.ParameterSet(viscous=0.0, coulomb=0.0),  # blind to it
                           reference=ivsrc.ConstantReference(
                               np.deg2rad([30.0, 30.0, -30.0, 30.0, 30.0, 30.0])))
     ours = base.run()

@@ -265,6 +265,10 @@ def _add_joint_physics(p: argparse.ArgumentParser, *, box: bool, sweep: bool = F
     p.add_argument("--coulomb-velocity", type=float, default=None, metavar="V",
                    help="with --friction-model tanh: the velocity [rad/s] over which Coulomb "
                         f"friction rises, c tanh(v / V) [{COULOMB_VELOCITY:g}]")
+    p.add_argument("--nominal-friction", nargs="+", default=["urdf"], metavar="urdf|none|B C",
+                   help="the friction the controller's model has and feeds forward: the "
+                        "URDF's <dynamics damping friction>, none, or viscous B [N m s/rad] "
+                        "and Coulomb C [N m] on every joint [urdf]")
 
 
 def _add_sensor_and_observer(p: argparse.ArgumentParser, *, sweep: bool = False) -> None:

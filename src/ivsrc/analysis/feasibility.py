@@ -46,11 +46,12 @@ from ..control.controller import IVSRCSpec, surfaces_from_poles
 from ..control.prediction import PredictedTrajectory, Prediction
 from ..control.surface import IntegralSlidingSurface
 from ..errors import ParameterError
+from ..model.friction import friction_torque
 from ..model.parameters import ParameterSet, UncertaintySet, build_model
 from ..model.robot import Robot
 from ..scenario.scenario import Parts, Scenario
 from ..sim.actuator import Actuator, IdealActuator
-from ..sim.plant import COULOMB_VELOCITY, Plant, friction_torque
+from ..sim.plant import COULOMB_VELOCITY, Plant
 from ..sim.simulate import check_run_size
 from .design import DesignReport, design, designable
 from .theorems import theorem1

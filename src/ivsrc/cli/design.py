@@ -39,7 +39,7 @@ ROBOT_FLAGS = ("joints", "package_dir", "q0_deg", "target_deg", "via_deg", "segm
                "noise_q", "noise_v", "delay_samples", "dropout", "observer", "fit_limits",
                "controller", "switching", "mjcf", "settle_tol", "frozen_inertia",
                "coulomb_velocity", "friction_model", "executor", "dask", "workers",
-               "no_progress")
+               "no_progress", "nominal_friction")
 #: Their flags where the attribute is not the flag's name.
 SPELLED = {"mass_error": "--mass-uncertainty"}
 

@@ -57,7 +57,7 @@ SCENARIO_DESTS = (
     "payload_frame", "torque_limit", "no_torque_limit", "settle_tol", "plant",
     "mujoco_integrator", "encoder_counts", "velocity", "noise_v", "delay_samples", "dropout",
     "observer", "observer_bandwidth", "disturbance_bandwidth", "frozen_inertia", "armature",
-    "coulomb_velocity", "friction_model")
+    "coulomb_velocity", "friction_model", "nominal_friction")
 #: Flags of one value per joint (or one for all), read in ``--joints`` order.
 PER_JOINT = ("q0_deg", "target_deg", "max_vel", "max_acc", "max_jerk", "sine_deg", "pole",
              "kx1", "kx2", "delta", "torque_limit", "armature", "encoder_counts", "noise_v",
@@ -121,13 +121,30 @@ def read(args: argparse.Namespace) -> Flags:
     scenario = Scenario(
         robot=spec, theta0=tuple(q0.tolist()), reference=reference(args, robot, q0, target, values),
         controller=_controller(args, values), observer=_observer(args, q0),
-        truth=_truth(args, values), plant=_plant(args), sensor=_sensor(args, values, robot.nv),
+        nominal=nominal_friction(args.nominal_friction), truth=_truth(args, values),
+        plant=_plant(args), sensor=_sensor(args, values, robot.nv),
         actuator=_actuator(args, values), h=args.h, duration=args.duration,
         substeps=getattr(args, "substeps", 1),
         seed=getattr(args, "seed", 0) if args.command != "sweep" else 0,
         settle_tolerance=None if values["settle_tol"] is None else tuple(
             robot.from_degrees("--settle-tol", values["settle_tol"]).tolist()))
     return Flags(scenario, order, robot)
+
+
+def nominal_friction(words: list[str]) -> ParameterSet:
+    """--nominal-friction: the nominal model's friction (the URDF's, none, or B and C)."""
+    if words == ["urdf"]:
+        return ParameterSet()
+    if words == ["none"]:
+        return ParameterSet(viscous=0.0, coulomb=0.0)
+    try:
+        b, c = (float(w) for w in words)
+    except ValueError:
+        raise ParameterError("--nominal-friction", " ".join(words), "urdf, none, or two "
+                             "numbers: viscous B [N m s/rad] and Coulomb C [N m]") from None
+    for label, x in (("B", b), ("C", c)):
+        number(f"--nominal-friction {label}", x, low=0.0, low_open=False)
+    return ParameterSet(viscous=b, coulomb=c)
 
 
 def _from_file(args: argparse.Namespace) -> Flags:

@@ -98,7 +98,8 @@ class FilteredTimeDelayObserver(TimeDelayObserver):
         super().reset(q0, v0)
         self._v_est[:] = v0
         self._a_prev[:] = 0.0
-        self._d_f[:] = self.tau_prev
+        # The filter holds the estimate of what the model misses (its friction fed forward).
+        self._d_f[:] = self.tau_prev - self.modelled_friction(v0)
         self._q = None
 
     def estimate(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -117,10 +118,12 @@ class FilteredTimeDelayObserver(TimeDelayObserver):
         if self.disturbance_gain == 1.0:
             return super().torque(q, v, accel)
         j_accel = self.inertia_times(q, accel)
-        # d = tau(t-h) - J_N qdd_est = tau_paper - J_N accel, with tau_paper the parent's torque.
-        d = super().torque(q, v, accel) - j_accel
+        # d = tau(t-h) - J_N qdd_est - f_N(w(t-h)) = tau_paper - J_N accel - f_N(w(t)),
+        # with tau_paper the parent's torque: what the model misses, filtered alone.
+        f_now = self.modelled_friction(v + self.h * accel)
+        d = super().torque(q, v, accel) - j_accel - f_now
         self._d_f += self.disturbance_gain * (d - self._d_f)
-        tau = self._d_f + j_accel
+        tau = self._d_f + j_accel + f_now
         self.tau_prev[:] = tau
         self._last = tau
         return tau

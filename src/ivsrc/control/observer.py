@@ -18,6 +18,24 @@ configuration, or frozen at a given one. The product ``J_N x`` is computed
 without forming ``J_N``: on a copy of the nominal model with gravity off,
 ``rnea(q, 0, x) = M(q) x`` exactly, in one call.
 
+Friction the nominal model knows (viscous ``b_N``, Coulomb ``c_N``: its
+``model.damping``, ``model.friction``, by default the URDF's) is fed forward,
+and the estimate keeps only what is left::
+
+    w(t)   = dq(t) + h v(t)                                  the velocity the command reaches
+    tau(t) = [tau(t-h) - J_N qdd_est(t) - f_N(w(t-h))] + J_N v(t) + f_N(w(t))
+
+with ``f_N(w) = b_N w + c_N sign(w)`` (``friction_velocity`` > 0: ``tanh(w /
+friction_velocity)`` instead). That is the paper's torque plus the change of
+the modelled friction since the last sample, so a known friction is met when
+it changes instead of a sample late. It is taken at the end of the sample,
+where the command has brought the velocity, because friction acts on the
+velocity the joint has over the sample, not the one measured at its start:
+on a light, heavily damped joint (z1's wrist: ``h b/J = 2.6`` at 2 ms) the
+velocity changes within the sample as much as the whole motion's friction
+torque is worth (``docs/friction.md`` measures both choices). A nominal model
+without friction gives the paper's observer, bit for bit.
+
 At the first sample ``tau(t-h)`` and ``dq(t-h)`` do not exist; as the paper
 leaves open (``docs/conventions.md``: it computes ``tau_c(0)`` "off-line
 from the model") they are the nominal model's generalized force at the
@@ -39,6 +57,7 @@ import numpy as np
 import pinocchio as pin
 
 from .. import _validate
+from ..model.friction import friction_torque, model_friction
 from . import _kernels
 from .spec import ObserverSpec
 
@@ -90,13 +109,17 @@ class TimeDelayObserver(Observer):
     """Time-delay estimation of the generalized disturbance, mapped by ``J_N``.
 
     Args:
-        nominal: The nominal Pinocchio model (what the controller believes).
+        nominal: The nominal Pinocchio model (what the controller believes); its
+            friction is fed forward (module docstring).
         h: Sample time [s], > 0.
         frozen_q: If given, ``J_N`` is frozen at this configuration
             (length ``nq``); otherwise it is evaluated at each measurement.
+        friction_velocity: Regularization of the Coulomb friction fed forward [rad/s],
+            >= 0 (0: ``sign``, the default plant's dry friction).
     """
 
-    def __init__(self, nominal: pin.Model, h: float, frozen_q: np.ndarray | None = None) -> None:
+    def __init__(self, nominal: pin.Model, h: float, frozen_q: np.ndarray | None = None,
+                 friction_velocity: float = 0.0) -> None:
         _validate.instance("nominal", nominal, pin.Model,
                            "a pinocchio.Model (ivsrc.build_model(robot, parameters))")
         self.h = _validate.scalar("h", h, unit="s", low=0.0)
@@ -115,6 +138,14 @@ class TimeDelayObserver(Observer):
         self.v_prev = np.zeros(nv)
         self._acc = np.empty(nv)
         self._last: np.ndarray | None = None
+        b, c = model_friction(nominal)
+        #: The nominal friction fed forward, ``(b_N, c_N)`` (None: the model has none).
+        self.friction: tuple[np.ndarray, np.ndarray] | None = (
+            (b, c) if b.any() or c.any() else None)
+        self.friction_velocity = _validate.scalar("friction_velocity", friction_velocity,
+                                                  unit="rad/s", low=0.0, low_open=False)
+        #: ``f_N(w(t-h))``, the friction fed forward at the last sample [N m].
+        self.f_prev = np.zeros(nv)
 
     @property
     def inertial_model(self) -> pin.Model:
@@ -142,11 +173,18 @@ class TimeDelayObserver(Observer):
         """Nominal generalized force at rest acceleration, ``rnea_N(q, v, 0)`` [N m]."""
         return pin.rnea(self._model, self._data, q, v, self._zero_v)
 
+    def modelled_friction(self, w: np.ndarray) -> np.ndarray:
+        """The nominal friction ``f_N(w)`` [N m] at velocity ``w`` [rad/s] (zeros without one)."""
+        if self.friction is None:
+            return np.zeros(self._model.nv)
+        return friction_torque(*self.friction, w, self.friction_velocity)
+
     def reset(self, q0: np.ndarray, v0: np.ndarray) -> None:
         """Set ``tau(-h)`` to the nominal generalized force and ``dq(-h) = dq(0)``."""
         q0 = _validate.vector("q0", q0, self._model.nq)
         v0 = _validate.vector("v0", v0, self._model.nv, unit="rad/s")
-        self.tau_prev[:] = self.generalized_force(q0, v0)
+        self.f_prev = self.modelled_friction(v0)
+        self.tau_prev[:] = self.generalized_force(q0, v0) + self.f_prev
         self.v_prev[:] = v0
         self._last = None
 
@@ -165,6 +203,13 @@ class TimeDelayObserver(Observer):
         else:
             tau = self._frozen @ acc
         _kernels.accumulate(tau, self.tau_prev)
+        if self.friction is not None:
+            # The modelled friction's change since the last sample, met now, at the
+            # velocity the command reaches by the end of the sample.
+            f = friction_torque(*self.friction, v + self.h * accel, self.friction_velocity)
+            tau += f - self.f_prev
+            self.tau_prev[:] = tau
+            self.f_prev = f
         self._last = tau
         return tau
 
@@ -189,10 +234,13 @@ class TDEObserverSpec(ObserverSpec):
     Attributes:
         frozen_at: Joint coordinates [rad] at which ``J_N`` is frozen (None: at every
             measured configuration, the paper's).
+        friction_velocity: Regularization of the nominal Coulomb friction fed forward
+            [rad/s] (0: ``sign``).
     """
 
     kind: ClassVar[str] = "tde"
     frozen_at: tuple[float, ...] | None = None
+    friction_velocity: float = 0.0
 
     def __post_init__(self) -> None:
         if self.frozen_at is not None:
@@ -202,4 +250,5 @@ class TDEObserverSpec(ObserverSpec):
 
     def bind(self, robot: Robot, model: pin.Model, h: float) -> TimeDelayObserver:
         """A :class:`TimeDelayObserver` on ``model`` at ``h`` [s]."""
-        return TimeDelayObserver(model, h, frozen_configuration(robot, self.frozen_at))
+        return TimeDelayObserver(model, h, frozen_configuration(robot, self.frozen_at),
+                                 friction_velocity=self.friction_velocity)

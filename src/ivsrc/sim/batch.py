@@ -40,6 +40,7 @@ from ..control import _kernels as _ckernels
 from ..control.controller import IVSRC, Controller, Lookahead
 from ..control.observer import TimeDelayObserver
 from ..errors import IvsrcError, ParameterError, PartError
+from ..model.friction import friction_torque
 from . import _kernels
 from .actuator import Actuator, IdealActuator, TorqueLimit
 from .plant import PinocchioPlant, Plant
@@ -71,7 +72,8 @@ def batchable(plant: Plant, controllers: Sequence[Controller],
         assert isinstance(c, IVSRC)
         obs = c.observer
         if (type(obs) is not TimeDelayObserver or obs.frozen or c.on_bad_sample != "raise"
-                or c.h != first.h or c.robot.nv != plant.robot.nv):
+                or c.h != first.h or c.robot.nv != plant.robot.nv
+                or obs.friction_velocity != first.observer.friction_velocity):  # type: ignore[attr-defined]
             return False
     model = first.observer.inertial_model  # type: ignore[attr-defined]
     return all(c.observer.inertial_model == model for c in controllers)  # type: ignore[attr-defined]
@@ -239,6 +241,10 @@ class _Batch:
         state = np.stack([c.bank.state for c in self.ctrls])
         v_prev = np.stack([c.observer.v_prev for c in self.ctrls])  # type: ignore[attr-defined]
         tau_prev = np.stack([c.observer.tau_prev for c in self.ctrls])  # type: ignore[attr-defined]
+        friction: tuple[np.ndarray, np.ndarray] | None = \
+            self.ctrls[0].observer.friction  # type: ignore[attr-defined]
+        friction_velocity = float(self.ctrls[0].observer.friction_velocity)  # type: ignore[attr-defined]
+        f_prev = np.stack([c.observer.f_prev for c in self.ctrls])  # type: ignore[attr-defined]
         s_now = state[:, 2]
         sr[0] = s_now
         ok = np.ones(arms, dtype=bool)
@@ -254,22 +260,43 @@ class _Batch:
         rnea, threads, inertial = pin.rneaInParallel, self.threads, self.inertial
         command, accumulate = _ckernels.batch_command, _ckernels.accumulate
         tau_flat, tau_prev_flat = self.flat[id(self.tau)], tau_prev.reshape(-1)
+        v_old = v_prev.copy()
         for k in range(1, rows):
             for _ in range(substeps):
                 self.step(dt, split)
             th[k], vr[k] = self.q, self.v
+            if friction is not None:
+                v_old[:] = v_prev
             command(self.reference(k), self.q, self.v, gains, half_h, state, v_prev, inv_h,
                     self.acc, ok)
             rnea(threads, inertial, q_t, zero_t, acc_t, tau_t)
             accumulate(tau_flat, tau_prev_flat)
+            if friction is not None:
+                f_prev = self.feed_friction(friction, friction_velocity, v_old, h, f_prev,
+                                            tau_prev)
             if limited:
                 _kernels.batch_exceeds(self.tau, lim, ok)
             tq[k], sr[k] = self.tau, s_now
             if progress is not None and (k - 1) % PROGRESS_EVERY == 0:
                 progress(k - 1, samples)
-        self.hand_back(state, v_prev, tau_prev)
+        self.hand_back(state, v_prev, tau_prev, f_prev)
         return [Record(th[:, b], vr[:, b], tq[:, b], sr[:, b], np.zeros((rows, n), dtype=bool))
                 for b in range(arms)], ok
+
+    def feed_friction(self, friction: tuple[np.ndarray, np.ndarray], velocity: float,
+                      v_old: np.ndarray, h: float, f_prev: np.ndarray,
+                      tau_prev: np.ndarray) -> np.ndarray:
+        """The nominal friction's change added to every arm's torque, as the single observer.
+
+        Returns:
+            The friction fed forward this sample (the next sample's ``f_prev``).
+        """
+        # The command is the acceleration error plus the estimate (v - v_old) / h.
+        w = self.v + h * (self.acc + (self.v - v_old) * (1.0 / h))
+        f = friction_torque(friction[0], friction[1], w, velocity)
+        self.tau += f - f_prev
+        tau_prev[:] = self.tau
+        return f
 
     def first_sample(self, starts: np.ndarray, vels: np.ndarray, t0: float) -> None:
         """Sample 0 of every arm through its controller (it seeds ``s(0) = 0``, the prediction)."""
@@ -325,9 +352,11 @@ class _Batch:
                 aba(threads, pool, *cols)
             _kernels.batch_finish(q, v, v2, v3, v4, a1, a2, a3, a4, sixth)
 
-    def hand_back(self, state: np.ndarray, v_prev: np.ndarray, tau_prev: np.ndarray) -> None:
+    def hand_back(self, state: np.ndarray, v_prev: np.ndarray, tau_prev: np.ndarray,
+                  f_prev: np.ndarray) -> None:
         """Leave each controller's loops and observer as the last sample left them."""
         for b, c in enumerate(self.ctrls):
             c.bank.state[:] = state[b]
             c.observer.v_prev[:] = v_prev[b]  # type: ignore[attr-defined]
             c.observer.tau_prev[:] = tau_prev[b]  # type: ignore[attr-defined]
+            c.observer.f_prev = f_prev[b].copy()  # type: ignore[attr-defined]

@@ -43,6 +43,7 @@ from .. import _validate
 from .._choices import COULOMB_VELOCITY as COULOMB_VELOCITY
 from .._choices import DEFAULT_FRICTION_MODEL, FRICTION_MODELS
 from ..errors import ParameterError
+from ..model.friction import friction_torque as friction_torque
 from ..model.parameters import ParameterSet, build_model
 from ..model.robot import Robot
 from . import _kernels
@@ -63,23 +64,6 @@ _RATES: dict[tuple[object, ...], float] = {}
 _MAX_RATES = 256
 #: Random configurations (and a seed) at which the mass matrix's smallest eigenvalue is sampled.
 _INERTIA_SAMPLES, _INERTIA_SEED = 64, 0
-
-
-def friction_torque(viscous: np.ndarray, coulomb: np.ndarray, v: np.ndarray,
-                    coulomb_velocity: float = COULOMB_VELOCITY) -> np.ndarray:
-    """Joint friction ``b v + c tanh(v / v_c)`` [N m] at velocity ``v`` [rad/s] (it opposes ``v``).
-
-    Args:
-        viscous: ``b`` [N m s/rad] per joint.
-        coulomb: ``c`` [N m] per joint.
-        v: Velocities [rad/s], shape ``(nv,)`` or ``(T, nv)``.
-        coulomb_velocity: ``v_c`` [rad/s], >= 0; 0 is dry friction's ``c sign(v)``
-            (the ``v_c -> 0`` limit, 0 at rest).
-    """
-    v = np.asarray(v, dtype=float)
-    if coulomb_velocity == 0.0:
-        return viscous * v + coulomb * np.sign(v)
-    return viscous * v + coulomb * np.tanh(v / coulomb_velocity)
 
 
 def _friction_model(name: str, value: object) -> str:
