@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -240,3 +242,34 @@ def test_rho_as_a_zero_dimensional_array():
     surf = ivsrc.surfaces_from_poles(6.0, 1)
     assert sampled_loop_check(surf, PAPER_KX1, PAPER_KX2, PAPER_DELTA, PAPER_H,
                               rho=np.array(1.0)).ok
+
+
+def test_unmodelled_damping_on_a_light_joint_is_warned_of():
+    """z1 blind to its URDF friction: h b / J = 2.63 on the wrist, warned of.
+
+    With the friction in the nominal model (the default) the estimate is left no
+    damping: no warning, a lag of 0.
+    """
+    from ivsrc.analysis.preflight import DAMPING_LAG, sampled_loop_report
+
+    base = ivsrc.Scenario(robot=ivsrc.RobotSpec("z1"), reference=ivsrc.ConstantReference(
+        np.deg2rad([30.0, 30.0, -30.0, 30.0, 30.0, 30.0])))
+    blind = dataclasses.replace(base, nominal=ivsrc.ParameterSet(viscous=0.0, coulomb=0.0))
+    report = sampled_loop_report(blind, blind.build())
+    assert report.damping_lag[-1] > DAMPING_LAG > max(report.damping_lag[:-1])
+    assert "joint joint6's unmodelled viscous friction" in report.warning
+    told = sampled_loop_report(base, base.build())
+    assert told.warning is None and max(told.damping_lag) == 0.0
+
+
+def test_the_damping_lag_is_h_b_over_the_smallest_inertia():
+    """One joint without gravity (constant inertia J): the lag is exactly h b / J."""
+    from ivsrc.analysis.preflight import sampled_loop_report
+
+    robot = ivsrc.RobotSpec("two_link", joints=("joint1",), gravity=0.0)
+    arm = ivsrc.Scenario(robot=robot, theta0=(0.0,), reference=ivsrc.ConstantReference(
+        np.array([0.5])), truth=ivsrc.ParameterSet(viscous=0.3))
+    parts = arm.build()
+    inertia = pin.crba(parts.robot.model, parts.robot.model.createData(), parts.robot.q_ref)
+    report = sampled_loop_report(arm, parts)
+    assert report.damping_lag[0] == pytest.approx(PAPER_H * 0.3 / inertia[0, 0], rel=1e-12)

@@ -26,7 +26,7 @@ from ..control.controller import IVSRCSpec
 from ..control.observer import TDEObserverSpec
 from ..control.reference import ConstantReference, Reference
 from ..errors import ParameterError
-from ..model.parameters import ParameterSet
+from ..model.parameters import ParameterSet, build_model
 from ..model.robot import Robot
 from ..scenario.scenario import Parts, Scenario
 from .checks import SampledLoopCheck, inertia_pairs, observer_check_pairs, sampled_loop_check
@@ -34,10 +34,15 @@ from .design import SAFETY
 from .sampled_loop import MAX_DELAY
 
 __all__ = ["check_inside_limits", "reference_limits", "truth_corners", "LoopReport",
-           "sampled_loop_report", "INSIDE_TOLERANCE"]
+           "sampled_loop_report", "damping_lag", "INSIDE_TOLERANCE", "DAMPING_LAG"]
 
 #: How far past a URDF position limit a start or reference may lie [rad or m] (rounding).
 INSIDE_TOLERANCE = 1e-9
+#: Largest ``h |b - b_N| / J`` :func:`sampled_loop_report` lets pass without a warning:
+#: past it the damping the estimate meets a sample late is more than half the joint's
+#: inertial response within the sample (z1's wrist without its URDF friction in the
+#: nominal model: 2.6, and 4.1 deg of deviation; docs/friction.md).
+DAMPING_LAG = 0.5
 
 
 def check_inside_limits(robot: Robot, theta0: np.ndarray, reference: Reference,
@@ -89,19 +94,26 @@ class LoopReport:
         analysed: Whether the check models this run's loop.
         why: Why not (empty when analysed).
         check: The check (None when not analysed).
-        warning: One line when the gains are unstable or near the limit, else None.
+        warning: One line when the gains are unstable or near the limit, or a joint's
+            unmodelled damping makes the estimate lag, else None.
+        damping_lag: Per joint, ``h |b - b_N| / J``: the unmodelled viscous friction
+            (true against nominal) over the joint's smallest true inertia along the
+            motion, the share of a sample's inertial response the one-sample-late
+            estimate misses (None when not analysed).
     """
 
     analysed: bool
     why: str
     check: SampledLoopCheck | None
     warning: str | None
+    damping_lag: list[float] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready: ``analysed``, the check's fields (or ``why``) and ``warning``."""
         if self.check is None:
             return {"analysed": False, "why": self.why, "warning": None}
-        return {"analysed": True, **asdict(self.check), "warning": self.warning}
+        return {"analysed": True, **asdict(self.check), "warning": self.warning,
+                "damping_lag": self.damping_lag}
 
 
 def _not_modelled(scenario: Scenario) -> str:
@@ -140,7 +152,38 @@ def sampled_loop_report(scenario: Scenario, parts: Parts) -> LoopReport:
     delay = int(getattr(scenario.sensor, "delay_samples", 0))
     check = sampled_loop_check(surfaces, k1, k2, dl, scenario.h, delay=delay,
                                rho=(ratios.rho_min, ratios.rho_max), pairs=pairs)
-    return LoopReport(True, "", check, _loop_warning(check, robot, scenario.h))
+    lag = damping_lag(scenario, robot, pairs)
+    warnings = [w for w in (_loop_warning(check, robot, scenario.h),
+                            _lag_warning(lag, robot)) if w]
+    return LoopReport(True, "", check, "; and ".join(warnings) or None, lag.tolist())
+
+
+def damping_lag(scenario: Scenario, robot: Robot, pairs: list[Any]) -> np.ndarray:
+    """Per joint, ``h |b - b_N| / J_ii``: unmodelled damping against the smallest true inertia.
+
+    ``b`` is the true arm's viscous friction (every phase of a schedule), ``b_N`` the
+    nominal model's (fed forward, :mod:`ivsrc.control.observer`), ``J_ii`` the true
+    mass matrix's diagonal over the inertia pairs' configurations and corners.
+    """
+    nominal = np.array(build_model(robot, scenario.nominal).damping, dtype=float)
+    unmodelled = np.zeros(robot.nv)
+    for _, params in truth_corners(scenario):
+        true = np.array(build_model(robot, params).damping, dtype=float)
+        unmodelled = np.maximum(unmodelled, np.abs(true - nominal))
+    inertia = np.min([np.diag(j) for _, _, _, j in pairs], axis=0)
+    return np.asarray(scenario.h * unmodelled / inertia, dtype=float)
+
+
+def _lag_warning(lag: np.ndarray, robot: Robot) -> str | None:
+    """The warning for a joint whose unmodelled damping the estimate meets a sample late."""
+    worst = int(np.argmax(lag))
+    if lag[worst] <= DAMPING_LAG:
+        return None
+    return (f"joint {robot.joint_names[worst]}'s unmodelled viscous friction is "
+            f"h b / J = {lag[worst]:.3g} of its inertia's response in a sample (over "
+            f"{DAMPING_LAG:g}): the one-sample-late estimate lags it, expect a large "
+            "deviation; a nominal model with that friction (--nominal-friction) feeds it "
+            "forward")
 
 
 def _loop_warning(check: SampledLoopCheck, robot: Robot, h: float) -> str | None:
