@@ -18,6 +18,7 @@ from pathlib import Path
 import ivsrc
 from ivsrc.analysis.executors import make_executor
 from ivsrc.cli import main as cli
+from ivsrc.constants import PAPER_EPS1
 
 HERE = Path(__file__).resolve().parent
 SCENARIO = HERE / "custom_scenario.toml"
@@ -28,8 +29,9 @@ AMPLITUDE = ("reference.amplitude", 0.05, 0.2)
 def python_sweep(out: Path | None = None, executor: str = "serial",
                  draws: int = 4) -> ivsrc.SweepResult:
     """The sweep through the Python API, on ``executor`` (serial, process or dask)."""
+    # eps1: the accuracy the summary counts against (the command line's default).
     spec = ivsrc.SweepSpec(ivsrc.read_scenario(SCENARIO),
-                           (ivsrc.Dimension(*AMPLITUDE),), draws=draws)
+                           (ivsrc.Dimension(*AMPLITUDE),), draws=draws, eps1=PAPER_EPS1)
     pool, close = make_executor(executor, 2)
     try:
         return ivsrc.sweep(spec, out, executor=pool)

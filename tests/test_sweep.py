@@ -303,6 +303,20 @@ def test_summary_counts_against_eps1(tmp_path):
     assert result.summary()["joints"]["joint2"]["max_deg"] == dev.max()
 
 
+def test_promise_kept_is_every_joint_within_eps1_draw_by_draw(tmp_path):
+    """promise_kept per row: the joint within eps1; the summary's share: draws kept on all."""
+    result = sweep(spec(duration=1.0), tmp_path / "out")
+    cols = result.columns()
+    dev, kept = np.array(cols["max_deviation_deg"]), np.array(cols["promise_kept"])
+    np.testing.assert_array_equal(kept, dev <= 0.2)
+    by_draw = kept.reshape(-1, 2).all(axis=1)
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())["promise_kept"]
+    assert summary["kept"] == int(by_draw.sum()) and summary["draws"] == 6
+    assert 0 < summary["kept"] < 6  # case 3's box: some draws keep 0.2 deg, some do not
+    assert summary["share"] == pytest.approx(by_draw.mean())
+    assert sweep(spec(duration=1.0, eps1=None)).summary()["promise_kept"] is None
+
+
 def test_cli_sweep_writes_tables_and_plots(tmp_path, capsys):
     """ivsrc sweep: exit 0, a summary row per joint, the tables and both figures."""
     out = tmp_path / "s"

@@ -11,14 +11,19 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
-__all__ = ["KEYS", "RESULTS", "parameter_columns"]
+__all__ = ["KEYS", "RESULTS", "RECORDED", "parameter_columns"]
 
 #: The columns that name a row (the draw and the joint).
 KEYS = ("draw", "joint")
 #: Per-joint result columns, after the keys and the parameters. ``theory_bound_deg`` is
-#: what Theorems 1 and 2 promise for the disturbance the draw met.
+#: what Theorems 1 and 2 promise for the disturbance the draw met; ``promise_kept``
+#: whether the joint stayed within the sweep's eps1 of the prediction made before the
+#: motion (empty without an eps1).
 RESULTS = ("max_deviation_deg", "theory_bound_deg", "overshoot_deg", "final_error_deg",
-           "peak_torque", "peak_torque_over_limit", "saturated_fraction", "settled", "error")
+           "peak_torque", "peak_torque_over_limit", "saturated_fraction", "settled",
+           "promise_kept", "error")
+#: The result columns a draw's record holds (the others the table derives).
+RECORDED = RESULTS[:-2]
 
 
 def parameter_columns(columns: Iterable[str]) -> list[str]:

@@ -179,6 +179,11 @@ def report(result: SweepResult, given: list[str]) -> str:
         lines.append(f"{name:<{width}}  {j['median_deg']:9.4g} {j['p90_deg']:9.4g} "
                      f"{j['p99_deg']:9.4g} {j['max_deg']:9.4g}  {j['over_eps1']:>20d}  "
                      f"{j['not_settled']:>11d}  {j['worst_draw']}")
+    kept = summary["promise_kept"]
+    if kept is not None:
+        lines.append(f"promise kept (every joint within eps1 = {eps:g} deg of the trajectory "
+                     f"predicted before the motion) in {kept['kept']} of {kept['draws']} "
+                     f"draws ({kept['share']:.1%})")
     return "\n".join(lines)
 
 

@@ -157,9 +157,8 @@ def _metrics(res: SimulationResult, robot: Any, controller: Any) -> dict[str, An
     m = res.metrics()
     tol = np.array(m["settle_tolerance_deg"])
     scale = np.where(robot.prismatic, 1.0, 180.0 / math.pi)
-    results = columns.RESULTS
-    return {key: m[key] for key in results[:-2] if key not in ("overshoot_deg",
-                                                                 "theory_bound_deg")} | {
+    return {key: m[key] for key in columns.RECORDED if key not in (
+        "overshoot_deg", "theory_bound_deg", "settled")} | {
         # An infinite or missing bound (no finite promise for this disturbance) is empty.
         "theory_bound_deg": [float(b) if math.isfinite(b) else None
                              for b in theory_bound(res, controller) * scale],

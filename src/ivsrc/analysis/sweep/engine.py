@@ -26,7 +26,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from ...columns import RESULTS
+from ...columns import RECORDED
 from ...control.controller import IVSRCSpec
 from ...control.observer import TDEObserverSpec
 from ...errors import ExecutorError, ParameterError
@@ -88,7 +88,7 @@ def _parse_record(line: str, spec: SweepSpec) -> dict[str, Any] | None:
     ok = (isinstance(rec, dict) and isinstance(rec.get("draw"), int)
           and 0 <= rec["draw"] < spec.count and isinstance(rec.get("params"), dict)
           and set(rec["params"]) == dims and isinstance(rec.get("error"), str)
-          and (rec["error"] != "" or all(k in rec for k in (*RESULTS[:-1], "joint_names"))))
+          and (rec["error"] != "" or all(k in rec for k in (*RECORDED, "joint_names"))))
     return rec if ok else None
 
 

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from ...columns import RESULTS
+from ...columns import RECORDED, RESULTS
 from ...errors import ParameterError
 from ...outputs import write_text_atomic
 from .spec import SweepSpec
@@ -71,11 +71,30 @@ class SweepResult:
                 for d in dims:
                     cols[d].append(rec["params"][d])
                 cols["joint"].append(joint)
-                for key in RESULTS[:-2]:
+                for key in RECORDED[:-1]:
                     cols[key].append(math.nan if rec["error"] else rec[key][j])
                 cols["settled"].append(None if rec["error"] else rec["settled"][j])
+                cols["promise_kept"].append(self._kept(rec, j))
                 cols["error"].append(rec["error"])
         return cols
+
+    def _kept(self, rec: dict[str, Any], j: int) -> bool | None:
+        """Whether joint ``j`` of a draw stayed within eps1 (None: an error, or no eps1)."""
+        if rec["error"] or self.spec.eps1 is None:
+            return None
+        return bool(rec["max_deviation_deg"][j] <= math.degrees(self.spec.eps1))
+
+    def promise(self) -> dict[str, Any] | None:
+        """Draws that kept eps1 on every joint: their count and share (None without eps1).
+
+        A draw that failed (its row's error) did not keep it.
+        """
+        if self.spec.eps1 is None:
+            return None
+        kept = sum(not r["error"] and all(self._kept(r, j) for j, _ in self._shown())
+                   for r in self.records)
+        total = len(self.records)
+        return {"kept": int(kept), "draws": total, "share": kept / total if total else 0.0}
 
     def summary(self) -> dict[str, Any]:
         """Per joint: quantiles of ``max |q - q_s*|``, the worst draw, and counts.
@@ -86,7 +105,8 @@ class SweepResult:
         good = [r for r in self.records if not r["error"]]
         out: dict[str, Any] = {"draws": len(self.records), "errors": len(self.records)
                                - len(good), "eps1_deg": None if self.spec.eps1 is None
-                               else math.degrees(self.spec.eps1), "joints": {}}
+                               else math.degrees(self.spec.eps1),
+                               "promise_kept": self.promise(), "joints": {}}
         for j, joint in self._shown():
             dev = np.array([r["max_deviation_deg"][j] for r in good])
             if dev.size == 0:
