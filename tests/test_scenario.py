@@ -95,9 +95,14 @@ def test_user_parts_run_through_simulate_design_and_the_cli(tmp_path, custom, ca
     """A reference, observer, plant and drive of the user's: run, designed, and from a file."""
     res = custom.run()
     assert res.settings["reference"] == "Chirp" and np.all(np.rad2deg(res.max_deviation) < 0.1)
-    report = ivsrc.design(custom, eps1=math.radians(0.05), samples=5,
-                          uncertainty=ivsrc.UncertaintySet(mass_error=0.1))
-    assert report.ok and max(report.deviations["mass_error=+0.1 payload=0kg"]) < math.radians(0.05)
+    box = ivsrc.UncertaintySet(mass_error=0.1)
+    report = ivsrc.design(custom, eps1=math.radians(0.2), samples=5, uncertainty=box)
+    assert report.ok and max(report.deviations["mass_error=+0.1 payload=0kg"]) < math.radians(0.2)
+    # The corners run the user's slew-limited drive: 0.05 deg, met on an ideal one, is not.
+    tight = math.radians(0.05)
+    ideal = dataclasses.replace(custom, actuator=ivsrc.IdealActuator())
+    assert ivsrc.design(ideal, eps1=tight, samples=5, uncertainty=box).ok
+    assert not ivsrc.design(custom, eps1=tight, samples=5, uncertainty=box).ok
     out = tmp_path / "c.json"
     assert main(["simulate", "--scenario", str(CUSTOM), "--duration", "1"]) == 2  # not both
     assert main(["simulate", "--scenario", str(CUSTOM), "--json", str(out)]) == 0

@@ -11,7 +11,7 @@ from __future__ import annotations
 __all__ = ["CONTROLLERS", "COULOMB_VELOCITY", "DEFAULT_MARGIN", "DEFAULT_OBSERVER_BANDWIDTH",
            "OBSERVERS", "SWITCHING", "EXECUTORS", "FIGURE_DPI", "FIGURE_FORMATS",
            "INTEGRATORS", "PLANTS", "RECORD_FPS", "VELOCITY_SOURCES", "FRICTION_MODELS",
-           "DEFAULT_FRICTION_MODEL"]
+           "DEFAULT_FRICTION_MODEL", "VERIFY_DRAWS"]
 
 #: Default regularization velocity ``v_c`` of Coulomb friction [rad/s] (the tanh law).
 COULOMB_VELOCITY = 0.01
@@ -44,3 +44,5 @@ RECORD_FPS = 30.0
 FIGURE_FORMATS = ("png", "svg", "pdf")
 #: Resolution of saved raster figures [dots per inch].
 FIGURE_DPI = 110
+#: Random draws of the box a design is verified over (``ivsrc design --verify N``).
+VERIFY_DRAWS = 200

@@ -38,6 +38,7 @@ from ._choices import (
     RECORD_FPS,
     SWITCHING,
     VELOCITY_SOURCES,
+    VERIFY_DRAWS,
 )
 from .constants import (
     PAPER_DELTA,
@@ -435,7 +436,11 @@ def _add_design(sub: argparse._SubParsersAction[_Parser]) -> None:
                      help="factor that certifies eps1 from eta: K/kappa or the tight one [paper]")
     des.add_argument("--samples", type=int, default=200,
                      help="random configurations for the observer check [200]")
-    _add_executor(des, default="serial", what="the corners of each round")
+    des.add_argument("--verify", type=int, default=VERIFY_DRAWS, metavar="N",
+                     help="run the design over N random draws of the box (a seeded Latin "
+                          "hypercube, --seed) before it says met; a broken draw joins the "
+                          f"corners and the design goes on (0: corners only) [{VERIFY_DRAWS}]")
+    _add_executor(des, default="serial", what="the corners of each round and the draws")
     des.add_argument("--no-progress", action="store_true",
                      help="no progress bar (one is drawn on stderr when it is a terminal)")
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from concurrent.futures import Executor
 
+from ..errors import DivergedError
 from ..scenario.scenario import Scenario
 from ..sim.result import SimulationResult
 from .parcel import Parcel, pack, unpack
@@ -20,16 +21,27 @@ from .parcel import Parcel, pack, unpack
 __all__ = ["simulate_all"]
 
 
-def _run(parcel: Parcel) -> SimulationResult:
+def _run(parcel: Parcel) -> SimulationResult | DivergedError:
     scenario = unpack(parcel)
     assert isinstance(scenario, Scenario)
-    return scenario.run()
+    return _one(scenario)
+
+
+def _one(scenario: Scenario) -> SimulationResult | DivergedError:
+    """The run, or the error of a loop that diverged (a failed candidate, not the end)."""
+    try:
+        return scenario.run()
+    except DivergedError as exc:
+        return exc
 
 
 def simulate_all(runs: Sequence[tuple[str, Scenario]], executor: Executor | None = None, *,
                  progress: Callable[[int, int, str], None] | None = None,
-                 label: str = "") -> dict[str, SimulationResult]:
+                 label: str = "") -> dict[str, SimulationResult | DivergedError]:
     """Each ``(name, scenario)`` simulated; the results by name, in the given order.
+
+    A run whose closed loop diverged is its :class:`~ivsrc.errors.DivergedError`
+    (the gains tried fail there); any other error stops everything.
 
     Args:
         runs: The scenarios, each with its name (a corner's label).
@@ -38,10 +50,10 @@ def simulate_all(runs: Sequence[tuple[str, Scenario]], executor: Executor | None
         label: The progress line's text.
     """
     total = len(runs)
-    out: dict[str, SimulationResult] = {}
+    out: dict[str, SimulationResult | DivergedError] = {}
     if executor is None:
         for k, (name, scenario) in enumerate(runs):
-            out[name] = scenario.run()
+            out[name] = _one(scenario)
             if progress is not None:
                 progress(k + 1, total, label)
         return out

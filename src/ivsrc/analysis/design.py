@@ -34,7 +34,7 @@ executable):
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from concurrent.futures import Executor
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any, Literal
@@ -48,11 +48,10 @@ from ..control.reference import Reference
 from ..control.registry import DESIGNABLE
 from ..control.surface import IntegralSlidingSurface
 from ..control.switching import PaperSwitching
-from ..errors import ParameterError
+from ..errors import DivergedError, ParameterError
 from ..model.parameters import ParameterSet, UncertaintySet
 from ..model.robot import Robot
 from ..scenario.scenario import Scenario
-from ..sim.actuator import IdealActuator
 from ..sim.joint_sensor import JointSensor
 from ..sim.result import SimulationResult
 from .checks import (
@@ -163,7 +162,7 @@ class DesignReport:
     choices: tuple[str, ...] = ()
     noise: NoiseGain | None = None
     predicted_torque_noise: list[float] | None = None
-    torque_noise: list[float] | None = None
+    torque_noise: list[float | None] | None = None
 
     @property
     def kx1(self) -> list[float] | None:
@@ -201,8 +200,10 @@ class DesignReport:
             "sampled_loop_ok": self.sampled_loop.ok, "observer_ok": self.observer.weighted_ok,
             "sampled_loop": asdict(self.sampled_loop), "observer": asdict(self.observer),
             "joints": joints, "corners": list(self.corners),
-            "max_deviation_deg": {k: [x * deg for x in v] for k, v in self.deviations.items()},
-            "start_max_deviation_deg": {k: [x * deg for x in v]
+            # A corner that diverged has no deviation (None), not an infinite one.
+            "max_deviation_deg": {k: [x * deg if math.isfinite(x) else None for x in v]
+                                  for k, v in self.deviations.items()},
+            "start_max_deviation_deg": {k: [x * deg if math.isfinite(x) else None for x in v]
                                         for k, v in self.start_deviations.items()},
             "rounds": self.rounds, "problems": list(self.problems),
             "last_tried": self.last_tried, "choices": list(self.choices),
@@ -216,7 +217,8 @@ def design(scenario: Scenario, *, eps1: float, uncertainty: UncertaintySet | Non
            bound: Literal["paper", "tight"] = "paper", max_rounds: int = MAX_ROUNDS,
            samples: int = 200, seed: int = 0,
            progress: Callable[[int, int, str], None] | None = None,
-           executor: Executor | None = None) -> DesignReport:
+           executor: Executor | None = None,
+           extra_corners: Sequence[tuple[str, ParameterSet]] = ()) -> DesignReport:
     """Robustness design: per-joint gains that keep ``|q - q_s*| <= eps1`` over the box.
 
     The scenario gives the robot, the motion, the performance design (the
@@ -239,11 +241,14 @@ def design(scenario: Scenario, *, eps1: float, uncertainty: UncertaintySet | Non
             deviation).
         executor: Where the corners run (None: one after the other here; any
             :mod:`ivsrc.analysis.executors` executor, with the same results).
+        extra_corners: More true arms to meet eps1 on, labelled (e.g. the draws a
+            verification found broken: :func:`~ivsrc.analysis.verify.design_verified`).
 
     Returns:
         A :class:`DesignReport`; ``report.ok`` says whether there is a design.
     """
     proc = _Procedure.setup(scenario, eps1, uncertainty, bound, samples, seed)
+    proc.corners = [*proc.corners, *extra_corners]
     if not proc.obs.weighted_ok or proc.cap <= 0:
         return proc.observer_problem()
     proc.initial_gains()
@@ -251,7 +256,9 @@ def design(scenario: Scenario, *, eps1: float, uncertainty: UncertaintySet | Non
     while True:  # the rounds of the module docstring's steps 4-6
         rounds += 1
         runs = proc.simulate_corners(executor, progress, f"round {rounds}")
-        devs = {label: r.max_deviation.tolist() for label, r in runs.items()}
+        # A corner whose loop diverged is a failed candidate: every joint misses there.
+        devs = {label: (runs[label].max_deviation.tolist() if label in runs
+                        else [math.inf] * proc.robot.nv) for label, _ in proc.corners}
         start, worst = (devs if rounds == 1 else start), np.max(list(devs.values()), axis=0)
         failing = np.flatnonzero(worst > proc.eps1)
         if progress is not None:
@@ -305,6 +312,7 @@ class _Procedure:
     problems: list[str] = field(default_factory=list)
     choices: list[str] = field(default_factory=list)
     torque_noise: np.ndarray | None = None
+    diverged: dict[str, str] = field(default_factory=dict)
     delay: int = 0
 
     @property
@@ -408,12 +416,21 @@ class _Procedure:
     def simulate_corners(self, executor: Executor | None = None,
                          progress: Callable[[int, int, str], None] | None = None,
                          label: str = "") -> dict[str, SimulationResult]:
-        """Every corner of the box, simulated with the current gains (the whole command applied)."""
-        base = replace(self.gains_scenario(), actuator=IdealActuator())
+        """Every corner of the box, simulated with the current gains, the scenario's drive.
+
+        Under the drive's limits a limited joint is re-seeded, and the corner is still
+        scored against the prediction made before the motion: a design whose motion
+        needs the limits does not meet eps1 by its re-seeded segments.
+        """
+        base = self.gains_scenario()
         runs = simulate_all([(name, replace(base, truth=params)) for name, params in self.corners],
                             executor, progress=progress, label=label)
-        self.torque_noise = np.max([r.torque_noise for r in runs.values()], axis=0)
-        return runs
+        self.diverged = {name: str(r) for name, r in runs.items()
+                         if isinstance(r, DivergedError)}
+        done = [r for r in runs.values() if isinstance(r, SimulationResult)]
+        self.torque_noise = (np.max([r.torque_noise for r in done], axis=0) if done
+                             else np.full(self.robot.nv, np.inf))
+        return {name: r for name, r in runs.items() if isinstance(r, SimulationResult)}
 
     def describe(self, worst: np.ndarray) -> str:
         """One progress line: the gains and the worst deviation of the round."""
@@ -454,6 +471,9 @@ class _Procedure:
                 f"{self.obs.rho_max:.3g}]); a smaller h raises the cap about as 1/h, a nominal "
                 "model closer to the truth raises the limit, slower surface poles lower the "
                 "disturbance")
+        for name, why in self.diverged.items():
+            self.problems.append(f"corner {name}: the closed loop diverged with the last "
+                                 f"gains tried ({why})")
         if not stuck:
             self.problems.append(f"gave up after {rounds} rounds (max_rounds)")
 
@@ -508,7 +528,8 @@ class _Procedure:
             last_tried={"kx1": self.k1.tolist(), "kx2": self.k2.tolist(),
                         "delta": self.dl.tolist()},
             noise=gain, predicted_torque_noise=predicted,
-            torque_noise=None if self.torque_noise is None else self.torque_noise.tolist())
+            torque_noise=None if self.torque_noise is None else [
+                float(x) if math.isfinite(x) else None for x in self.torque_noise])
 
 
 def _finite_or_none(d: dict[str, Any]) -> dict[str, Any]:

@@ -595,24 +595,37 @@ def fit_and_design(scenario: Scenario, *, eps1: float, margin: float = DEFAULT_M
     """
     current = scenario  # the given poles (the fit's ratios), the gains of the last design
     fit = report = None
+    # The rounds design with the whole command applied: what the gains would ask of the
+    # drives. Once the fit keeps that inside the margin, the design that counts runs the
+    # scenario's own drive, its limits included (scored against the promise).
+    unlimited = replace(scenario, actuator=IdealActuator())
     for _ in range(FIT_DESIGN_ROUNDS):
         fit = fit_surfaces(current, margin=margin, eps1=eps1, uncertainty=uncertainty)
         if not fit.ok:
             return fit, None
-        report = design(with_poles(scenario, fit.poles), eps1=eps1, uncertainty=uncertainty,
+        report = design(with_poles(unlimited, fit.poles), eps1=eps1, uncertainty=uncertainty,
                         **design_options)
         if not report.ok or _same_gains(report, designable(current)):
-            return fit, report
+            return fit, _final(scenario, fit, report, eps1, uncertainty, design_options)
         current = replace(scenario, controller=replace(
             designable(scenario), kx1=tuple(report.kx1), kx2=tuple(report.kx2),  # type: ignore[arg-type]
             delta=tuple(report.delta)))  # type: ignore[arg-type]
         peak, joint = simulated_peak(with_poles(current, fit.poles), uncertainty)
         if peak <= 1.0 - margin:
-            return fit, report
+            return fit, _final(scenario, fit, report, eps1, uncertainty, design_options)
     assert fit is not None
     return replace(fit, ok=False, problem=f"after {FIT_DESIGN_ROUNDS} fit-and-design rounds the "
                    f"designed gains' simulated torque still peaks at {peak:.0%} of {joint}'s "
                    "limit"), None
+
+
+def _final(scenario: Scenario, fit: FitReport, report: DesignReport, eps1: float,
+           uncertainty: UncertaintySet | None, options: dict[str, Any]) -> DesignReport:
+    """The design for the fitted poles on the scenario's own drive (its limits in force)."""
+    if not report.ok or isinstance(scenario.actuator, IdealActuator):
+        return report
+    return design(with_poles(scenario, fit.poles), eps1=eps1, uncertainty=uncertainty,
+                  **options)
 
 
 def _same_gains(report: DesignReport, spec: IVSRCSpec) -> bool:

@@ -21,6 +21,7 @@ from ivsrc._parser import defaults
 from ivsrc.analysis.certificate import certificate
 from ivsrc.analysis.feasibility import torque_limits, with_poles
 from ivsrc.analysis.preflight import check_inside_limits
+from ivsrc.analysis.verify import design_verified, has_width, verify, with_gains
 from ivsrc.scenario.describe import describe
 
 from .common import bar, check_outputs, executor_of, number, write_json
@@ -124,6 +125,16 @@ def _designed(args: argparse.Namespace, flags: Flags, parts: Any, eps1: float,
     """The design (after --fit-limits when asked) and its JSON document."""
     scenario, robot = flags.scenario, flags.robot
     out: dict[str, Any] = {}
+    box = options["uncertainty"]
+    if args.verify < 0:
+        raise ParameterError("--verify", args.verify, "an integer >= 0 (0: the corners only)")
+    wide = has_width(box, robot)
+    draws = args.verify if wide else 0
+    skipped = (None if draws else "--verify 0" if args.verify == 0
+               else "the box has no width to draw from")
+    checked = {"draws": draws, "seed": args.seed, "executor": options["executor"],
+               "progress": options["progress"]}
+    verification = None
     if args.fit_limits:
         limit = torque_limits(scenario, robot, parts.plant)
         if not any(np.isfinite(x).any() for x in (limit, robot.velocity_limits,
@@ -135,9 +146,17 @@ def _designed(args: argparse.Namespace, flags: Flags, parts: Any, eps1: float,
         if report is None:
             return {**out, "ok": False}, None, flags
         scenario = with_poles(scenario, fit.poles)
+        if report.ok and draws:
+            verification = verify(with_gains(scenario, report), box, eps1=eps1, **checked)
+    elif draws:
+        rest = {k: v for k, v in options.items() if k not in checked and k != "uncertainty"}
+        report, verification = design_verified(scenario, box, eps1=eps1, **checked, **rest)
     else:
         report = design(scenario, eps1=eps1, **options)
-    out = {**report.to_dict(), **out, "scenario": scenario.to_dict()}
+    out = {**report.to_dict(), **out, "scenario": scenario.to_dict(),
+           "verification": None if verification is None else verification.to_dict(),
+           "verification_skipped": skipped}
+    out["ok"] = bool(report.ok and (verification is None or verification.ok))
     out["settings"] = {**describe(scenario, scenario.build()), "h": scenario.h,
                        "duration": scenario.duration, "bound": args.bound,
                        "mass_uncertainty": args.mass_error, "payload": args.payload,
@@ -190,10 +209,28 @@ def report_design(out: dict[str, Any], report: DesignReport | None,
                      f"{math.degrees(j.max_deviation):17.4f}  {j.n_bound:11.4g}  "
                      f"{j.sampled.eta:11.4g}  {math.degrees(j.certified_eps1):10.4g} "
                      f"({'yes' if j.certified else 'no'})")
-    lines.append(f"eps1 = {math.degrees(report.eps1):g} deg met in simulation on every "
-                 f"corner; Theorems 1 and 2 ({report.bound} bound) "
-                 f"{'certify it' if report.certified else 'do not certify it'}")
+    lines.append(_verdict(out, report))
     return "\n".join([*lines, *[f"note: {c}" for c in report.choices]])
+
+
+def _verdict(out: dict[str, Any], report: DesignReport) -> str:
+    """The last line: met on the corners, and on the draws (or where it broke)."""
+    eps = f"eps1 = {math.degrees(report.eps1):g} deg"
+    theory = (f"Theorems 1 and 2 ({report.bound} bound) "
+              f"{'certify it' if report.certified else 'do not certify it'}")
+    check = out.get("verification")
+    if check is None:
+        skipped = out.get("verification_skipped")
+        why = f" (not verified over random draws: {skipped})" if skipped else ""
+        return f"{eps} met in simulation on every corner{why}; {theory}"
+    if check["ok"]:
+        return (f"{eps} met in simulation on every corner and in all {check['draws']} "
+                f"random draws of the box; {theory}")
+    worst = ", ".join(f"{k}={v:.4g}" for k, v in check["worst_params"].items())
+    dev = max((x for x in check["worst_deviation_deg"]), default=math.nan)
+    return (f"no design: {eps} met on every corner but broken in "
+            f"{check['draws'] - check['kept']} of {check['draws']} random draws of the box "
+            f"(worst, draw {check['worst_draw']}: {worst}, max|q-q_s*| {dev:.4g} deg)")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -207,5 +244,5 @@ def main(args: argparse.Namespace) -> int:
     if report is not None or "fit" not in out:
         print(report_design(out, report, order))
     write_json(args.json, out)
-    return 0 if (report is None and "fit" not in out) or (report is not None and report.ok) \
+    return 0 if (report is None and "fit" not in out) or (report is not None and out["ok"]) \
         else 1

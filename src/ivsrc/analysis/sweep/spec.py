@@ -24,7 +24,7 @@ import numpy as np
 
 from ... import _validate
 from ...errors import ParameterError, PartError
-from ...model.parameters import MAX_MASS_ERROR, MAX_PAYLOAD, ParameterSet, Payload
+from ...model.parameters import MAX_MASS_ERROR, MAX_PAYLOAD, ParameterSet, Payload, build_model
 from ...scenario.scenario import Scenario
 from ...sim.joint_sensor import JointSensorSpec
 from ...sim.mujoco_plant import MujocoPlantSpec
@@ -34,13 +34,15 @@ __all__ = ["Dimension", "SweepSpec", "points", "apply", "replace_path", "DIMENSI
            "CONTROLLER_DIMENSIONS", "METHODS", "MAX_DRAWS", "DEFAULT_DRAWS"]
 
 #: The named dimensions, with their unit and range (low, low excluded, high).
-#: ``kx1``, ``kx2`` and ``delta`` set that gain of every joint.
+#: ``kx1``, ``kx2`` and ``delta`` set that gain of every joint; ``friction_scale``
+#: multiplies the true arm's joint friction (the truth's, else the URDF's).
 DIMENSIONS: dict[str, tuple[str, tuple[float, bool, float]]] = {
     "mass_error": ("", (-1.0, True, MAX_MASS_ERROR)), "payload": ("kg", (0.0, False, MAX_PAYLOAD)),
     "viscous": ("N m s/rad", (0.0, False, 1e6)), "coulomb": ("N m", (0.0, False, 1e6)),
     "h": ("s", (0.0, True, 1.0)), "noise_q": ("rad", (0.0, False, math.pi)),
     "kx1": ("1/s", (0.0, False, 1e6)), "kx2": ("rad/s^2", (0.0, False, 1e6)),
-    "delta": ("rad/s", (0.0, True, 1e6))}
+    "delta": ("rad/s", (0.0, True, 1e6)),
+    "friction_scale": ("", (0.0, False, 1e3))}
 #: Dimensions that change the controller only. Draws equal in every other one share
 #: the true model, and run as one batch (:func:`~ivsrc.sim.batch.simulate_batch`).
 CONTROLLER_DIMENSIONS = ("kx1", "kx2", "delta", "controller.kx1", "controller.kx2",
@@ -128,6 +130,12 @@ def apply(scenario: Scenario, name: str, value: float, payload_frame: str | None
     if name == "payload":
         loads = (Payload(value, payload_frame),) if value > 0 else ()
         return replace(scenario, truth=replace(truth, payloads=loads))
+    if name == "friction_scale":
+        # The true arm's friction (the truth's, else the URDF's) times the value.
+        model = build_model(scenario.robot.load(), truth)
+        return replace(scenario, truth=replace(
+            truth, viscous=tuple((value * np.asarray(model.damping)).tolist()),
+            coulomb=tuple((value * np.asarray(model.friction)).tolist())))
     if name == "viscous":
         return replace(scenario, truth=replace(truth, viscous=value))
     if name == "coulomb":
