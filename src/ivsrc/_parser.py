@@ -440,6 +440,9 @@ def _add_design(sub: argparse._SubParsersAction[_Parser]) -> None:
                      help="run the design over N random draws of the box (a seeded Latin "
                           "hypercube, --seed) before it says met; a broken draw joins the "
                           f"corners and the design goes on (0: corners only) [{VERIFY_DRAWS}]")
+    des.add_argument("--max-torque-noise", type=float, metavar="NM",
+                     help="the largest torque noise [N m] a design may have on any joint "
+                          "(a noisy sensor's design then picks the fastest observer under it)")
     _add_executor(des, default="serial", what="the corners of each round and the draws")
     des.add_argument("--no-progress", action="store_true",
                      help="no progress bar (one is drawn on stderr when it is a terminal)")

@@ -77,6 +77,9 @@ SAFETY = 0.9
 MAX_ROUNDS = 30
 #: A joint is stuck when its switching share ``kx2/delta`` is under this fraction of the cap.
 STUCK_SHARE = 0.05
+#: Before a design gives up, the best round's switching slope times each of these is
+#: tried on every corner (the rounds step the slope by 1.5: the best may lie between).
+REFINE_FACTORS = (0.8, 1.1, 1.2, 1.3, 1.4)
 #: Given no switching at all (``kx1 = kx2 = 0``), the design starts its slope at this
 #: fraction of the cap (there is nothing to scale up).
 ZERO_START_SHARE = 0.05
@@ -143,6 +146,12 @@ class DesignReport:
             gains predict for the design's sensor (None without a JointSensor).
         torque_noise: Per joint, the largest simulated torque noise over the
             corners [N m] (``SimulationResult.torque_noise``).
+        best_reached: The smallest eps1 any round reached [rad]: the worst corner's
+            largest deviation at that round's gains (what a design for a looser eps1
+            would meet).
+        best_gains: That round's gains, ``{"kx1": [...], "kx2": [...], "delta": [...]}``.
+        best_corner: That round's worst corner.
+        extra: The corners given beyond the box's (labelled true arms).
     """
 
     ok: bool
@@ -163,6 +172,10 @@ class DesignReport:
     noise: NoiseGain | None = None
     predicted_torque_noise: list[float] | None = None
     torque_noise: list[float | None] | None = None
+    best_reached: float | None = None
+    best_gains: dict[str, list[float]] | None = None
+    best_corner: str | None = None
+    extra: tuple[tuple[str, ParameterSet], ...] = ()
 
     @property
     def kx1(self) -> list[float] | None:
@@ -210,6 +223,9 @@ class DesignReport:
             "noise_gain": None if self.noise is None else self.noise.to_dict(),
             "predicted_torque_noise": self.predicted_torque_noise,
             "torque_noise": self.torque_noise,
+            "best_reached_deg": None if self.best_reached is None or not math.isfinite(
+                self.best_reached) else self.best_reached * deg,
+            "best_gains": self.best_gains, "best_corner": self.best_corner,
         }
 
 
@@ -221,12 +237,11 @@ def design(scenario: Scenario, *, eps1: float, uncertainty: UncertaintySet | Non
            extra_corners: Sequence[tuple[str, ParameterSet]] = ()) -> DesignReport:
     """Robustness design: per-joint gains that keep ``|q - q_s*| <= eps1`` over the box.
 
-    The scenario gives the robot, the motion, the performance design (the
-    controller's surfaces; IVSRC with the paper's switching law), the starting
-    gains (``kx2`` kept unless the cap forces less), ``h``, the nominal model, the
-    observer, the sensor, the plant, the duration and the sub-steps. Each corner
-    of ``uncertainty`` replaces the scenario's true arm; the corners run with the
-    whole command applied (the torque limits are the feasibility check's).
+    The scenario is the loop designed for: the surfaces, the starting gains (``kx2``
+    kept unless the cap forces less), ``h``, the nominal model, observer, sensor,
+    plant and drive. Each corner of ``uncertainty`` replaces its true arm and is
+    scored against the prediction made before the motion (limits and all); a
+    corner whose loop diverges misses.
 
     Args:
         scenario: The closed loop to design for.
@@ -248,7 +263,8 @@ def design(scenario: Scenario, *, eps1: float, uncertainty: UncertaintySet | Non
         A :class:`DesignReport`; ``report.ok`` says whether there is a design.
     """
     proc = _Procedure.setup(scenario, eps1, uncertainty, bound, samples, seed)
-    proc.corners = [*proc.corners, *extra_corners]
+    proc.extra = tuple(extra_corners)
+    proc.corners = [*proc.corners, *proc.extra]
     if not proc.obs.weighted_ok or proc.cap <= 0:
         return proc.observer_problem()
     proc.initial_gains()
@@ -256,17 +272,21 @@ def design(scenario: Scenario, *, eps1: float, uncertainty: UncertaintySet | Non
     while True:  # the rounds of the module docstring's steps 4-6
         rounds += 1
         runs = proc.simulate_corners(executor, progress, f"round {rounds}")
-        # A corner whose loop diverged is a failed candidate: every joint misses there.
-        devs = {label: (runs[label].max_deviation.tolist() if label in runs
-                        else [math.inf] * proc.robot.nv) for label, _ in proc.corners}
+        devs = proc.deviations(runs)
         start, worst = (devs if rounds == 1 else start), np.max(list(devs.values()), axis=0)
         failing = np.flatnonzero(worst > proc.eps1)
+        proc.remember(devs, worst)
         if progress is not None:
             progress(len(runs), len(runs), f"round {rounds}: {proc.describe(worst)}")
         if failing.size == 0:
             return proc.report(True, proc.certify(runs, devs, worst), devs, start, rounds)
         stuck = proc.adapt(failing)
         if stuck or rounds >= max_rounds:
+            found = proc.refine(executor, progress)
+            if found is not None:  # a slope between the rounds' meets eps1 after all
+                runs, devs, worst, more = found
+                return proc.report(True, proc.certify(runs, devs, worst), devs, start,
+                                   rounds + more)
             proc.give_up(stuck, failing, worst, rounds)
             return proc.report(False, (), devs, start, rounds)
 
@@ -313,6 +333,8 @@ class _Procedure:
     choices: list[str] = field(default_factory=list)
     torque_noise: np.ndarray | None = None
     diverged: dict[str, str] = field(default_factory=dict)
+    best: tuple[float, dict[str, list[float]], str] | None = None
+    extra: tuple[tuple[str, ParameterSet], ...] = ()
     delay: int = 0
 
     @property
@@ -438,6 +460,51 @@ class _Procedure:
                 f"{np.round(self.dl, 4).tolist()}: worst |q - q_s*| "
                 f"{np.round(np.rad2deg(worst), 4).tolist()} deg")
 
+    def refine(self, executor: Executor | None,
+               progress: Callable[[int, int, str], None] | None
+               ) -> tuple[dict[str, SimulationResult], dict[str, list[float]], np.ndarray,
+                          int] | None:
+        """Before giving up: the best round's slope on a finer grid (:data:`REFINE_FACTORS`).
+
+        The rounds raise the slope by half at a time, so the best slope may lie
+        between two of them. Each factor is one more round on every corner (kx2 and
+        delta kept, kx1 taking the change). Returns the first that meets eps1 (its
+        runs, deviations, worst, and the rounds it took), else None; every one counts
+        for the best reached.
+        """
+        if self.best is None:
+            return None
+        gains = {k: np.array(v) for k, v in self.best[1].items()}
+        share = gains["kx2"] / gains["delta"]
+        slope = float(np.max(gains["kx1"] + share))
+        for more, factor in enumerate(REFINE_FACTORS, start=1):
+            k1 = min(slope * factor, self.cap) - share
+            if np.any(k1 < 0):
+                continue
+            self.k1[:], self.k2[:], self.dl[:] = k1, gains["kx2"], gains["delta"]
+            runs = self.simulate_corners(executor, progress, f"refining x{factor:g}")
+            devs = self.deviations(runs)
+            worst = np.max(list(devs.values()), axis=0)
+            self.remember(devs, worst)
+            if np.all(worst <= self.eps1):
+                self.choices.append(f"met at {factor:g} x the best round's switching slope "
+                                    "(between the rounds' steps)")
+                return runs, devs, worst, more
+        return None
+
+    def deviations(self, runs: dict[str, SimulationResult]) -> dict[str, list[float]]:
+        """Max ``|q - q_s*|`` per corner; a corner whose loop diverged misses on every joint."""
+        return {label: (runs[label].max_deviation.tolist() if label in runs
+                        else [math.inf] * self.robot.nv) for label, _ in self.corners}
+
+    def remember(self, devs: dict[str, list[float]], worst: np.ndarray) -> None:
+        """Keep this round as the best reached if its worst deviation is the smallest yet."""
+        reached = float(np.max(worst))
+        if self.best is None or reached < self.best[0]:
+            corner = max(devs, key=lambda label: max(devs[label]))
+            self.best = (reached, {"kx1": self.k1.tolist(), "kx2": self.k2.tolist(),
+                                   "delta": self.dl.tolist()}, corner)
+
     def adapt(self, failing: np.ndarray) -> list[int]:
         """Raise the slope toward the cap, then widen the failing joints' boundary layers.
 
@@ -471,6 +538,10 @@ class _Procedure:
                 f"{self.obs.rho_max:.3g}]); a smaller h raises the cap about as 1/h, a nominal "
                 "model closer to the truth raises the limit, slower surface poles lower the "
                 "disturbance")
+        if self.best is not None and math.isfinite(self.best[0]):
+            self.problems.append(f"the smallest eps1 reached: {math.degrees(self.best[0]):.4g} "
+                                 f"deg (corner {self.best[2]}, kx1 "
+                                 f"{np.round(self.best[1]['kx1'], 3).tolist()})")
         for name, why in self.diverged.items():
             self.problems.append(f"corner {name}: the closed loop diverged with the last "
                                  f"gains tried ({why})")
@@ -529,7 +600,10 @@ class _Procedure:
                         "delta": self.dl.tolist()},
             noise=gain, predicted_torque_noise=predicted,
             torque_noise=None if self.torque_noise is None else [
-                float(x) if math.isfinite(x) else None for x in self.torque_noise])
+                float(x) if math.isfinite(x) else None for x in self.torque_noise],
+            best_reached=None if self.best is None else self.best[0],
+            best_gains=None if self.best is None else self.best[1],
+            best_corner=None if self.best is None else self.best[2], extra=self.extra)
 
 
 def _finite_or_none(d: dict[str, Any]) -> dict[str, Any]:

@@ -135,8 +135,12 @@ def with_gains(scenario: Scenario, report: DesignReport) -> Scenario:
 
 def verify(scenario: Scenario, uncertainty: UncertaintySet, *, eps1: float,
            draws: int = VERIFY_DRAWS, seed: int = 0, executor: Executor | None = None,
-           progress: Callable[[int, int, str], None] | None = None) -> Verification:
+           progress: Callable[[int, int, str], None] | None = None,
+           max_torque_noise: float | None = None) -> Verification:
     """The scenario over ``draws`` Latin-hypercube draws of the box: who kept ``eps1``.
+
+    With ``max_torque_noise`` [N m] a draw keeps the promise only if its torque noise
+    stays under it on every joint too.
 
     Args:
         scenario: The loop to verify (a design's gains in its controller).
@@ -146,6 +150,7 @@ def verify(scenario: Scenario, uncertainty: UncertaintySet, *, eps1: float,
         seed: Seed of the points (and of each draw's sensor noise, ``seed + i``).
         executor: Where the draws run (None: here; the sweep's executors).
         progress: Called as ``progress(done, draws, label)``.
+        max_torque_noise: Largest torque noise a draw may have [N m] (None: any).
 
     Raises:
         ParameterError: a box without width (its corners are all there is).
@@ -167,6 +172,8 @@ def verify(scenario: Scenario, uncertainty: UncertaintySet, *, eps1: float,
             broken.append((rec["draw"], rec["params"], math.inf))
             continue
         over = max(rec["max_deviation_deg"]) / scale
+        if max_torque_noise is not None:
+            over = max(over, max(rec["torque_noise"]) / max_torque_noise)
         if over <= 1.0:
             kept += 1
         else:
@@ -182,12 +189,15 @@ def design_verified(scenario: Scenario, uncertainty: UncertaintySet, *, eps1: fl
                     draws: int = VERIFY_DRAWS, seed: int = 0, rounds: int = VERIFY_ROUNDS,
                     executor: Executor | None = None,
                     progress: Callable[[int, int, str], None] | None = None,
+                    max_torque_noise: float | None = None, first: DesignReport | None = None,
                     **options: Any) -> tuple[DesignReport, Verification | None]:
     """Design on the corners, verify over draws; on a broken draw, design again with it.
 
     Each verification's worst broken draws (up to ``ADDED_CORNERS``) join the
     corners of the next design, which starts from the last gains; at most
     ``rounds`` designs.
+
+    ``first``, a design of ``scenario`` already made, is the first round's.
 
     Returns:
         The last design and its verification (None when it found no gains).
@@ -196,13 +206,15 @@ def design_verified(scenario: Scenario, uncertainty: UncertaintySet, *, eps1: fl
     base = _base(scenario, uncertainty)
     start = scenario
     for r in range(rounds):
-        report = design(start, eps1=eps1, uncertainty=uncertainty, executor=executor,
-                        progress=progress, extra_corners=tuple(extra), **options)
+        report = first if r == 0 and first is not None else design(
+            start, eps1=eps1, uncertainty=uncertainty, executor=executor, progress=progress,
+            extra_corners=tuple(extra), **options)
         if not report.ok:
             return report, None
         start = with_gains(scenario, report)
         checked = verify(start, uncertainty, eps1=eps1, draws=draws, seed=seed,
-                         executor=executor, progress=progress)
+                         executor=executor, progress=progress,
+                         max_torque_noise=max_torque_noise)
         if checked.ok or r == rounds - 1:
             return report, checked
         for index, params, _ in checked.broken[:ADDED_CORNERS]:

@@ -14,14 +14,14 @@ from ivsrc import (
     ParameterError,
     ShapeError,
     UncertaintySet,
-    design,
     fit_and_design,
 )
 from ivsrc._parser import defaults
 from ivsrc.analysis.certificate import certificate
 from ivsrc.analysis.feasibility import torque_limits, with_poles
+from ivsrc.analysis.loop_design import design_for_loop
 from ivsrc.analysis.preflight import check_inside_limits
-from ivsrc.analysis.verify import design_verified, has_width, verify, with_gains
+from ivsrc.analysis.verify import has_width, verify, with_gains
 from ivsrc.scenario.describe import describe
 
 from .common import bar, check_outputs, executor_of, number, write_json
@@ -40,7 +40,7 @@ ROBOT_FLAGS = ("joints", "package_dir", "q0_deg", "target_deg", "via_deg", "segm
                "noise_q", "noise_v", "delay_samples", "dropout", "observer", "fit_limits",
                "controller", "switching", "mjcf", "settle_tol", "frozen_inertia",
                "coulomb_velocity", "friction_model", "executor", "dask", "workers",
-               "no_progress", "nominal_friction")
+               "no_progress", "nominal_friction", "max_torque_noise", "verify")
 #: Their flags where the attribute is not the flag's name.
 SPELLED = {"mass_error": "--mass-uncertainty"}
 
@@ -148,11 +148,12 @@ def _designed(args: argparse.Namespace, flags: Flags, parts: Any, eps1: float,
         scenario = with_poles(scenario, fit.poles)
         if report.ok and draws:
             verification = verify(with_gains(scenario, report), box, eps1=eps1, **checked)
-    elif draws:
-        rest = {k: v for k, v in options.items() if k not in checked and k != "uncertainty"}
-        report, verification = design_verified(scenario, box, eps1=eps1, **checked, **rest)
     else:
-        report = design(scenario, eps1=eps1, **options)
+        rest = {k: v for k, v in options.items() if k not in checked and k != "uncertainty"}
+        loop = design_for_loop(scenario, box, eps1=eps1, max_torque_noise=args.max_torque_noise,
+                               **checked, **rest)
+        report, verification, scenario = loop.report, loop.verification, loop.scenario
+        out["loop"] = loop.to_dict()
     out = {**report.to_dict(), **out, "scenario": scenario.to_dict(),
            "verification": None if verification is None else verification.to_dict(),
            "verification_skipped": skipped}
@@ -199,6 +200,7 @@ def report_design(out: dict[str, Any], report: DesignReport | None,
              f"observer (Euclidean, sufficient only): "
              f"{'pass' if obs.euclidean_ok else 'fail'}, ||I - J^-1 J_N|| up to "
              f"{obs.euclidean_norm:.3g}", loop.describe()]
+    lines += _loop_lines(out.get("loop"))
     if not report.ok:
         return "\n".join([*lines, "no design:", *[f"  {p}" for p in report.problems]])
     width = max(len(j) for j in report.joint_names)
@@ -211,6 +213,34 @@ def report_design(out: dict[str, Any], report: DesignReport | None,
                      f"({'yes' if j.certified else 'no'})")
     lines.append(_verdict(out, report))
     return "\n".join([*lines, *[f"note: {c}" for c in report.choices]])
+
+
+def _loop_lines(loop: dict[str, Any] | None) -> list[str]:
+    """The observers tried for a noisy sensor, the one chosen, and what binds the best reached."""
+    if not loop:
+        return []
+    lines = []
+    if loop["candidates"]:
+        def said(c: dict[str, Any]) -> str:
+            noise = (f"{c['torque_noise']:.3g} N m" if c["torque_noise"] is not None
+                     else "-")
+            verified = {None: "", True: ", verified", False: ", broken in the draws"}[
+                c["verified"]]
+            return (f"{c['observer']}: {'keeps' if c['keeps_eps1_on_corners'] else 'misses'} "
+                    f"eps1 on the corners, torque noise {noise}{verified}")
+
+        lines.append("observers tried (the sensor is noisy): "
+                     + "; ".join(said(c) for c in loop["candidates"]))
+        lines.append(f"chosen: {loop['chosen']}")
+    if loop["best_reached_deg"] is not None:
+        lines.append(f"the smallest eps1 reached on the corners: {loop['best_reached_deg']:.4g} "
+                     f"deg; with those gains the corners and the random draws keep "
+                     f"{loop['smallest_kept_deg']:.4g} deg")
+    if loop["binding"]:
+        lines.append("what binds it (those gains on the worst corner, each part made ideal in "
+                     "turn; max |q - q_s*|): " + ", ".join(
+                         f"{k} {v:.4g} deg" for k, v in loop["binding"].items()))
+    return lines
 
 
 def _verdict(out: dict[str, Any], report: DesignReport) -> str:

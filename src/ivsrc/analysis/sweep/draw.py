@@ -164,4 +164,4 @@ def _metrics(res: SimulationResult, robot: Any, controller: Any) -> dict[str, An
                              for b in theory_bound(res, controller) * scale],
         "overshoot_deg": m["overshoot_deg"] or [math.nan] * n,
         "settled": (np.array(m["final_error_deg"]) <= tol).tolist(),
-        "joint_names": list(robot.joint_names)}
+        "torque_noise": m["torque_noise"], "joint_names": list(robot.joint_names)}
