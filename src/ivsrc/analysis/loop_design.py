@@ -77,7 +77,7 @@ class LoopDesign:
 
     @property
     def smallest_kept_deg(self) -> float | None:
-        """Without a design: the smallest eps1 the best gains keep [deg] (None with one).
+        """The smallest eps1 the best gains keep when none was designed [deg], else None.
 
         The largest deviation over the corners and the random draws.
         """

@@ -1,13 +1,14 @@
 """A design verified over random draws of its box before it says "met".
 
-A design meets ``eps1`` on the corners of its uncertainty box (:func:`~ivsrc.
-analysis.design.design`); the worst arm need not sit on a corner. :func:`verify`
-runs the designed scenario (the loop the user will run: its sensor, friction,
-limits and observer) over a seeded Latin hypercube of the box and counts the
-draws that kept the promise, every joint within ``eps1`` of the trajectory
-predicted before the motion. :func:`design_verified` designs, verifies, and
-when a draw broke the promise designs again with the worst draws as corners,
-until every corner and every draw keep it or the rounds run out.
+A design meets ``eps1`` on the corners of its uncertainty box
+(:func:`~ivsrc.analysis.design.design`); the worst arm need not sit on a
+corner. :func:`verify` runs the designed scenario (the loop the user will run:
+its sensor, friction, limits and observer) over a seeded Latin hypercube of
+the box and counts the draws that kept the promise, every joint within
+``eps1`` of the trajectory predicted before the motion.
+:func:`design_verified` designs, verifies, and when a draw broke the promise
+designs again with the worst draws as corners, until every corner and every
+draw keep it or the rounds run out.
 """
 
 from __future__ import annotations
@@ -95,7 +96,8 @@ def box_dimensions(uncertainty: UncertaintySet, robot: Robot) -> tuple[Dimension
     """The box as sweep dimensions: masses, payload, and friction from 0 to its top.
 
     Friction spans 0 to the box's (``viscous``/``coulomb``), else to the URDF's
-    where it declares any, as the corners do (:meth:`UncertaintySet.corners`).
+    where it declares any, as the corners do
+    (:meth:`~ivsrc.model.parameters.UncertaintySet.corners`).
     """
     m_lo, m_hi = uncertainty.mass_error  # type: ignore[misc]
     p_lo, p_hi = uncertainty.payload  # type: ignore[misc]
