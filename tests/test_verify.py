@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 from typing import ClassVar
 
@@ -127,3 +128,29 @@ def test_a_diverging_corner_is_a_failed_candidate_not_the_end():
     assert not report.ok and report.rounds == 3
     assert any("payload=1kg: the closed loop diverged" in p for p in report.problems)
     assert report.to_dict()["max_deviation_deg"]["mass_error=+0 payload=1kg"] == [None, None]
+
+
+def test_a_diverging_corner_comes_back_from_a_process_pool():
+    """The same design on a 2-process pool: its diverged corners arrive as the serial ones."""
+    scenario = dataclasses.replace(short(), plant=RunawayWhenLoaded())
+    serial = ivsrc.design(scenario, eps1=EPS1, uncertainty=CASE3, samples=20, max_rounds=2)
+    executor, close = make_executor("process", 2)
+    try:
+        pooled = ivsrc.design(scenario, eps1=EPS1, uncertainty=CASE3, samples=20, max_rounds=2,
+                              executor=executor)
+    finally:
+        close()
+    assert any("diverged" in p for p in pooled.problems)
+    assert pooled.to_dict() == serial.to_dict()
+
+
+def test_the_cli_verification_is_byte_identical_on_a_process_pool(tmp_path):
+    """``design --verify 8``: the JSON of a 2-process pool is the serial one, byte for byte."""
+    command = ["design", "--robot", "two_link", "--mass-uncertainty", "0.1", "--duration",
+               "1.5", "--samples", "20", "--verify", "8"]
+    assert main([*command, "--json", str(tmp_path / "serial.json")]) == 0
+    assert main([*command, "--executor", "process", "--workers", "2",
+                 "--json", str(tmp_path / "pool.json")]) == 0
+    serial = (tmp_path / "serial.json").read_bytes()
+    assert json.loads(serial)["verification"]["draws"] == 8
+    assert (tmp_path / "pool.json").read_bytes() == serial

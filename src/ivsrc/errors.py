@@ -33,7 +33,15 @@ __all__ = [
 
 
 class IvsrcError(Exception):
-    """Base class of every error raised by :mod:`ivsrc`."""
+    """Base class of every error raised by :mod:`ivsrc`.
+
+    Every error pickles with its attributes, so one raised in a worker
+    process (a design's corner, a sweep's draw) arrives whole.
+    """
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        # Exception pickles as cls(*args); our constructors take the parts, not the message.
+        return (_rebuilt, (type(self), self.args, self.__dict__))
 
     def message_for(self, name: str) -> str:
         """The message with the parameter called ``name`` (a command line's flag, say).
@@ -275,6 +283,15 @@ class OutputPathError(IvsrcError, ValueError):
     def message_for(self, name: str) -> str:
         """``"<name> must be a writable <what>, <path> <reason>"``."""
         return f"{name} must be a writable {self.what}, {self.path!r} {self.reason}"
+
+
+def _rebuilt(cls: type[IvsrcError], args: tuple[Any, ...], state: dict[str, Any]
+             ) -> IvsrcError:
+    """An unpickled error: its message and attributes, without its constructor."""
+    error = cls.__new__(cls)
+    Exception.__init__(error, *args)
+    error.__dict__.update(state)
+    return error
 
 
 def interrupted(exc: BaseException) -> bool:

@@ -11,9 +11,9 @@ results are the same numbers whichever executor ran them.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from concurrent.futures import Executor
+from concurrent.futures import Executor, Future
 
-from ..errors import DivergedError
+from ..errors import DivergedError, ExecutorError, IvsrcError
 from ..scenario.scenario import Scenario
 from ..sim.result import SimulationResult
 from .parcel import Parcel, pack, unpack
@@ -41,7 +41,9 @@ def simulate_all(runs: Sequence[tuple[str, Scenario]], executor: Executor | None
     """Each ``(name, scenario)`` simulated; the results by name, in the given order.
 
     A run whose closed loop diverged is its :class:`~ivsrc.errors.DivergedError`
-    (the gains tried fail there); any other error stops everything.
+    (the gains tried fail there); any other error of ivsrc stops everything, as
+    raised in the worker, and an executor that fails (a worker killed, a pool
+    broken, a cluster gone) is an :class:`~ivsrc.errors.ExecutorError`.
 
     Args:
         runs: The scenarios, each with its name (a corner's label).
@@ -57,9 +59,32 @@ def simulate_all(runs: Sequence[tuple[str, Scenario]], executor: Executor | None
             if progress is not None:
                 progress(k + 1, total, label)
         return out
-    futures = [executor.submit(_run, pack(scenario, scenario.paths)) for _, scenario in runs]
+    futures = [_submit(executor, scenario, total) for _, scenario in runs]
     for k, ((name, _), future) in enumerate(zip(runs, futures, strict=True)):
-        out[name] = future.result()
+        out[name] = _result(future, k, total)
         if progress is not None:
             progress(k + 1, total, label)
     return out
+
+
+def _submit(executor: Executor, scenario: Scenario, total: int
+            ) -> Future[SimulationResult | DivergedError]:
+    try:
+        return executor.submit(_run, pack(scenario, scenario.paths))
+    except Exception as exc:  # a broken pool refuses new work
+        raise _failed(exc, 0, total) from None
+
+
+def _result(future: Future[SimulationResult | DivergedError], done: int, total: int
+            ) -> SimulationResult | DivergedError:
+    try:
+        return future.result()
+    except IvsrcError:
+        raise
+    except Exception as exc:
+        raise _failed(exc, done, total) from None
+
+
+def _failed(exc: Exception, done: int, total: int) -> ExecutorError:
+    return ExecutorError(f"the corners' executor failed ({type(exc).__name__}: {exc}) after "
+                         f"{done} of {total} runs; run again, or with --executor serial")
