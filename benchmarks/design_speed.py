@@ -1,13 +1,15 @@
 """``ivsrc design`` on an arm with URDF friction: now against a baseline revision, and verified.
 
-    python benchmarks/design_speed.py --baseline REV    # the baseline alone took 10+ minutes
+    python benchmarks/design_speed.py --baseline 8495437    # about 6 minutes on 2 cores
 
 z1 (URDF friction 1-2 N m and 1-2 N m s/rad), ``--target-deg 30 30 -30 30 30 30``,
 masses +-10 %, a 0-0.5 kg payload, eps1 = 0.2 deg, at h = 2 ms (the default) and
 1 ms. Each command runs in a fresh interpreter, on this checkout (serial and on a
-2-process pool) and on revision REV (a temporary git worktree first on
-``PYTHONPATH``, serial: it has no executor). The designed gains are then verified by
-``ivsrc simulate`` on every corner of the box (friction from 0 to the URDF's).
+2-process pool, the corners only as REV does; then with the default 200-draw
+verification, and with the nominal friction off) and on revision REV (a
+temporary git worktree first on ``PYTHONPATH``, serial: it has no executor).
+The designed gains are then simulated on every corner of the box (friction
+from 0 to the URDF's).
 
 Writes design_speed.json and design_speed.md here.
 """
@@ -50,7 +52,9 @@ def _design(path: str | None, extra: list[str], out: Path) -> dict:
     return {"wall_s": wall, "exit": run.returncode, "ok": data.get("ok"),
             "kx1": data.get("kx1"), "kx2": data.get("kx2"), "delta": data.get("delta"),
             "corners": len(data.get("corners", [])), "rounds": data.get("rounds"),
-            "problems": data.get("problems", [])}
+            "problems": data.get("problems", []), "best_reached_deg": data.get("best_reached_deg"),
+            "best_corner": data.get("best_corner"), "draws": (data.get("verification") or {}
+                                                              ).get("draws")}
 
 
 def verify(h: float, row: dict) -> dict:
@@ -80,14 +84,18 @@ def main() -> int:
         try:
             # This checkout's runs first: they read its source, which may then change.
             for label, path, extra in (
-                    ("now, serial", None, []),
-                    ("now, 2-process pool", None, ["--executor", "process", "--workers", "2"]),
+                    ("now, serial, --verify 0", None, ["--verify", "0"]),
+                    ("now, 2-process pool, --verify 0", None,
+                     ["--executor", "process", "--workers", "2", "--verify", "0"]),
+                    ("now, serial, --verify 200 (the default)", None, []),
+                    ("now, serial, --nominal-friction none --verify 0", None,
+                     ["--nominal-friction", "none", "--verify", "0"]),
                     (f"baseline {args.baseline}", str(tree / "src"), [])):
                 for h in (PAPER_H, PAPER_H / 2):
                     flag = [] if h == PAPER_H else ["--h", str(h)]
                     row = _design(path, flag + extra,
                                   Path(tmp) / f"{h}-{len(res['rows'])}.json")
-                    if row["ok"] and label.startswith("now, serial"):
+                    if row["ok"] and label == "now, serial, --verify 0":
                         row["verified"] = verify(h, row)
                     res["rows"][f"h = {h * 1e3:g} ms, {label}"] = row
                     print(f"h = {h}", label, {k: row[k] for k in ("wall_s", "ok", "corners")},
@@ -107,8 +115,13 @@ def markdown(res: dict) -> str:
              "| run | wall [s] | corners | rounds | design | verified on every corner |",
              "|---|---|---|---|---|---|"]
     for name, r in res["rows"].items():
+        reached = r.get("best_reached_deg")
         verdict = (f"kx1 = {r['kx1'][0]:g}" if r["ok"] else
+                   f"none; smallest reached {reached:.4f} deg ({r['best_corner']})"
+                   if reached is not None else
                    "none: " + (r["problems"][0][:70] if r["problems"] else f"exit {r['exit']}"))
+        if r.get("draws"):
+            verdict += f", verified over {r['draws']} draws"
         check = r.get("verified")
         shown = ("-" if check is None else
                  f"{'yes' if check['kept'] else 'NO'}, worst "

@@ -99,3 +99,23 @@ def test_bad_bandwidths_are_refused_by_name(two_link, kwargs, match):
     """Bandwidths must be > 0 Hz (or infinite)."""
     with pytest.raises(ivsrc.ParameterError, match=match):
         FilteredTimeDelayObserver(two_link.model, H, **kwargs)
+
+
+def test_feeding_the_true_friction_forward_cancels_it_through_the_filters():
+    """Nominal friction = true friction, both filters at 20 Hz: the joint moves as commanded.
+
+    What the model misses is zero, so the disturbance filter holds zero and the velocity
+    prediction is exact: the friction (viscous and Coulomb) is cancelled to 1e-9.
+    """
+    robot = ivsrc.load_robot("two_link", joints=["joint1"], gravity=0.0)
+    arm = ivsrc.ParameterSet(viscous=0.8, coulomb=1.5)
+    obs = FilteredTimeDelayObserver(ivsrc.build_model(robot, arm), H, 20.0,
+                                    disturbance_bandwidth=20.0)
+    plant = ivsrc.PinocchioPlant(robot, arm)
+    q, v, a = robot.q_ref.copy(), np.zeros(1), np.array([4.0])
+    obs.reset(q, v)
+    for k in range(1, 601):
+        tau = obs.torque(q, obs.estimate(q, v), a)
+        obs.applied(tau)
+        q, v = plant.step(q, v, tau, H)
+        assert v[0] == pytest.approx(k * H * a[0], abs=1e-9)

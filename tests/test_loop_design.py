@@ -67,7 +67,7 @@ def test_out_of_reach_it_says_the_smallest_eps1_kept_and_what_binds():
     assert loop.smallest_kept_deg >= loop.best_reached_deg > 0.001
     assert loop.verification is not None and loop.verification.draws == 6
     assert loop.verification.eps1 == pytest.approx(math.radians(loop.best_reached_deg))
-    assert set(loop.binding) == {"as designed", "no torque limits", "no friction",
+    assert set(loop.binding) == {"as designed", "no torque limits", "no friction (arm and model)",
                                  "nominal model = true arm"}
     assert loop.binding["nominal model = true arm"] < loop.binding["as designed"]
     assert loop.binding["as designed"] == pytest.approx(loop.best_reached_deg, rel=1e-9)

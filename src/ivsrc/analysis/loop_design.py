@@ -206,8 +206,8 @@ def binding(scenario: Scenario, report: DesignReport, uncertainty: UncertaintySe
 
     Returns:
         ``{"as designed": dev, "perfect sensor": dev, "no torque limits": dev,
-        "no friction": dev}`` [deg] (the max over joints), for the parts the
-        scenario has.
+        "no friction (arm and model)": dev, "nominal model = true arm": dev}``
+        [deg] (the max over joints), for the parts the scenario has.
     """
     if report.best_gains is None or report.best_corner is None:
         return {}
@@ -222,9 +222,9 @@ def binding(scenario: Scenario, report: DesignReport, uncertainty: UncertaintySe
         variants["perfect sensor"] = replace(base, sensor=PerfectSensor())
     if not isinstance(scenario.actuator, IdealActuator):
         variants["no torque limits"] = replace(base, actuator=IdealActuator())
-    variants["no friction"] = replace(base, truth=replace(truth, viscous=0.0, coulomb=0.0),
-                                      nominal=replace(scenario.nominal, viscous=0.0,
-                                                      coulomb=0.0))
+    variants["no friction (arm and model)"] = replace(
+        base, truth=replace(truth, viscous=0.0, coulomb=0.0),
+        nominal=replace(scenario.nominal, viscous=0.0, coulomb=0.0))
     variants["nominal model = true arm"] = replace(base, nominal=truth)
     out = {}
     for name, variant in variants.items():
