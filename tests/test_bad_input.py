@@ -16,6 +16,9 @@ import pytest
 import ivsrc
 import ivsrc.model.robot
 from ivsrc.analysis import sampled_loop
+from ivsrc.analysis.executors import make_executor
+from ivsrc.analysis.loop_design import design_for_loop
+from ivsrc.analysis.verify import verify
 from ivsrc.cli import main
 from ivsrc.constants import PAPER_DELTA, PAPER_H, PAPER_KX1, PAPER_KX2, PAPER_TARGET
 
@@ -77,11 +80,14 @@ CLI = [
  (S + ["--viscous", "nan"], "--viscous must be finite"),
  (S + ["--viscous", "1", "2", "3"], r"--viscous must have shape \(2,\)"),
  (S + ["--viscous", "2e6"], r"--viscous must be <= 1e\+06"),
- (S + ["--viscous", "1e5"], "friction must be soft enough"),
+ (S + ["--viscous", "1e5"],
+  r"--viscous/--coulomb \(or the URDF's\) must be soft enough .*: a smaller viscous friction"),
  (S + ["--coulomb", "-0.1"], "--coulomb must be >= 0"),
  (S + ["--coulomb", "inf"], "--coulomb must be finite"),
  (S + ["--coulomb", "1", "--friction-model", "tanh", "--coulomb-velocity", "1e-9"],
-  "friction must be soft enough"),
+  "must be soft enough .*or a larger coulomb_velocity"),
+ (S + ["--nominal-friction", "1e30", "0"], r"--nominal-friction B must be <= 1e\+06"),
+ (S + ["--nominal-friction", "0", "1e30"], r"--nominal-friction C must be <= 1e\+06"),
  (S + ["--coulomb", "1", "--coulomb-velocity", "0.1"],
   "--coulomb-velocity must be given with --friction-model tanh"),
  (S + ["--armature", "-1"], "--armature must be >= 0"),
@@ -169,6 +175,14 @@ CLI = [
  (["design", "--epsilon1-deg", "nan"], "--epsilon1-deg must be finite"),
  (["design", "--pole", "6", "7"], r"--pole must have shape \(1,\)"),
  (["design", "--fit-limits"], "--fit-limits must be used with --robot"),
+ (["design", "--robot", "two_link", "--verify", "1000001"],
+  "--verify must be an integer from 0 .* to 1000000, got 1000001"),
+ (["design", "--robot", "two_link", "--verify", "-1"], "--verify must be an integer from 0"),
+ (["design", "--robot", "two_link", "--max-torque-noise", "nan"],
+  "--max-torque-noise must be finite"),
+ (["design", "--robot", "two_link", "--max-torque-noise", "0"], "--max-torque-noise must be > 0"),
+ (["design", "--robot", "two_link", "--executor", "process", "--workers", str(2**64)],
+  "--workers must be an integer from 1 to 1024"),
  (["design", "--encoder-counts", "4096"], "--encoder-counts must be used with --robot"),
  (["design", "--observer", "filtered"], "--observer must be used with --robot"),
  (["design", "--viscous", "1"], "--viscous must be used with --robot"),
@@ -232,6 +246,12 @@ SC = ivsrc.Scenario()
 
 
 API = [
+ # the design's real loop and its executors
+ (lambda: design_for_loop(SC, ivsrc.UncertaintySet(mass_error=0.1), eps1=0.01,
+                          max_torque_noise=-1.0), P, r"max_torque_noise must be > 0 \[N m\]"),
+ (lambda: verify(SC, ivsrc.UncertaintySet(mass_error=0.1), eps1=0.01, max_torque_noise=np.nan),
+  P, "max_torque_noise must be finite"),
+ (lambda: make_executor("process", 10**9), P, "workers must be an integer from 1 to 1024"),
  # load_robot
  (lambda: ivsrc.load_robot(123), T, "robot must be a robot name"),
  (lambda: ivsrc.load_robot(None), T, "robot must be a robot name"),

@@ -681,3 +681,12 @@ def test_a_broken_promise_exits_3_and_says_so(tmp_path, capsys):
     captured = capsys.readouterr()
     assert "promise broken: joint2 strays 1.442 deg" in captured.out
     assert captured.err.strip() == "ivsrc: promise broken (see above)"
+
+
+def test_a_run_limited_to_its_end_says_so_instead_of_scoring_nothing(capsys):
+    """1 N m drives against gravity: limited to the last sample, so no after-limits score."""
+    assert main(["simulate", "--duration", "0.3", "--torque-limit", "1", "1",
+                 "--allow-infeasible"]) == 3
+    out = capsys.readouterr().out
+    assert "torque limited to the end of the run (t = 0.300 s)" in out
+    assert "torque limited until" not in out

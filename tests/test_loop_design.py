@@ -71,3 +71,29 @@ def test_out_of_reach_it_says_the_smallest_eps1_kept_and_what_binds():
                                  "nominal model = true arm"}
     assert loop.binding["nominal model = true arm"] < loop.binding["as designed"]
     assert loop.binding["as designed"] == pytest.approx(loop.best_reached_deg, rel=1e-9)
+
+
+def test_gains_that_keep_eps1_over_the_noise_bound_are_no_design():
+    """Every candidate keeps eps1 but none stays under the torque-noise bound: not ok, said.
+
+    The design does not fall back to a design that breaks the bound, and the
+    problem names the quietest candidate's noise and its joint.
+    """
+    loop = design_for_loop(encoder_case(), BOX, eps1=math.radians(0.2), draws=0, samples=20,
+                           max_torque_noise=1e-6)
+    assert any(c["keeps_eps1_on_corners"] for c in loop.candidates)
+    assert loop.report.ok and not loop.ok
+    quietest = min(c["torque_noise"] for c in loop.candidates if c["keeps_eps1_on_corners"])
+    assert f"is {quietest:.4g} N m on joint" in loop.problem
+    assert "over max_torque_noise = 1e-06 N m" in loop.to_dict()["problem"]
+
+
+def test_the_cli_exits_1_on_a_noise_bound_it_does_not_meet(capsys):
+    """``design --max-torque-noise`` under the noise of a perfect sensor's loop: exit 1."""
+    from ivsrc.cli import main
+
+    assert main(["design", "--robot", "two_link", "--duration", "0.5", "--samples", "10",
+                 "--max-torque-noise", "0.001"]) == 1
+    last = capsys.readouterr().out.strip().splitlines()[-1]
+    assert last.startswith("no design: eps1 is kept on every corner, but the torque noise")
+    assert last.endswith("over --max-torque-noise = 0.001 N m")

@@ -257,9 +257,11 @@ def test_unmodelled_damping_on_a_light_joint_is_warned_of():
     blind = dataclasses.replace(base, nominal=ivsrc.ParameterSet(viscous=0.0, coulomb=0.0))
     report = sampled_loop_report(blind, blind.build())
     assert report.damping_lag[-1] > DAMPING_LAG > max(report.damping_lag[:-1])
-    assert "joint joint6's unmodelled viscous friction" in report.warning
+    assert "joint joint6's viscous friction differs from the nominal model's" in report.warning
     told = sampled_loop_report(base, base.build())
     assert told.warning is None and max(told.damping_lag) == 0.0
+    over = dataclasses.replace(base, nominal=ivsrc.ParameterSet(viscous=1e3, coulomb=0.0))
+    assert "differs from the nominal model's" in sampled_loop_report(over, over.build()).warning
 
 
 def test_the_damping_lag_is_h_b_over_the_smallest_inertia():

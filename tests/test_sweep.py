@@ -348,7 +348,7 @@ BAD = [
     (["--mass-uncertainty", "0.1", "--draws", "0"], "--draws must be an integer >= 1"),
     (["--mass-uncertainty", "0.1", "--grid", "0"], "--grid must be an integer >= 1"),
     (["--mass-uncertainty", "0.1", "--workers", "0", "--executor", "process"],
-     "--workers must be an integer >= 1"),
+     "--workers must be an integer from 1 to 1024"),
     (["--draws", "3"], "--mass-uncertainty must be given, or another swept parameter"),
     (["--mass-uncertainty", "1.5"], "--mass-uncertainty must be in [0, 1) as one value"),
     (["--link-mass-error", "link1", "0", "0.1", "--link-mass-error", "link1", "0", "0.2"],

@@ -127,6 +127,7 @@ def test_a_diverging_corner_is_a_failed_candidate_not_the_end():
     report = ivsrc.design(scenario, eps1=EPS1, uncertainty=CASE3, samples=20, max_rounds=3)
     assert not report.ok and report.rounds == 3
     assert any("payload=1kg: the closed loop diverged" in p for p in report.problems)
+    assert not any("inf deg" in p for p in report.problems)
     assert report.to_dict()["max_deviation_deg"]["mass_error=+0 payload=1kg"] == [None, None]
 
 
@@ -154,3 +155,12 @@ def test_the_cli_verification_is_byte_identical_on_a_process_pool(tmp_path):
     serial = (tmp_path / "serial.json").read_bytes()
     assert json.loads(serial)["verification"]["draws"] == 8
     assert (tmp_path / "pool.json").read_bytes() == serial
+
+
+def test_a_draw_over_the_noise_bound_breaks_the_promise_and_its_noise_is_kept():
+    """A 1e-9 N m bound: every draw is broken by its torque noise, which the result holds."""
+    checked = verify(short(), CASE3, eps1=math.radians(90.0), draws=4, max_torque_noise=1e-9)
+    assert checked.kept == 0 and max(checked.worst_deviation_deg) < 90.0
+    data = checked.to_dict()
+    assert data["max_torque_noise"] == 1e-9 and max(data["worst_torque_noise"]) > 1e-9
+    assert len(data["worst_torque_noise"]) == 2

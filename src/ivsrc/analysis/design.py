@@ -528,9 +528,11 @@ class _Procedure:
                 rounds: int) -> None:
         """Say which joints miss ``eps1``, by how much, and what would help."""
         for i in (stuck or failing.tolist()):
+            eps = f"eps1 = {math.degrees(self.eps1):.4g} deg"
+            missed = (f"max |q - q_s*| = {math.degrees(worst[i]):.4g} deg > {eps}"
+                      if math.isfinite(worst[i]) else f"a corner's loop diverged ({eps})")
             self.problems.append(
-                f"{self.robot.joint_names[i]}: max |q - q_s*| = {math.degrees(worst[i]):.4g} deg "
-                f"> eps1 = {math.degrees(self.eps1):.4g} deg "
+                f"{self.robot.joint_names[i]}: {missed} "
                 f"{'at' if self.slope >= self.cap * (1 - 1e-9) else 'under'} the sampled-loop "
                 f"cap (h (kx1 + kx2/delta) = {self.h * self.slope:.3g}; the cap is "
                 f"{SAFETY:g} of the sampled loop's limit {self.limit:.3g} for rho in "

@@ -17,7 +17,11 @@ from .._choices import EXECUTORS as EXECUTORS
 from .._cores import default_workers
 from ..errors import ParameterError
 
-__all__ = ["SerialExecutor", "make_executor", "EXECUTORS", "QUIET_CLUSTER", "default_workers"]
+__all__ = ["SerialExecutor", "make_executor", "EXECUTORS", "QUIET_CLUSTER", "default_workers",
+           "MAX_WORKERS"]
+
+#: Most worker processes an executor may start (a pool's pipes and a cluster's ports).
+MAX_WORKERS = 1024
 
 #: Dask settings of a local cluster. What its idle machinery costs, a draw's worker loses.
 #: Measured on 2 cores, an idle LocalCluster of 2 workers took 21 % of one core with Dask's
@@ -67,8 +71,8 @@ def make_executor(kind: str, workers: int | None = None, dask: str = "local"
     if kind not in EXECUTORS:
         raise ParameterError("executor", kind, f"one of {', '.join(EXECUTORS)}")
     n = default_workers() if workers is None else workers
-    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-        raise ParameterError("workers", workers, "an integer >= 1")
+    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_WORKERS:
+        raise ParameterError("workers", workers, f"an integer from 1 to {MAX_WORKERS}")
     if kind == "serial":
         return SerialExecutor(), lambda now=False: None
     if kind == "process":

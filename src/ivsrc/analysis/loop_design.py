@@ -27,6 +27,7 @@ from typing import Any, cast
 
 import numpy as np
 
+from .. import _validate
 from ..control.controller import IVSRCSpec
 from ..control.filtered_observer import FilteredObserverSpec
 from ..control.observer import TDEObserverSpec
@@ -60,6 +61,8 @@ class LoopDesign:
             (None: eps1 kept); ``verification`` is then that round's gains over the
             draws at that eps1.
         binding: What binds the best reached: ``{part made ideal: deviation [deg]}``.
+        problem: Why gains that keep eps1 are no design (a torque noise over the
+            bound); empty when there is none.
     """
 
     scenario: Scenario
@@ -69,11 +72,13 @@ class LoopDesign:
     chosen: str = ""
     best_reached_deg: float | None = None
     binding: dict[str, float] = field(default_factory=dict)
+    problem: str = ""
 
     @property
     def ok(self) -> bool:
-        """Whether eps1 was kept on every corner and every draw."""
-        return self.report.ok and (self.verification is None or self.verification.ok)
+        """Whether eps1 (and the torque-noise bound) was kept on every corner and draw."""
+        return (self.report.ok and not self.problem
+                and (self.verification is None or self.verification.ok))
 
     @property
     def smallest_kept_deg(self) -> float | None:
@@ -91,7 +96,8 @@ class LoopDesign:
         """JSON-ready: the candidates, the choice, the best reached and what binds."""
         return {"candidates": self.candidates, "chosen": self.chosen,
                 "best_reached_deg": self.best_reached_deg,
-                "smallest_kept_deg": self.smallest_kept_deg, "binding": self.binding}
+                "smallest_kept_deg": self.smallest_kept_deg, "binding": self.binding,
+                "problem": self.problem}
 
 
 def noisy(scenario: Scenario) -> bool:
@@ -129,6 +135,9 @@ def design_for_loop(scenario: Scenario, uncertainty: UncertaintySet, *, eps1: fl
     """
     from .design import design
 
+    if max_torque_noise is not None:
+        max_torque_noise = _validate.scalar("max_torque_noise", max_torque_noise, unit="N m",
+                                            low=0.0)
     robot = scenario.robot.load()
     draws = draws if has_width(uncertainty, robot) else 0
     tried = []  # name, scenario, corners' design, its worst torque noise
@@ -140,6 +149,8 @@ def design_for_loop(scenario: Scenario, uncertainty: UncertaintySet, *, eps1: fl
         tried.append((name, candidate, report, noise))
     quiet = [c for c in tried if c[2].ok and (max_torque_noise is None
                                                or c[3] <= max_torque_noise)]
+    if not quiet and max_torque_noise is not None and any(c[2].ok for c in tried):
+        return _too_noisy(tried, max_torque_noise)
     # The order of preference: the fastest observer under a noise bound, else the quietest.
     order = quiet if max_torque_noise is not None else sorted(quiet, key=lambda c: c[3])
     verdicts: dict[str, tuple[DesignReport, Verification | None, bool]] = {}
@@ -169,10 +180,7 @@ def design_for_loop(scenario: Scenario, uncertainty: UncertaintySet, *, eps1: fl
 def _done(tried: list[tuple[Any, ...]], verdicts: dict[str, Any], name: str | None,
           max_noise: float | None, uncertainty: UncertaintySet) -> LoopDesign:
     """The loop design of the candidate ``name`` (None: none kept eps1, the best reached)."""
-    table = [{"observer": n or "as given", "keeps_eps1_on_corners": bool(r.ok),
-              "torque_noise": _finite(x),
-              "verified": None if n not in verdicts else bool(verdicts[n][2]),
-              "eps1_reached_deg": _finite(_reached(r))} for n, _, r, x in tried]
+    table = _table(tried, verdicts)
     if name is not None:
         candidate = next(c for c in tried if c[0] == name)[1]
         report, checked, _ = verdicts[name]
@@ -189,6 +197,26 @@ def _done(tried: list[tuple[Any, ...]], verdicts: dict[str, Any], name: str | No
     why = "" if len(tried) == 1 else f"{n}: none keeps eps1; the smallest it reached"
     return LoopDesign(candidate, report, checked, table if len(tried) > 1 else [], why,
                       _reached(report), binding(candidate, report, uncertainty))
+
+
+def _too_noisy(tried: list[tuple[Any, ...]], max_noise: float) -> LoopDesign:
+    """Gains keep eps1, but no observer keeps the torque noise under the bound: no design."""
+    name, candidate, report, noise = min((c for c in tried if c[2].ok), key=lambda c: c[3])
+    joint = int(np.argmax([-1.0 if x is None else x for x in report.torque_noise or [0.0]]))
+    which = f"{name}, " if name else ""
+    problem = (f"eps1 is kept on every corner, but the torque noise ({which}the quietest "
+               f"that keeps it) is {noise:.4g} N m on {report.joint_names[joint]}, over "
+               f"max_torque_noise = {max_noise:g} N m")
+    table = _table(tried, {}) if len(tried) > 1 else []
+    return LoopDesign(candidate, report, None, table, "", problem=problem)
+
+
+def _table(tried: list[tuple[Any, ...]], verdicts: dict[str, Any]) -> list[dict[str, Any]]:
+    """Per candidate: whether it kept eps1 on the corners, its noise, its verification."""
+    return [{"observer": n or "as given", "keeps_eps1_on_corners": bool(r.ok),
+             "torque_noise": _finite(x),
+             "verified": None if n not in verdicts else bool(verdicts[n][2]),
+             "eps1_reached_deg": _finite(_reached(r))} for n, _, r, x in tried]
 
 
 def _reached(report: DesignReport) -> float:

@@ -179,11 +179,11 @@ def _lag_warning(lag: np.ndarray, robot: Robot) -> str | None:
     worst = int(np.argmax(lag))
     if lag[worst] <= DAMPING_LAG:
         return None
-    return (f"joint {robot.joint_names[worst]}'s unmodelled viscous friction is "
-            f"h b / J = {lag[worst]:.3g} of its inertia's response in a sample (over "
-            f"{DAMPING_LAG:g}): the one-sample-late estimate lags it, expect a large "
-            "deviation; a nominal model with that friction (--nominal-friction) feeds it "
-            "forward")
+    return (f"joint {robot.joint_names[worst]}'s viscous friction differs from the nominal "
+            f"model's by h |b - b_N| / J = {lag[worst]:.3g} of its inertia's response in a "
+            f"sample (over {DAMPING_LAG:g}): the one-sample-late estimate lags it, expect a "
+            "large deviation; a nominal friction closer to the arm's (--nominal-friction) "
+            "feeds it forward")
 
 
 def _loop_warning(check: SampledLoopCheck, robot: Robot, h: float) -> str | None:

@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import _validate
 from .._choices import VERIFY_DRAWS as VERIFY_DRAWS
 from ..control.controller import IVSRCSpec
 from ..errors import ParameterError
@@ -53,6 +54,8 @@ class Verification:
         worst_deviation_deg: Its ``max |q - q_s*|`` per joint [deg].
         broken: The draws that broke the promise, by index, with their points.
         errors: Draws that failed (their message), by index.
+        max_torque_noise: The torque-noise bound a draw was held to [N m] (None: none).
+        worst_torque_noise: The worst draw's torque noise per joint [N m].
     """
 
     draws: int
@@ -63,6 +66,8 @@ class Verification:
     worst_deviation_deg: list[float]
     broken: list[tuple[int, dict[str, float], float]] = field(default_factory=list)
     errors: dict[int, str] = field(default_factory=dict)
+    max_torque_noise: float | None = None
+    worst_torque_noise: list[float] = field(default_factory=list)
 
     @property
     def ok(self) -> bool:
@@ -80,7 +85,9 @@ class Verification:
                 "eps1_deg": math.degrees(self.eps1), "worst_draw": self.worst_draw,
                 "worst_params": self.worst_params,
                 "worst_deviation_deg": self.worst_deviation_deg,
-                "broken": [i for i, _, _ in self.broken], "errors": self.errors}
+                "broken": [i for i, _, _ in self.broken], "errors": self.errors,
+                "max_torque_noise": self.max_torque_noise,
+                "worst_torque_noise": self.worst_torque_noise}
 
 
 def has_width(uncertainty: UncertaintySet, robot: Robot) -> bool:
@@ -157,6 +164,9 @@ def verify(scenario: Scenario, uncertainty: UncertaintySet, *, eps1: float,
     Raises:
         ParameterError: a box without width (its corners are all there is).
     """
+    if max_torque_noise is not None:
+        max_torque_noise = _validate.scalar("max_torque_noise", max_torque_noise, unit="N m",
+                                            low=0.0)
     robot = scenario.robot.load()
     dims = box_dimensions(uncertainty, robot)
     if not dims:
@@ -167,7 +177,8 @@ def verify(scenario: Scenario, uncertainty: UncertaintySet, *, eps1: float,
     result = sweep(spec, executor=executor, progress=progress)
     scale = math.degrees(eps1)
     kept, broken, errors = 0, [], {}
-    worst: tuple[float, int | None, dict[str, float], list[float]] = (-math.inf, None, {}, [])
+    worst: tuple[float, int | None, dict[str, float], list[float], list[float]] = (
+        -math.inf, None, {}, [], [])
     for rec in result.records:
         if rec["error"]:
             errors[rec["draw"]] = rec["error"]
@@ -181,10 +192,11 @@ def verify(scenario: Scenario, uncertainty: UncertaintySet, *, eps1: float,
         else:
             broken.append((rec["draw"], rec["params"], over))
         if over > worst[0]:
-            worst = (over, rec["draw"], rec["params"], rec["max_deviation_deg"])
+            worst = (over, rec["draw"], rec["params"], rec["max_deviation_deg"],
+                     rec["torque_noise"])
     broken.sort(key=lambda b: -b[2])
     return Verification(len(result.records), kept, eps1, worst[1], dict(worst[2]),
-                        list(worst[3]), broken, errors)
+                        list(worst[3]), broken, errors, max_torque_noise, list(worst[4]))
 
 
 def design_verified(scenario: Scenario, uncertainty: UncertaintySet, *, eps1: float,

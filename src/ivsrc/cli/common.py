@@ -38,6 +38,7 @@ FLAGS: dict[str, str] = {
     "--mass-error", "payload": "--payload", "payload mass": "--payload",
     "truth.payload": "--payload", "payload frame": "--payload-frame",
     "viscous": "--viscous", "coulomb": "--coulomb", "armature": "--armature",
+    "friction": "--viscous/--coulomb (or the URDF's)", "max_torque_noise": "--max-torque-noise",
     "truth.viscous, coulomb, armature, link_scales": "--viscous, --coulomb, --armature",
     "coulomb_velocity": "--coulomb-velocity", "plant.coulomb_velocity": "--coulomb-velocity",
     "friction_model": "--friction-model", "plant.friction_model": "--friction-model",

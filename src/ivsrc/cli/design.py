@@ -21,6 +21,7 @@ from ivsrc.analysis.certificate import certificate
 from ivsrc.analysis.feasibility import torque_limits, with_poles
 from ivsrc.analysis.loop_design import design_for_loop
 from ivsrc.analysis.preflight import check_inside_limits
+from ivsrc.analysis.sweep import MAX_DRAWS
 from ivsrc.analysis.verify import has_width, verify, with_gains
 from ivsrc.scenario.describe import describe
 
@@ -97,6 +98,11 @@ def run(args: argparse.Namespace) -> tuple[dict[str, Any], DesignReport | None, 
     """``ivsrc design``: the theorems' numbers, or the full procedure for the scenario."""
     check_outputs({"--json": args.json}, args.robot)
     eps1 = math.radians(number("--epsilon1-deg", args.epsilon1_deg, unit="deg", low=0.0))
+    if not 0 <= args.verify <= MAX_DRAWS:
+        raise ParameterError("--verify", args.verify,
+                             f"an integer from 0 (the corners only) to {MAX_DRAWS}")
+    if args.max_torque_noise is not None:
+        number("--max-torque-noise", args.max_torque_noise, unit="N m", low=0.0)
     if args.robot is None and not args.scenario and not args.mjcf:
         return _theorems(args, eps1), None, None
     flags = read(args)
@@ -126,8 +132,6 @@ def _designed(args: argparse.Namespace, flags: Flags, parts: Any, eps1: float,
     scenario, robot = flags.scenario, flags.robot
     out: dict[str, Any] = {}
     box = options["uncertainty"]
-    if args.verify < 0:
-        raise ParameterError("--verify", args.verify, "an integer >= 0 (0: the corners only)")
     wide = has_width(box, robot)
     draws = args.verify if wide else 0
     skipped = (None if draws else "--verify 0" if args.verify == 0
@@ -157,7 +161,8 @@ def _designed(args: argparse.Namespace, flags: Flags, parts: Any, eps1: float,
     out = {**report.to_dict(), **out, "scenario": scenario.to_dict(),
            "verification": None if verification is None else verification.to_dict(),
            "verification_skipped": skipped}
-    out["ok"] = bool(report.ok and (verification is None or verification.ok))
+    problem = out.get("loop", {}).get("problem", "")
+    out["ok"] = bool(report.ok and not problem and (verification is None or verification.ok))
     out["settings"] = {**describe(scenario, scenario.build()), "h": scenario.h,
                        "duration": scenario.duration, "bound": args.bound,
                        "mass_uncertainty": args.mass_error, "payload": args.payload,
@@ -248,6 +253,9 @@ def _verdict(out: dict[str, Any], report: DesignReport) -> str:
     eps = f"eps1 = {math.degrees(report.eps1):g} deg"
     theory = (f"Theorems 1 and 2 ({report.bound} bound) "
               f"{'certify it' if report.certified else 'do not certify it'}")
+    problem = (out.get("loop") or {}).get("problem")
+    if problem:
+        return f"no design: {problem.replace('max_torque_noise', '--max-torque-noise')}"
     check = out.get("verification")
     if check is None:
         skipped = out.get("verification_skipped")
@@ -258,9 +266,12 @@ def _verdict(out: dict[str, Any], report: DesignReport) -> str:
                 f"random draws of the box; {theory}")
     worst = ", ".join(f"{k}={v:.4g}" for k, v in check["worst_params"].items())
     dev = max((x for x in check["worst_deviation_deg"]), default=math.nan)
+    bound, noise = check.get("max_torque_noise"), max(check.get("worst_torque_noise") or [0.0])
+    noisy = (f", torque noise {noise:.4g} N m over --max-torque-noise {bound:g}"
+             if bound is not None and noise > bound else "")
     return (f"no design: {eps} met on every corner but broken in "
             f"{check['draws'] - check['kept']} of {check['draws']} random draws of the box "
-            f"(worst, draw {check['worst_draw']}: {worst}, max|q-q_s*| {dev:.4g} deg)")
+            f"(worst, draw {check['worst_draw']}: {worst}, max|q-q_s*| {dev:.4g} deg{noisy})")
 
 
 def main(args: argparse.Namespace) -> int:

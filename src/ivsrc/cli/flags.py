@@ -42,6 +42,7 @@ from ivsrc import (
 from ivsrc._choices import COULOMB_VELOCITY, DEFAULT_OBSERVER_BANDWIDTH
 from ivsrc._parser import defaults
 from ivsrc.constants import PAPER_ROBOT
+from ivsrc.model.parameters import MAX_JOINT_VALUE
 
 from .common import number
 from .motion import reference, start_and_target
@@ -142,8 +143,9 @@ def nominal_friction(words: list[str]) -> ParameterSet:
     except ValueError:
         raise ParameterError("--nominal-friction", " ".join(words), "urdf, none, or two "
                              "numbers: viscous B [N m s/rad] and Coulomb C [N m]") from None
-    for label, x in (("B", b), ("C", c)):
-        number(f"--nominal-friction {label}", x, low=0.0, low_open=False)
+    for label, x, unit in (("B", b, "N m s/rad"), ("C", c, "N m")):
+        number(f"--nominal-friction {label}", x, unit=unit, low=0.0, low_open=False,
+               high=MAX_JOINT_VALUE)
     return ParameterSet(viscous=b, coulomb=c)
 
 

@@ -138,7 +138,10 @@ def report(result: SimulationResult, order: JointOrder) -> str:
         within = "yes" if result.settings.get("reference_within_limits") else "NO"
         lines.append(f"tracking {result.settings['reference']}: max|q-q_d| [deg]: {track}; the "
                      f"reference stays within the URDF's position and velocity limits: {within}")
-    if result.last_saturation is not None:
+    if result.last_saturation is not None and result.last_saturation >= result.t[-1]:
+        lines.append(f"torque limited to the end of the run (t = {result.last_saturation:.3f} "
+                     "s): no sample after the limits to score")
+    elif result.last_saturation is not None:
         after = ", ".join(f"{x:.4g}" for x in m["max_deviation_after_saturation_deg"])
         lines.append(f"torque limited until t = {result.last_saturation:.3f} s; after it, "
                      f"max|q-q_s*| of the segment in force [deg]: {after}")

@@ -32,7 +32,8 @@ from .. import _validate
 from ..errors import ParameterError, UnknownJointError
 from .robot import Robot
 
-__all__ = ["Payload", "ParameterSet", "ParameterSchedule", "build_model"]
+__all__ = ["Payload", "ParameterSet", "ParameterSchedule", "build_model", "MAX_JOINT_VALUE",
+           "MAX_MASS_ERROR", "MAX_PAYLOAD"]
 
 
 @dataclass(frozen=True)

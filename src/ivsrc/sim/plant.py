@@ -284,8 +284,9 @@ class PinocchioPlant(Plant):
                 raise ParameterError(
                     "friction", f"a stiffness rate of {self.stiffness_rate:.3g} 1/s",
                     f"soft enough for at most {MAX_SUBSTEPS} RK4 sub-steps in a step of {dt:g} s "
-                    f"(it needs {need:.3g}): smaller viscous or coulomb, or a larger "
-                    "coulomb_velocity")
+                    f"(it needs {need:.3g}): " + (
+                        "smaller viscous or coulomb, or a larger coulomb_velocity"
+                        if self.coulomb.any() else "a smaller viscous friction or h"))
             split = max(1, int(np.ceil(need)))
             self._splits[dt] = split
         return split
