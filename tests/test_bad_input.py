@@ -181,6 +181,8 @@ CLI = [
  (["design", "--robot", "two_link", "--max-torque-noise", "nan"],
   "--max-torque-noise must be finite"),
  (["design", "--robot", "two_link", "--max-torque-noise", "0"], "--max-torque-noise must be > 0"),
+ (["design", "--robot", "two_link", "--max-torque-noise", "3", "--fit-limits"],
+  "--max-torque-noise must be left out with --fit-limits"),
  (["design", "--robot", "two_link", "--executor", "process", "--workers", str(2**64)],
   "--workers must be an integer from 1 to 1024"),
  (["design", "--encoder-counts", "4096"], "--encoder-counts must be used with --robot"),

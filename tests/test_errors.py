@@ -39,7 +39,7 @@ def test_every_error_pickles_with_its_message_and_attributes(error):
     back = pickle.loads(pickle.dumps(error))
     assert type(back) is type(error) and str(back) == str(error)
     assert back.message_for("--flag") == error.message_for("--flag")
-    assert back.__dict__.keys() == error.__dict__.keys()
+    assert repr(back.__dict__) == repr(error.__dict__)
 
 
 def test_every_error_class_is_covered():

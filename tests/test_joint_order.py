@@ -70,3 +70,16 @@ def test_same_order_is_identity():
     order = JointOrder(MODEL, MODEL)
     doc = {"joint_names": list(MODEL), "kx1": [1, 2, 3]}
     assert order.identity and order.document(doc) == doc
+
+
+def test_the_verification_and_the_damping_lag_are_in_the_given_order():
+    """A design's verification (worst draw, largest deviations) and the lag permute too."""
+    order = JointOrder(["c", "a", "b"], MODEL)
+    doc = {"verification": {"worst_deviation_deg": [1, 2, 3], "worst_torque_noise": [4, 5, 6],
+                            "largest_deviation_deg": [7, 8, 9], "draws": 3},
+           "sampled_loop": {"damping_lag": [0.1, 0.2, 0.3]}}
+    out = order.document(doc)
+    assert out["verification"] == {"worst_deviation_deg": [3, 1, 2],
+                                   "worst_torque_noise": [6, 4, 5],
+                                   "largest_deviation_deg": [9, 7, 8], "draws": 3}
+    assert out["sampled_loop"]["damping_lag"] == [0.3, 0.1, 0.2]

@@ -84,8 +84,9 @@ def test_gains_that_keep_eps1_over_the_noise_bound_are_no_design():
     assert any(c["keeps_eps1_on_corners"] for c in loop.candidates)
     assert loop.report.ok and not loop.ok
     quietest = min(c["torque_noise"] for c in loop.candidates if c["keeps_eps1_on_corners"])
-    assert f"is {quietest:.4g} N m on joint" in loop.problem
-    assert "over max_torque_noise = 1e-06 N m" in loop.to_dict()["problem"]
+    noisiest = loop.report.joint_names[loop.report.torque_noise.index(quietest)]
+    assert f"is {quietest:.4g} N m on {noisiest}, over the bound of 1e-06 N m" in loop.problem
+    assert loop.to_dict()["problem"] == loop.problem
 
 
 def test_the_cli_exits_1_on_a_noise_bound_it_does_not_meet(capsys):
@@ -96,4 +97,4 @@ def test_the_cli_exits_1_on_a_noise_bound_it_does_not_meet(capsys):
                  "--max-torque-noise", "0.001"]) == 1
     last = capsys.readouterr().out.strip().splitlines()[-1]
     assert last.startswith("no design: eps1 is kept on every corner, but the torque noise")
-    assert last.endswith("over --max-torque-noise = 0.001 N m")
+    assert last.endswith("over the bound of 0.001 N m")

@@ -31,6 +31,9 @@ def test_the_papers_gains_break_the_promise_in_some_draws_and_the_worst_is_named
     assert max(checked.worst_deviation_deg) == pytest.approx(
         max(b[2] for b in checked.broken) * 0.2)
     assert set(checked.worst_params) == {"mass_error", "payload"}
+    assert max(checked.largest_deviation_deg) == max(checked.worst_deviation_deg)
+    assert all(big >= w for big, w in zip(checked.largest_deviation_deg,
+                                          checked.worst_deviation_deg, strict=True))
     assert checked.broken == sorted(checked.broken, key=lambda b: -b[2])
 
 
@@ -164,3 +167,5 @@ def test_a_draw_over_the_noise_bound_breaks_the_promise_and_its_noise_is_kept():
     data = checked.to_dict()
     assert data["max_torque_noise"] == 1e-9 and max(data["worst_torque_noise"]) > 1e-9
     assert len(data["worst_torque_noise"]) == 2
+    assert all(big >= w for big, w in zip(data["largest_deviation_deg"],
+                                          data["worst_deviation_deg"], strict=True))

@@ -69,6 +69,7 @@ def simulate_all(runs: Sequence[tuple[str, Scenario]], executor: Executor | None
 
 def _submit(executor: Executor, scenario: Scenario, total: int
             ) -> Future[SimulationResult | DivergedError]:
+    """The run sent to the executor as a parcel; a pool that refuses it has failed."""
     try:
         return executor.submit(_run, pack(scenario, scenario.paths))
     except Exception as exc:  # a broken pool refuses new work
@@ -77,6 +78,7 @@ def _submit(executor: Executor, scenario: Scenario, total: int
 
 def _result(future: Future[SimulationResult | DivergedError], done: int, total: int
             ) -> SimulationResult | DivergedError:
+    """A run's result; an error of ivsrc as the worker raised it, anything else the executor's."""
     try:
         return future.result()
     except IvsrcError:
@@ -86,5 +88,7 @@ def _result(future: Future[SimulationResult | DivergedError], done: int, total: 
 
 
 def _failed(exc: Exception, done: int, total: int) -> ExecutorError:
+    # A part's own bug surfaces here too (its type and message are kept): run serially to
+    # see its traceback.
     return ExecutorError(f"the corners' executor failed ({type(exc).__name__}: {exc}) after "
-                         f"{done} of {total} runs; run again, or with --executor serial")
+                         f"{done} of {total} runs; run again, or serially to see where")

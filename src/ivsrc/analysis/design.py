@@ -282,13 +282,8 @@ def design(scenario: Scenario, *, eps1: float, uncertainty: UncertaintySet | Non
             return proc.report(True, proc.certify(runs, devs, worst), devs, start, rounds)
         stuck = proc.adapt(failing)
         if stuck or rounds >= max_rounds:
-            found = proc.refine(executor, progress)
-            if found is not None:  # a slope between the rounds' meets eps1 after all
-                runs, devs, worst, more = found
-                return proc.report(True, proc.certify(runs, devs, worst), devs, start,
-                                   rounds + more)
-            proc.give_up(stuck, failing, worst, rounds)
-            return proc.report(False, (), devs, start, rounds)
+            return proc.finish(executor, progress, (stuck, failing, worst, devs), start,
+                               rounds)
 
 
 def designable(scenario: Scenario) -> IVSRCSpec:
@@ -523,6 +518,26 @@ class _Procedure:
                     stuck.append(i)
         self.k1[:] = self.slope - self.k2 / self.dl
         return stuck
+
+    def finish(self, executor: Executor | None,
+               progress: Callable[[int, int, str], None] | None,
+               last: tuple[list[int], np.ndarray, np.ndarray, dict[str, list[float]]],
+               start: dict[str, list[float]], rounds: int) -> DesignReport:
+        """The rounds are over: a refined slope that meets eps1, else the last round's miss.
+
+        ``last`` is the last round's stuck and failing joints, worst deviation and
+        deviations per corner.
+        """
+        stuck, failing, worst, devs = last
+        diverged = self.diverged  # the last round's, which the report describes
+        found = self.refine(executor, progress)
+        if found is not None:  # a slope between the rounds' meets eps1 after all
+            runs, devs, worst, more = found
+            return self.report(True, self.certify(runs, devs, worst), devs, start,
+                               rounds + more)
+        self.diverged = diverged
+        self.give_up(stuck, failing, worst, rounds)
+        return self.report(False, (), devs, start, rounds)
 
     def give_up(self, stuck: list[int], failing: np.ndarray, worst: np.ndarray,
                 rounds: int) -> None:

@@ -70,7 +70,7 @@ def make_executor(kind: str, workers: int | None = None, dask: str = "local"
     """
     if kind not in EXECUTORS:
         raise ParameterError("executor", kind, f"one of {', '.join(EXECUTORS)}")
-    n = default_workers() if workers is None else workers
+    n = min(default_workers(), MAX_WORKERS) if workers is None else workers
     if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_WORKERS:
         raise ParameterError("workers", workers, f"an integer from 1 to {MAX_WORKERS}")
     if kind == "serial":

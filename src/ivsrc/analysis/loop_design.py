@@ -88,7 +88,7 @@ class LoopDesign:
         """
         if self.best_reached_deg is None:
             return None
-        drawn = (max(self.verification.worst_deviation_deg, default=0.0)
+        drawn = (max(self.verification.largest_deviation_deg, default=0.0)
                  if self.verification is not None else 0.0)
         return max(self.best_reached_deg, drawn)
 
@@ -206,7 +206,7 @@ def _too_noisy(tried: list[tuple[Any, ...]], max_noise: float) -> LoopDesign:
     which = f"{name}, " if name else ""
     problem = (f"eps1 is kept on every corner, but the torque noise ({which}the quietest "
                f"that keeps it) is {noise:.4g} N m on {report.joint_names[joint]}, over "
-               f"max_torque_noise = {max_noise:g} N m")
+               f"the bound of {max_noise:g} N m")
     table = _table(tried, {}) if len(tried) > 1 else []
     return LoopDesign(candidate, report, None, table, "", problem=problem)
 

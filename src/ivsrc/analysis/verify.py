@@ -49,13 +49,16 @@ class Verification:
         draws: Draws run.
         kept: Draws that kept ``eps1`` on every joint (a failed draw did not).
         eps1: The accuracy [rad].
-        worst_draw: The draw that strayed furthest over its ``eps1`` (None: no draws).
+        worst_draw: The draw furthest over its bounds, ``eps1`` (or the torque-noise
+            bound, as a share of each) (None: no draws).
         worst_params: Its point in the box.
         worst_deviation_deg: Its ``max |q - q_s*|`` per joint [deg].
         broken: The draws that broke the promise, by index, with their points.
         errors: Draws that failed (their message), by index.
         max_torque_noise: The torque-noise bound a draw was held to [N m] (None: none).
         worst_torque_noise: The worst draw's torque noise per joint [N m].
+        largest_deviation_deg: Per joint, the largest ``max |q - q_s*|`` of any draw
+            [deg] (the worst draw's need not be, under a torque-noise bound).
     """
 
     draws: int
@@ -68,6 +71,7 @@ class Verification:
     errors: dict[int, str] = field(default_factory=dict)
     max_torque_noise: float | None = None
     worst_torque_noise: list[float] = field(default_factory=list)
+    largest_deviation_deg: list[float] = field(default_factory=list)
 
     @property
     def ok(self) -> bool:
@@ -87,7 +91,8 @@ class Verification:
                 "worst_deviation_deg": self.worst_deviation_deg,
                 "broken": [i for i, _, _ in self.broken], "errors": self.errors,
                 "max_torque_noise": self.max_torque_noise,
-                "worst_torque_noise": self.worst_torque_noise}
+                "worst_torque_noise": self.worst_torque_noise,
+                "largest_deviation_deg": self.largest_deviation_deg}
 
 
 def has_width(uncertainty: UncertaintySet, robot: Robot) -> bool:
@@ -195,8 +200,11 @@ def verify(scenario: Scenario, uncertainty: UncertaintySet, *, eps1: float,
             worst = (over, rec["draw"], rec["params"], rec["max_deviation_deg"],
                      rec["torque_noise"])
     broken.sort(key=lambda b: -b[2])
+    ran = [rec["max_deviation_deg"] for rec in result.records if not rec["error"]]
+    largest = np.max(ran, axis=0).tolist() if ran else []
     return Verification(len(result.records), kept, eps1, worst[1], dict(worst[2]),
-                        list(worst[3]), broken, errors, max_torque_noise, list(worst[4]))
+                        list(worst[3]), broken, errors, max_torque_noise, list(worst[4]),
+                        largest)
 
 
 def design_verified(scenario: Scenario, uncertainty: UncertaintySet, *, eps1: float,

@@ -103,6 +103,9 @@ def run(args: argparse.Namespace) -> tuple[dict[str, Any], DesignReport | None, 
                              f"an integer from 0 (the corners only) to {MAX_DRAWS}")
     if args.max_torque_noise is not None:
         number("--max-torque-noise", args.max_torque_noise, unit="N m", low=0.0)
+        if args.fit_limits:  # the fit designs for the limits, not for an observer's noise
+            raise ParameterError("--max-torque-noise", args.max_torque_noise,
+                                 "left out with --fit-limits (the fit keeps no noise bound)")
     if args.robot is None and not args.scenario and not args.mjcf:
         return _theorems(args, eps1), None, None
     flags = read(args)
@@ -255,7 +258,7 @@ def _verdict(out: dict[str, Any], report: DesignReport) -> str:
               f"{'certify it' if report.certified else 'do not certify it'}")
     problem = (out.get("loop") or {}).get("problem")
     if problem:
-        return f"no design: {problem.replace('max_torque_noise', '--max-torque-noise')}"
+        return f"no design: {problem}"
     check = out.get("verification")
     if check is None:
         skipped = out.get("verification_skipped")

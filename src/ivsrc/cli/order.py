@@ -28,6 +28,9 @@ PER_JOINT_KEYS = frozenset({
     # design: report, corners' deviations, noise gains
     "start_max_deviation_deg", "slope_h", "poles", "per_joint_position",
     "per_joint_velocity", "predicted_torque_noise", "limit", "kind", "limit_cycle",
+    "damping_lag",
+    # design: the verification's worst draw and its largest deviations
+    "worst_deviation_deg", "worst_torque_noise", "largest_deviation_deg",
 })
 #: Keys whose value is a joint-by-joint matrix (both axes permute).
 PER_JOINT_MATRICES = frozenset({"position", "velocity"})
