@@ -57,6 +57,16 @@ def _design(path: str | None, extra: list[str], out: Path) -> dict:
                                                               ).get("draws")}
 
 
+def _warm(path: str | None) -> None:
+    """One short z1 run, so no timed command pays for compiling the friction kernels."""
+    env = dict(os.environ)
+    if path is not None:
+        env["PYTHONPATH"] = path + os.pathsep + env.get("PYTHONPATH", "")
+    subprocess.run([sys.executable, "-m", "ivsrc", "simulate", "--robot", "z1", "--target-deg",
+                    *map(str, TARGET_DEG), "--duration", "0.1", "--settle-tol", "90"],
+                   capture_output=True, env=env, timeout=600, check=False)
+
+
 def verify(h: float, row: dict) -> dict:
     """The designed gains simulated on every corner of the box: the worst deviation."""
     z1 = ivsrc.load_robot("z1")
@@ -82,6 +92,8 @@ def main() -> int:
         subprocess.run(["git", "-C", str(REPO), "worktree", "add", "--detach", str(tree),
                         args.baseline], check=True, capture_output=True)
         try:
+            for path in (None, str(tree / "src")):  # compile (and cache) the kernels first
+                _warm(path)
             # This checkout's runs first: they read its source, which may then change.
             for label, path, extra in (
                     ("now, serial, --verify 0", None, ["--verify", "0"]),
