@@ -95,3 +95,54 @@ def joint_state(name: str, pair: object, nq: int, nv: int, whose: str,
             raise PartError(name, arr, f"{whose} whose first {call} returns a finite {what}")
     return pair[0], pair[1]
 
+
+
+def integer(name: str, value: object, *, low: int | None = None, high: int | None = None,
+            unit: str = "") -> int:
+    """Return ``value`` as an int inside ``[low, high]`` (a float with an integral value too).
+
+    Refuses booleans, text, fractions (``1.5``) and non-finite numbers by name.
+    """
+    suffix = f" [{unit}]" if unit else ""
+    span = (f" from {low} to {high}" if low is not None and high is not None else
+            f" >= {low}" if low is not None else f" <= {high}" if high is not None else "")
+    valid = f"an integer{span}{suffix}"
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ParameterError(name, value, valid)
+    if isinstance(value, (float, np.floating)) and not (math.isfinite(value)
+                                                        and float(value).is_integer()):
+        raise ParameterError(name, value, valid)
+    n = int(value)
+    if (low is not None and n < low) or (high is not None and n > high):
+        raise ParameterError(name, n, valid)
+    return n
+
+
+#: Deepest nesting of lists and objects a JSON text we read may have (ours have 3 or 4).
+MAX_JSON_DEPTH = 32
+
+
+def json_depth_ok(text: str, limit: int = MAX_JSON_DEPTH) -> bool:
+    """Whether ``text`` nests brackets at most ``limit`` deep (strings skipped).
+
+    Checked before :func:`json.loads`, whose recursion a deeply nested line would
+    exhaust (RecursionError) in the middle of reading a file.
+    """
+    depth, in_string, escaped = 0, False, False
+    for ch in text:
+        if in_string:
+            if escaped:
+                escaped = False
+            elif ch == "\\":
+                escaped = True
+            elif ch == '"':
+                in_string = False
+        elif ch == '"':
+            in_string = True
+        elif ch in "[{":
+            depth += 1
+            if depth > limit:
+                return False
+        elif ch in "]}":
+            depth -= 1
+    return True
