@@ -37,6 +37,8 @@ SWITCHING = ("paper", "linear", "saturated")
 DEFAULT_MARGIN = 0.1
 #: Executor kinds by name (:mod:`ivsrc.analysis.executors`).
 EXECUTORS = ("serial", "process", "dask")
+#: How long a Dask scheduler has to answer the handshake, and then to have a worker [s].
+DASK_TIMEOUT = 10.0
 #: MuJoCo integrators a plant may use (:mod:`ivsrc.sim.mujoco_plant`).
 INTEGRATORS = ("rk4", "implicitfast")
 #: The engines a command line can choose for the plant.

@@ -27,6 +27,7 @@ from ._choices import (
     COMPARED,
     CONTROLLERS,
     COULOMB_VELOCITY,
+    DASK_TIMEOUT,
     DEFAULT_FRICTION_MODEL,
     DEFAULT_MARGIN,
     DEFAULT_OBSERVER_BANDWIDTH,
@@ -148,6 +149,7 @@ NEEDS: dict[str, tuple[str, str]] = {
     "--margin": ("--fit-limits", "the share of every limit the fit keeps free"),
     "--fps": ("--record", "it says how the recording plays"),
     "--no-loop": ("--record", "it says how the recording plays"),
+    "--dask-timeout": ("--dask", "it bounds the wait for the scheduler"),
 }
 
 
@@ -488,6 +490,9 @@ def _add_executor(p: argparse.ArgumentParser, *, default: str, what: str) -> Non
     p.add_argument("--dask", metavar="local|ADDRESS",
                    help="with --executor dask: start a LocalCluster, or join a scheduler "
                         "(tcp://host:8786) [local]")
+    p.add_argument("--dask-timeout", type=float, metavar="S",
+                   help=f"with --dask ADDRESS: seconds the scheduler has to answer the "
+                        f"handshake, then to have a worker [{DASK_TIMEOUT:g}]")
     p.add_argument("--workers", type=int, help="worker processes [one per core]")
 
 

@@ -55,7 +55,8 @@ FLAGS: dict[str, str] = {
     "settle_tolerance": "--settle-tol", "kappa": "--kappa", "N": "--N", "samples": "--samples",
     "margin": "--margin", "bound": "--bound", "out": "--out", "draws": "--draws",
     "grid": "--grid", "workers": "--workers", "executor": "--executor", "dask": "--dask",
-    "resume": "--resume", "method": "--method", "fps": "--fps", "fmt": "--format",
+    "dask_timeout": "--dask-timeout", "resume": "--resume", "method": "--method", "fps": "--fps",
+    "fmt": "--format",
     "dpi": "--dpi", "dimension": "--dimension", "controllers": "--controllers",
     "budget": "--budget",
 }
@@ -153,11 +154,16 @@ def bar(disable: bool) -> tuple[Callable[[int, int, str], None], Callable[[], No
 
 def executor_of(args: Any) -> tuple[Any, Callable[..., None]]:
     """The executor --executor/--workers/--dask name, and the function that shuts it down."""
-    from ivsrc.analysis.executors import make_executor
+    from ivsrc.analysis.executors import DASK_TIMEOUT, make_executor
 
     if args.executor == "serial" and args.workers is not None:
         raise ParameterError("--workers", args.workers, "given with --executor process or dask")
     if args.executor != "dask" and args.dask is not None:
         raise ParameterError("--dask", args.dask, "given with --executor dask")
-    return make_executor(args.executor, args.workers, args.dask or "local")
+    if args.dask_timeout is not None and args.dask in (None, "local"):
+        raise ParameterError("--dask-timeout", args.dask_timeout, "given with --dask ADDRESS "
+                             "(a scheduler to join; a local cluster is started, not joined)")
+    timeout = DASK_TIMEOUT if args.dask_timeout is None else args.dask_timeout
+    address = "local" if args.dask is None else args.dask
+    return make_executor(args.executor, args.workers, address, timeout)
 
