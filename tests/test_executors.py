@@ -76,7 +76,7 @@ def test_bad_dask_arguments_are_refused_before_connecting(kwargs: dict[str, obje
                                                           match: str) -> None:
     """The address's type and the timeout's range are checked by name."""
     with pytest.raises(ParameterError, match=match):
-        make_executor("dask", 1, **kwargs)  # type: ignore[arg-type]
+        make_executor("dask", 1, **kwargs)
 
 
 def _silent_server() -> Iterator[int]:

@@ -20,7 +20,14 @@ from .. import _validate
 from ..errors import IvsrcError, ParameterError, ShapeError
 from ..model.robot import Robot
 from . import _kernels
-from .reference import Reference, ReferenceSample
+from .reference import (
+    MAX_COORDINATE,
+    MAX_REFERENCE_TIME,
+    Reference,
+    ReferenceSample,
+    real_array,
+    real_vector,
+)
 
 __all__ = ["JerkLimitedReference"]
 
@@ -44,6 +51,12 @@ class JerkLimitedReference(Reference):
         max_acceleration: Per-joint acceleration limit [rad/s^2], > 0.
         max_jerk: Per-joint jerk limit [rad/s^3], > 0.
         dwell: Rest at each intermediate waypoint [s], >= 0.
+
+    Raises:
+        ParameterError: an argument is not such numbers (text, flags and None refused),
+            a waypoint is beyond ``+-MAX_COORDINATE``, a segment ruckig cannot plan, or
+            a motion longer than :data:`~ivsrc.control.reference.MAX_REFERENCE_TIME`;
+            a :class:`ShapeError` for arrays of the wrong shape.
     """
 
     waypoints: np.ndarray
@@ -57,26 +70,19 @@ class JerkLimitedReference(Reference):
     _phases: list[dict[str, np.ndarray]] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        try:
-            w = np.array(self.waypoints, dtype=float)  # a copy: the plan is made from these
-        except (TypeError, ValueError):
-            raise ParameterError("waypoints", self.waypoints, "an array of numbers [rad]") from None
-        if w.ndim != 2 or w.shape[0] < 2:
-            raise ShapeError("waypoints", (2, w.shape[-1] if w.ndim else 1), w.shape)
-        if not np.all(np.isfinite(w)):
-            raise ParameterError("waypoints", "non-finite values", "finite [rad]")
+        w = _waypoints(self.waypoints)  # a copy: the plan is made from these
         n = w.shape[1]
         set_ = object.__setattr__
         set_(self, "n", n)
         set_(self, "waypoints", w)
         for name, unit in (("max_velocity", "rad/s"), ("max_acceleration", "rad/s^2"),
                            ("max_jerk", "rad/s^3")):
-            set_(self, name, _validate.vector(name, getattr(self, name), n, unit=unit,
-                                              broadcast=True, low=0.0))
+            set_(self, name, real_vector(name, getattr(self, name), n, unit=unit,
+                                         broadcast=True, low=0.0))
         set_(self, "limits", {k: getattr(self, k) for k in ("max_velocity", "max_acceleration",
                                                              "max_jerk")})
         set_(self, "dwell", _validate.scalar("dwell", self.dwell, unit="s", low=0.0,
-                                             low_open=False))
+                                             low_open=False, high=MAX_REFERENCE_TIME))
         segments = [self._segment(w[k], w[k + 1]) for k in range(w.shape[0] - 1)]
         set_(self, "_segments", segments)
         set_(self, "_phases", [_phases(seg) for seg in segments])
@@ -84,6 +90,10 @@ class JerkLimitedReference(Reference):
         for seg in segments[:-1]:
             starts.append(starts[-1] + seg.duration + self.dwell)
         set_(self, "starts", starts)
+        if not self.duration <= MAX_REFERENCE_TIME:
+            raise ParameterError("waypoints", f"a motion of {self.duration:.4g} s under these "
+                                 "limits", f"at most {MAX_REFERENCE_TIME:g} s long (larger "
+                                 "limits, closer waypoints or a shorter dwell)")
 
     @classmethod
     def from_robot(cls, robot: Robot, waypoints: _validate.ArrayLike,
@@ -92,16 +102,19 @@ class JerkLimitedReference(Reference):
         """Waypoints under the URDF's velocity limits (times ``velocity_scale``, in (0, 1]).
 
         Raises:
-            ParameterError: a joint has no velocity limit in the URDF.
+            ParameterError: a joint has no velocity limit in the URDF, a waypoint is
+                outside a joint's range, or an argument is refused as by the class.
+            PartError: ``robot`` is not an :class:`~ivsrc.Robot`.
         """
+        _validate.instance("robot", robot, Robot, "an ivsrc.Robot (load_robot)")
         scale = _validate.scalar("velocity_scale", velocity_scale, low=0.0, high=1.0)
         vel = robot.velocity_limits
         if not np.all(np.isfinite(vel)):
             j = robot.joint_names[int(np.argmax(~np.isfinite(vel)))]
             raise ParameterError("max_velocity", f"none for {j} in the URDF",
                                  "finite for every joint: give it (--max-vel)")
-        points = np.asarray(waypoints, dtype=float)
-        if points.ndim == 2 and points.shape[1] == robot.nv:
+        points = _waypoints(waypoints)
+        if points.shape[1] == robot.nv:
             outside = (points < robot.lower_limits) | (points > robot.upper_limits)
             if outside.any():
                 k, j = np.argwhere(outside)[0]
@@ -163,6 +176,23 @@ class JerkLimitedReference(Reference):
                 local = np.clip(t[rows] - self.starts[k], 0.0, seg.duration)
                 out[:, rows] = _phase_state(phases, local)
         return ReferenceSample(out[0], out[1], out[2])
+
+
+def _waypoints(value: object) -> np.ndarray:
+    """``value`` as a new float array of ``K >= 2`` finite waypoints within ``+-MAX_COORDINATE``.
+
+    Raises:
+        ParameterError: not such numbers (a :class:`ShapeError` for the shape).
+    """
+    w = real_array("waypoints", value, "rad")
+    if w.ndim != 2 or w.shape[0] < 2:
+        raise ShapeError("waypoints", (2, w.shape[-1] if w.ndim else 1), w.shape)
+    if not np.all(np.isfinite(w)):
+        raise ParameterError("waypoints", "non-finite values", "finite [rad]")
+    if np.any(np.abs(w) > MAX_COORDINATE):
+        raise ParameterError("waypoints", float(np.max(np.abs(w))),
+                             f"within +-{MAX_COORDINATE:g} [rad or m]")
+    return w
 
 
 def _phases(traj: Any) -> dict[str, np.ndarray]:

@@ -18,7 +18,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, fields, is_dataclass
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple, cast
 
 import numpy as np
 
@@ -31,7 +31,82 @@ if TYPE_CHECKING:
 
 __all__ = ["Reference", "ReferenceSpec", "ReferenceSample", "ConstantReference",
            "FunctionReference", "QuinticReference", "SineReference", "SumReference",
-           "check_continuity", "check_sample"]
+           "check_continuity", "check_sample", "MIN_SEGMENT_TIME", "MAX_REFERENCE_TIME",
+           "MAX_COORDINATE", "MAX_FREQUENCY"]
+
+#: Shortest segment of a waypoint reference [s]. A quintic's acceleration grows as
+#: ``1 / T^2`` (its samples vanish to NaN as ``T`` underflows); 1 us is the spacing
+#: of the continuity probe, below which a segment is a jump to any sampled loop.
+MIN_SEGMENT_TIME = 1e-6
+#: Longest time a reference's waypoints, segments or dwells may span [s] (11.6 days;
+#: a run has at most 1e7 samples). Longer ones overflow a quintic's powers of time.
+MAX_REFERENCE_TIME = 1e6
+#: Largest joint coordinate or amplitude a reference may name [rad or m]
+#: (160 000 turns, or 1000 km): beyond it differences and accelerations overflow.
+MAX_COORDINATE = 1e6
+#: Highest frequency of a sine reference [Hz]: one period per :data:`MIN_SEGMENT_TIME`.
+MAX_FREQUENCY = 1.0 / MIN_SEGMENT_TIME
+#: What numpy reads as a number without a word, but no caller means as one:
+#: ``True`` becomes 1.0, ``"2"`` 2.0, ``None`` NaN (complex values lose their imaginary part).
+_NOT_NUMBERS = (bool, np.bool_, str, bytes, complex, type(None))
+
+
+def check_numbers(name: str, value: object, valid: str) -> None:
+    """Refuse ``value`` if any of its elements is a flag, text, complex or None.
+
+    Looked for before numpy converts (it would take them silently); anything else is
+    left to the conversion that follows, which says what is wrong with it.
+
+    Raises:
+        ParameterError: naming ``name``, with ``valid`` as what is valid.
+    """
+    if isinstance(value, np.ndarray) and value.dtype.kind in "iuf":
+        return
+    try:
+        items = np.asarray(value, dtype=object).reshape(-1)  # nested lists, kept as objects
+    except (TypeError, ValueError):
+        return
+    if any(isinstance(x, _NOT_NUMBERS) for x in items):
+        raise ParameterError(name, value, valid)
+
+
+def real_vector(name: str, value: object, n: int, *, unit: str = "", bound: float | None = None,
+                **options: Any) -> np.ndarray:
+    """:func:`ivsrc._validate.vector`, with flags, text and None refused first.
+
+    Args:
+        name: The argument's name.
+        value: What was given.
+        n: The length it must have.
+        unit: Its unit, for the message.
+        bound: Largest ``|x|`` of an element, if any.
+        **options: ``broadcast``, ``low``, ``low_open``, ``allow_inf`` of ``vector``.
+
+    Raises:
+        ParameterError: naming ``name`` (a :class:`ShapeError` for a wrong length).
+    """
+    suffix = f" [{unit}]" if unit else ""
+    check_numbers(name, value, f"an array of {n} real numbers{suffix}, not text, booleans "
+                  "or None")
+    arr = _validate.vector(name, cast(_validate.ArrayLike, value), n, unit=unit, **options)
+    if bound is not None and np.any(np.abs(arr) > bound):
+        raise ParameterError(name, float(arr[np.argmax(np.abs(arr) > bound)]),
+                             f"within +-{bound:g}{suffix}")
+    return arr
+
+
+def real_array(name: str, value: object, unit: str) -> np.ndarray:
+    """``value`` as a new float array of any shape; flags, text and None refused by name.
+
+    Raises:
+        ParameterError: naming ``name``.
+    """
+    valid = f"an array of real numbers [{unit}], not text, booleans or None"
+    check_numbers(name, value, valid)
+    try:
+        return np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(name, value, valid) from None
 
 
 class ReferenceSample(NamedTuple):
@@ -146,6 +221,10 @@ class ConstantReference(Reference):
     Args:
         target: The target joint coordinates ``qd`` [rad or m].
         n: Number of joints (default: the length of ``target``).
+
+    Raises:
+        ParameterError: ``target`` is not ``n`` finite numbers (text, flags and None
+            refused), or ``n`` is not an integer >= 1.
     """
 
     target: np.ndarray
@@ -153,13 +232,14 @@ class ConstantReference(Reference):
     _at: ReferenceSample = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        n = self.n
-        if n is None:
+        if self.n is not None:
+            n = _validate.integer("n", self.n, low=1)
+        else:
             try:
                 n = int(np.asarray(self.target, dtype=float).size)
             except (TypeError, ValueError):
                 n = 1  # not numbers: the check below says so
-        value = _validate.vector("target", self.target, n, unit="rad")
+        value = real_vector("target", self.target, n, unit="rad")
         zero = np.zeros(n)
         for arr in (value, zero):
             arr.flags.writeable = False
@@ -268,29 +348,42 @@ class QuinticReference(Reference):
     """Quintic segments through timed waypoints, at rest (zero velocity and acceleration) at each.
 
     Args:
-        times: Waypoint times [s], strictly increasing, the first 0 or later.
-        waypoints: Joint coordinates [rad], shape ``(len(times), n)``.
+        times: Waypoint times [s], strictly increasing, the first 0 or later, the last at
+            most :data:`MAX_REFERENCE_TIME`; consecutive ones at least
+            :data:`MIN_SEGMENT_TIME` apart.
+        waypoints: Joint coordinates [rad], shape ``(len(times), n)``, each within
+            ``+-MAX_COORDINATE``.
+
+    Raises:
+        ParameterError: ``times`` or ``waypoints`` are not such numbers (text, flags and
+            None refused); a :class:`ShapeError` for waypoints of the wrong shape.
     """
 
     times: np.ndarray
     waypoints: np.ndarray
 
     def __post_init__(self) -> None:
-        try:
-            t = np.asarray(self.times, dtype=float).reshape(-1)
-        except (TypeError, ValueError):
-            raise ParameterError("times", self.times, "numbers [s]") from None
+        t = real_array("times", self.times, "s").reshape(-1)
         if t.size < 2 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0) or t[0] < 0:
             raise ParameterError("times", t.tolist(), "at least two finite, strictly "
                                  "increasing times >= 0 [s]")
-        try:
-            w = np.asarray(self.waypoints, dtype=float)
-        except (TypeError, ValueError):
-            raise ParameterError("waypoints", self.waypoints, "an array of numbers [rad]") from None
+        if t[-1] > MAX_REFERENCE_TIME:
+            raise ParameterError("times", float(t[-1]), f"<= {MAX_REFERENCE_TIME:g} [s] "
+                                 "(a reference's time span)")
+        short = np.diff(t) < MIN_SEGMENT_TIME
+        if short.any():
+            k = int(np.argmax(short))
+            raise ParameterError("times", f"a segment of {t[k + 1] - t[k]:.3g} s from "
+                                 f"t = {t[k]:.6g} s", f"segments of at least "
+                                 f"{MIN_SEGMENT_TIME:g} s (shorter ones are a jump)")
+        w = real_array("waypoints", self.waypoints, "rad")
         if w.ndim != 2 or w.shape[0] != t.size:
             raise ShapeError("waypoints", (t.size, w.shape[-1] if w.ndim else 1), w.shape)
         if not np.all(np.isfinite(w)):
             raise ParameterError("waypoints", "non-finite values", "finite [rad]")
+        if np.any(np.abs(w) > MAX_COORDINATE):
+            raise ParameterError("waypoints", float(np.max(np.abs(w))),
+                                 f"within +-{MAX_COORDINATE:g} [rad or m]")
         object.__setattr__(self, "times", t)
         object.__setattr__(self, "waypoints", w)
         object.__setattr__(self, "n", w.shape[1])
@@ -306,7 +399,9 @@ class QuinticReference(Reference):
         seg = np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, self.times.size - 2)
         t0, t1 = self.times[seg], self.times[seg + 1]
         d = (t1 - t0)[:, None]
-        x = np.clip((t - t0) / (t1 - t0), 0.0, 1.0)[:, None]
+        # Clipped before the division, not after: a time far outside its segment would
+        # overflow the ratio (the same x inside it, exactly 0 or 1 outside).
+        x = ((np.clip(t, t0, t1) - t0) / (t1 - t0))[:, None]
         a, b = self.waypoints[seg], self.waypoints[seg + 1]
         # Rest-to-rest quintic: 10 x^3 - 15 x^4 + 6 x^5 and its derivatives.
         p = x**3 * (10 - 15 * x + 6 * x**2)
@@ -325,9 +420,15 @@ class SineReference(Reference):
     """``theta_d = center + amplitude sin(2 pi f t)`` per joint.
 
     Args:
-        amplitude: Amplitude [rad], one per joint (0 for a joint that does not move).
-        frequency: Frequency [Hz], > 0.
-        center: Centre [rad] (default 0: an offset to add to another reference).
+        amplitude: Amplitude [rad], one per joint (0 for a joint that does not move),
+            within ``+-MAX_COORDINATE``.
+        frequency: Frequency [Hz], > 0 and at most :data:`MAX_FREQUENCY`.
+        center: Centre [rad] (default 0: an offset to add to another reference), within
+            ``+-MAX_COORDINATE``.
+
+    Raises:
+        ParameterError: an argument is not such numbers (text, flags and None refused);
+            a :class:`ShapeError` for a centre of the wrong length.
     """
 
     amplitude: np.ndarray
@@ -336,18 +437,19 @@ class SineReference(Reference):
     omega: float = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        try:
-            amp = np.atleast_1d(np.asarray(self.amplitude, dtype=float))
-        except (TypeError, ValueError):
-            raise ParameterError("amplitude", self.amplitude, "numbers [rad]") from None
+        amp = np.atleast_1d(real_array("amplitude", self.amplitude, "rad"))
         n = amp.size
+        if n == 0:
+            raise ParameterError("amplitude", [], "one amplitude per joint, at least one [rad]")
         object.__setattr__(self, "n", n)
-        object.__setattr__(self, "amplitude", _validate.vector("amplitude", amp, n, unit="rad"))
+        object.__setattr__(self, "amplitude", real_vector("amplitude", amp, n, unit="rad",
+                                                          bound=MAX_COORDINATE))
         object.__setattr__(self, "frequency", _validate.scalar(
-            "frequency", self.frequency, unit="Hz", low=0.0))
+            "frequency", self.frequency, unit="Hz", low=0.0, high=MAX_FREQUENCY))
         object.__setattr__(self, "omega", 2 * np.pi * self.frequency)
         object.__setattr__(self, "center", np.zeros(n) if self.center is None else
-                           _validate.vector("center", self.center, n, unit="rad"))
+                           real_vector("center", self.center, n, unit="rad",
+                                       bound=MAX_COORDINATE))
 
     @property
     def goal(self) -> np.ndarray:

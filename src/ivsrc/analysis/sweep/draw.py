@@ -3,7 +3,12 @@
 Draw ``i`` is the sweep's scenario with every dimension at the draw's point
 and the noise seed ``seed + i`` (:func:`draw_scenario`). A draw that fails
 (a diverged loop, a part that refuses its value) is a record with its error
-and does not stop the sweep. Draws that differ only in the controller's
+and does not stop the sweep. Every record says whether the draw's gains
+are outside the sampled loop's stability limit for its sample time and
+true arm (``outside_sampled_limit``, the check ``ivsrc simulate`` warns
+on), decided before the run, so a draw that then diverges says it too.
+:func:`record_ok` is the record's schema: what a resumed sweep trusts.
+Draws that differ only in the controller's
 gains run as one batch (:func:`run_draws`, :mod:`ivsrc.sim.batch`), equal to
 the draws run alone to 1e-12.
 
@@ -17,27 +22,58 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Sequence
+import pickle
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
-from ... import columns
+from ... import _validate, columns
 from ...control.controller import IVSRC
-from ...errors import IvsrcError, interrupted
-from ...scenario.scenario import Scenario
+from ...errors import IvsrcError, ParameterError, PartError, ShapeError, interrupted
+from ...scenario.scenario import Parts, Scenario
 from ...sim.batch import simulate_batch
 from ...sim.result import SimulationResult
 from ..parcel import Parcel, pack, unpack
+from ..preflight import sampled_loop_report
 from .spec import SweepSpec, apply
 
-__all__ = ["ship", "run_task", "run_draw", "run_draws", "draw_scenario", "theory_bound"]
+__all__ = ["ship", "run_task", "run_draw", "run_draws", "draw_scenario", "theory_bound",
+           "outside_sampled_limit", "record_ok", "PER_JOINT", "COMMON"]
+
+#: The fields of every record: the draw, its point, its error ('' when it ran) and
+#: whether its gains are outside the sampled-loop limit (None: not modelled).
+COMMON = ("draw", "params", "error", "outside_sampled_limit")
+#: A finished draw's per-joint fields (one value per joint, the model's order) beside
+#: ``joint_names``, and what each value is: ``finite`` a finite float >= 0, ``number``
+#: one >= 0 or NaN (none: a tracking run's overshoot), ``bound`` a finite float >= 0 or
+#: None (no finite promise), ``flag`` a bool.
+PER_JOINT: dict[str, str] = {
+    "max_deviation_deg": "finite", "theory_bound_deg": "bound", "overshoot_deg": "number",
+    "final_error_deg": "finite", "peak_torque": "finite", "peak_torque_over_limit": "finite",
+    "saturated_fraction": "finite", "settled": "flag", "torque_noise": "number"}
+#: Whether one per-joint value is of its kind (type checks exact: JSON's 0 is no 0.0).
+_KINDS: dict[str, Callable[[object], bool]] = {
+    "finite": lambda x: type(x) is float and 0.0 <= x < math.inf,
+    "number": lambda x: type(x) is float and (math.isnan(x) or 0.0 <= x < math.inf),
+    "bound": lambda x: x is None or (type(x) is float and 0.0 <= x < math.inf),
+    "flag": lambda x: type(x) is bool}
 
 
 def ship(spec: SweepSpec) -> Parcel:
-    """The parcel of ``spec`` for the workers (:mod:`ivsrc.analysis.parcel`)."""
-    return pack(spec, spec.scenario.paths)
+    """The parcel of ``spec`` for the workers (:mod:`ivsrc.analysis.parcel`).
+
+    Raises:
+        PartError: a part that does not pickle (a class defined inside a function, a
+            lambda, an open file), before any folder is made or any draw runs.
+    """
+    try:
+        return pack(spec, spec.scenario.paths)
+    except (pickle.PicklingError, TypeError, AttributeError) as exc:
+        raise PartError("scenario", type(exc).__name__, "parts that pickle (classes and "
+                        f"functions defined at a module's top level), to ship to the workers: "
+                        f"{exc}") from None
 
 
 def run_task(shipment: Parcel, batched: bool, indices: Sequence[int],
@@ -62,19 +98,69 @@ def _params(spec: SweepSpec, values: Sequence[float]) -> dict[str, float]:
     return {d.name: float(v) for d, v in zip(spec.dimensions, values, strict=True)}
 
 
+def _checked(spec: SweepSpec, indices: Sequence[int], values: Sequence[Sequence[float]]
+             ) -> tuple[list[int], list[list[float]]]:
+    """The draws' indices and points, refused by name unless they are the sweep's.
+
+    Raises:
+        PartError: ``spec`` is not a SweepSpec, or a list is not one.
+        ShapeError: ``values`` not one point per index, or a point not one value per dimension.
+        ParameterError: an index outside ``[0, count)`` or given twice, a value that is
+            not a finite number (one outside its range is the part's to refuse: a row).
+    """
+    _validate.instance("spec", spec, SweepSpec, "an ivsrc SweepSpec")
+    for name, given in (("indices", indices), ("values", values)):
+        if isinstance(given, (str, bytes)) or not isinstance(given, (Sequence, np.ndarray)):
+            raise PartError(name, given, "a sequence")
+    if len(values) != len(indices):
+        raise ShapeError("values", (len(indices), len(spec.dimensions)), (len(values),))
+    out = [_validate.integer("index", i, low=0, high=spec.count - 1) for i in indices]
+    if len(set(out)) != len(out):
+        raise ParameterError("indices", list(indices), "each draw once")
+    return out, [_validate.vector("values", v, len(spec.dimensions)).tolist() for v in values]
+
+
+def outside_sampled_limit(scenario: Scenario, parts: Parts) -> bool | None:
+    """Whether the draw's gains are outside the sampled loop's stability limit.
+
+    The check ``ivsrc simulate`` warns on
+    (:func:`~ivsrc.analysis.preflight.sampled_loop_report`), for the draw's gains,
+    sample time and true arm. None where the check does not model the loop
+    (another controller, a filtered observer, a differenced velocity).
+    """
+    report = sampled_loop_report(scenario, parts)
+    return None if report.check is None else not report.check.ok
+
+
 def run_draw(spec: SweepSpec, index: int, values: Sequence[float]) -> dict[str, Any]:
-    """Simulate one draw; its record: index, parameters, per-joint metrics (or the error)."""
-    params = _params(spec, values)
+    """Simulate one draw; its record: index, parameters, per-joint metrics (or the error).
+
+    Raises:
+        ParameterError: ``index`` or ``values`` not a draw of ``spec`` (see :func:`_checked`);
+            a draw that fails is a record with its error instead.
+    """
+    (index,), (point,) = _checked(spec, [index], [values])
+    params = _params(spec, point)
+    outside = None
     try:
-        scenario = draw_scenario(spec, index, values)
+        scenario = draw_scenario(spec, index, point)
         parts = scenario.build()
+        outside = outside_sampled_limit(scenario, parts)
         res = scenario.run(parts=parts)
         metrics = _metrics(res, parts.robot, parts.controller)
     except Exception as exc:  # a draw that fails does not stop the sweep: it is a row
         if interrupted(exc):
             raise KeyboardInterrupt from exc
-        return {"draw": index, "params": params, "error": _error_text(exc)}
-    return {"draw": index, "params": params, "error": "", **metrics}
+        return _failed(index, params, exc, outside)
+    return {"draw": index, "params": params, "error": "", "outside_sampled_limit": outside,
+            **metrics}
+
+
+def _failed(index: int, params: dict[str, float], exc: BaseException, outside: bool | None
+            ) -> dict[str, Any]:
+    """The record of a draw that raised."""
+    return {"draw": index, "params": params, "error": _error_text(exc),
+            "outside_sampled_limit": outside}
 
 
 def run_draws(spec: SweepSpec, indices: Sequence[int], values: Sequence[Sequence[float]]
@@ -84,15 +170,20 @@ def run_draws(spec: SweepSpec, indices: Sequence[int], values: Sequence[Sequence
     The records are :func:`run_draw`'s, from the batch's arithmetic (equal to a
     draw run alone to 1e-12, and the same whichever draws share the batch).
     """
+    indices, values = _checked(spec, indices, values)
     out: dict[int, dict[str, Any]] = {}
     parts: dict[int, Any] = {}
+    outside: dict[int, bool | None] = {}
     for i, v in zip(indices, values, strict=True):  # a draw that cannot be set up is a row
         try:
-            parts[i] = draw_scenario(spec, i, v).build()
+            scenario = draw_scenario(spec, i, v)
+            parts[i] = scenario.build()
+            outside[i] = outside_sampled_limit(scenario, parts[i])
         except Exception as exc:
             if interrupted(exc):
                 raise KeyboardInterrupt from exc
-            out[i] = {"draw": i, "params": _params(spec, v), "error": _error_text(exc)}
+            parts.pop(i, None)
+            out[i] = _failed(i, _params(spec, v), exc, None)
     good = [i for i in indices if i in parts]
     if good:
         first = parts[good[0]]
@@ -107,11 +198,45 @@ def run_draws(spec: SweepSpec, indices: Sequence[int], values: Sequence[Sequence
         by_draw = dict(zip(indices, values, strict=True))
         for i, res in zip(good, runs, strict=True):
             p = _params(spec, by_draw[i])
-            out[i] = ({"draw": i, "params": p, "error": _error_text(res)}
-                      if isinstance(res, Exception) else
-                      {"draw": i, "params": p, "error": "",
+            out[i] = (_failed(i, p, res, outside[i]) if isinstance(res, Exception) else
+                      {"draw": i, "params": p, "error": "", "outside_sampled_limit": outside[i],
                        **_metrics(res, parts[i].robot, parts[i].controller)})
     return [out[i] for i in indices]
+
+
+def record_ok(rec: object, spec: SweepSpec, pts: np.ndarray, joints: Sequence[str]) -> bool:
+    """Whether ``rec`` is a record this sweep's draws write, as a resumed sweep trusts it.
+
+    Its draw an index of the sweep, its point that draw's (bit for bit:
+    ``pts[draw]``), its fields :data:`COMMON` (a failed draw) or those and
+    :data:`PER_JOINT` and ``joint_names`` (a finished one), no other; its joints
+    ``joints``, each per-joint list one value per joint of its kind.
+
+    Args:
+        rec: A record as read back (``json.loads`` of one line).
+        spec: The sweep.
+        pts: Its points (:func:`~ivsrc.analysis.sweep.spec.points`).
+        joints: The robot's controlled joints in the model's order.
+    """
+    if not isinstance(rec, dict):
+        return False
+    draw, params, error = rec.get("draw"), rec.get("params"), rec.get("error")
+    if type(draw) is not int or not 0 <= draw < len(pts) or type(error) is not str:
+        return False
+    if not isinstance(params, dict) or len(params) != len(spec.dimensions) or not all(
+            type(params.get(d.name)) is float and params[d.name].hex() == float(x).hex()
+            for d, x in zip(spec.dimensions, pts[draw], strict=True)):
+        return False
+    flag = rec.get("outside_sampled_limit", 0)
+    if flag is not None and type(flag) is not bool:
+        return False
+    if error:
+        return rec.keys() == set(COMMON)
+    if rec.keys() != {*COMMON, *PER_JOINT, "joint_names"} or rec["joint_names"] != list(joints):
+        return False
+    n = len(joints)
+    return all(type(rec[key]) is list and len(rec[key]) == n and all(map(_KINDS[kind], rec[key]))
+               for key, kind in PER_JOINT.items())
 
 
 def _error_text(exc: BaseException) -> str:

@@ -7,6 +7,14 @@
 - **Nothing lost.** Each finished draw is appended to ``draws.jsonl`` in the
   output folder as one whole line; a sweep started again with
   ``resume=True`` reads it back and computes only the missing draws.
+- **Nothing trusted.** A line read back is a record only if it is whole,
+  UTF-8, at most :data:`MAX_LINE_BYTES`, nested at most
+  :data:`~ivsrc._validate.MAX_JSON_DEPTH` deep, and one the sweep's draws
+  write (:func:`~ivsrc.analysis.sweep.draw.record_ok`: its point bit for
+  bit, its joints, every value of its type); a draw recorded twice counts as
+  neither. Anything else is recomputed, so the table is the one an
+  undamaged record gives. A ``spec.json`` of other settings, or one that
+  cannot be read, is refused.
 - **Batches.** Draws that differ only in the controller's gains
   (:data:`~ivsrc.analysis.sweep.spec.CONTROLLER_DIMENSIONS`) share the true
   model and run together, up to :data:`BATCH_DRAWS` per task. Whether a draw
@@ -19,28 +27,28 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
 from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
 
-from ...columns import RECORDED
+from ... import _validate
 from ...control.controller import IVSRCSpec
 from ...control.observer import TDEObserverSpec
-from ...errors import ExecutorError, ParameterError
+from ...errors import ExecutorError, ParameterError, PartError
 from ...model.parameters import ParameterSet
 from ...outputs import check_folder, write_text_atomic
 from ...sim.plant import PinocchioPlantSpec
 from ...sim.sensor import PerfectSensor
 from ..parcel import Parcel
-from .draw import run_task, ship
+from .draw import record_ok, run_task, ship
 from .spec import CONTROLLER_DIMENSIONS, SweepSpec, points
 from .tables import SweepResult, check_tables
 
 __all__ = ["sweep", "Task", "tasks", "batchable_spec", "BATCH_DRAWS", "CHUNK_SHARE",
-           "MAX_CHUNK", "RECORD", "SPEC"]
+           "MAX_CHUNK", "RECORD", "SPEC", "MAX_LINE_BYTES", "MAX_SPEC_BYTES", "MAX_WINDOW"]
 
 #: Most draws of one batch (one task). Larger batches cost less per draw, smaller
 #: ones lose less work to a killed worker and share the work out more evenly.
@@ -51,51 +59,118 @@ BATCH_DRAWS = 32
 CHUNK_SHARE, MAX_CHUNK = 32, 8
 #: The record of finished draws, and the spec it belongs to, in the output folder.
 RECORD, SPEC = "draws.jsonl", "spec.json"
+#: Longest record line read back [bytes]: a draw's line is a few kB (its error's
+#: message included); a longer one is damage, skipped without holding it in memory.
+MAX_LINE_BYTES = 1 << 20
+#: Largest ``spec.json`` read back [bytes] (a scenario with a long tabulated reference
+#: is a few MB).
+MAX_SPEC_BYTES = 64 << 20
+#: Most tasks in flight at once (``window``): each holds its draws' arrays in a worker.
+MAX_WINDOW = 4096
 
 
-def _read_record(folder: Path, spec: SweepSpec) -> dict[int, dict[str, Any]]:
-    """The draws already finished in ``folder`` (whole lines only), after checking its spec."""
+def _refuse(folder: Path, why: str) -> ParameterError:
+    return ParameterError("resume", str(folder), f"a folder a sweep wrote ({why})")
+
+
+def _check_stored_spec(folder: Path, spec: SweepSpec) -> None:
+    """The folder's ``spec.json`` is ``spec``'s, or the resume is refused naming ``resume``."""
     stored = folder / SPEC
     if not stored.is_file():
-        raise ParameterError("resume", str(folder), f"a folder a sweep wrote (no {SPEC})")
+        raise _refuse(folder, f"no {SPEC}")
     try:
-        same = json.loads(stored.read_text()) == json.loads(spec.to_json())
-    except (ValueError, UnicodeDecodeError):
-        raise ParameterError("resume", str(folder), f"a folder a sweep wrote (its {SPEC} is "
-                             "not JSON)") from None
-    if not same:
+        with open(stored, "rb") as fh:
+            data = fh.read(MAX_SPEC_BYTES + 1)
+    except OSError as exc:
+        raise _refuse(folder, f"its {SPEC} cannot be read: {exc.strerror}") from None
+    if len(data) > MAX_SPEC_BYTES:
+        raise _refuse(folder, f"its {SPEC} is over {MAX_SPEC_BYTES >> 20} MiB")
+    mine = spec.to_json()
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError:
+        raise _refuse(folder, f"its {SPEC} is not JSON (not UTF-8)") from None
+    if text.strip() == mine:  # the text we wrote
+        return
+    # Another text is parsed (its nesting bounded first: json.loads recurses) and compared.
+    if not _validate.json_depth_ok(text):
+        raise _refuse(folder, f"its {SPEC} is not JSON (nested over "
+                      f"{_validate.MAX_JSON_DEPTH} deep)")
+    try:
+        theirs = json.loads(text)
+    except ValueError:
+        raise _refuse(folder, f"its {SPEC} is not JSON") from None
+    if theirs != json.loads(mine):
         raise ParameterError("resume", str(folder), "a sweep of the same settings (its "
                              f"{SPEC} differs: start a new --out instead)")
-    done: dict[int, dict[str, Any]] = {}
+
+
+def _lines(path: Path) -> Iterator[bytes | None]:
+    """The record's lines, each whole; None for one over MAX_LINE_BYTES or cut at the end.
+
+    A long line is read past in pieces of MAX_LINE_BYTES, never held whole.
+    """
+    with open(path, "rb") as fh:
+        while line := fh.readline(MAX_LINE_BYTES + 1):
+            if line.endswith(b"\n"):
+                yield line
+                continue
+            yield None
+            while line and not line.endswith(b"\n"):
+                line = fh.readline(MAX_LINE_BYTES)
+
+
+def _read_record(folder: Path, spec: SweepSpec, pts: np.ndarray) -> dict[int, dict[str, Any]]:
+    """The draws already finished in ``folder`` that it can trust, after checking its spec.
+
+    A draw recorded twice is trusted in neither copy (the engine writes each once).
+    """
+    _check_stored_spec(folder, spec)
     record = folder / RECORD
-    if record.is_file():
-        for line in record.read_text(errors="replace").splitlines(keepends=True):
-            rec = _parse_record(line, spec)
+    if not record.is_file():
+        return {}
+    joints = list(spec.scenario.robot.load().joint_names)
+    done: dict[int, dict[str, Any]] = {}
+    twice: set[int] = set()
+    try:
+        for line in _lines(record):
+            rec = _parse_record(line, spec, pts, joints)
             if rec is not None:
+                if rec["draw"] in done:
+                    twice.add(rec["draw"])
                 done[rec["draw"]] = rec
+    except OSError as exc:
+        raise _refuse(folder, f"its {RECORD} cannot be read: {exc.strerror}") from None
+    for i in twice:
+        del done[i]
     return done
 
 
-def _parse_record(line: str, spec: SweepSpec) -> dict[str, Any] | None:
+def _parse_record(line: bytes | None, spec: SweepSpec, pts: np.ndarray, joints: list[str]
+                  ) -> dict[str, Any] | None:
     """A whole, well-formed record of this sweep, or None (recomputed: a cut or damaged line)."""
-    if not line.endswith("\n"):
+    if line is None:
         return None
     try:
-        rec = json.loads(line)
+        text = line.decode("utf-8")
+    except UnicodeDecodeError:
+        return None
+    # Nesting is at most the brackets counted (fast, in C); only a line with many is scanned.
+    if (text.count("[") + text.count("{") > _validate.MAX_JSON_DEPTH
+            and not _validate.json_depth_ok(text)):
+        return None
+    try:
+        rec = json.loads(text)
     except ValueError:
         return None
-    dims = {d.name for d in spec.dimensions}
-    ok = (isinstance(rec, dict) and isinstance(rec.get("draw"), int)
-          and 0 <= rec["draw"] < spec.count and isinstance(rec.get("params"), dict)
-          and set(rec["params"]) == dims and isinstance(rec.get("error"), str)
-          and (rec["error"] != "" or all(k in rec for k in (*RECORDED, "joint_names"))))
-    return rec if ok else None
+    return rec if record_ok(rec, spec, pts, joints) else None
 
 
-def _start_record(folder: Path, spec: SweepSpec, resume: bool) -> dict[int, dict[str, Any]]:
+def _start_record(folder: Path, spec: SweepSpec, resume: bool, pts: np.ndarray
+                  ) -> dict[int, dict[str, Any]]:
     check_folder(folder, "out")
     if resume:
-        done = _read_record(folder, spec)
+        done = _read_record(folder, spec, pts)
         # Rewrite whole lines only, so appends start on a fresh line.
         write_text_atomic(folder / RECORD, "".join(json.dumps(r) + "\n"
                                                    for r in done.values()), name="out")
@@ -199,6 +274,19 @@ def _records_of(fut: Future[Any], done: int, total: int) -> list[dict[str, Any]]
     return rec if isinstance(rec, list) else [rec]
 
 
+def _check_call(spec: SweepSpec, executor: Executor | None, resume: bool,
+                progress: Callable[[int, int, str], None] | None, window: int) -> int:
+    """:func:`sweep`'s arguments, refused by name before any folder is made; the window."""
+    _validate.instance("spec", spec, SweepSpec, "an ivsrc SweepSpec")
+    if executor is not None:
+        _validate.instance("executor", executor, Executor, "a concurrent.futures.Executor")
+    if not isinstance(resume, bool):
+        raise ParameterError("resume", resume, "True or False")
+    if progress is not None and not callable(progress):
+        raise PartError("progress", progress, "a function progress(done, total, label)")
+    return _validate.integer("window", window, low=1, high=MAX_WINDOW)
+
+
 def sweep(spec: SweepSpec, out: str | os.PathLike[str] | None = None, *,
           executor: Executor | None = None, resume: bool = False,
           progress: Callable[[int, int, str], None] | None = None,
@@ -211,23 +299,30 @@ def sweep(spec: SweepSpec, out: str | os.PathLike[str] | None = None, *,
         executor: Runs the draws (default: in this process).
         resume: Continue the sweep recorded in ``out``: only missing draws run.
         progress: Called as ``progress(done, total, label)`` after each draw.
-        window: Most tasks in flight at once (a task is one draw or one batch; bounds
-            memory and lost work).
+        window: Most tasks in flight at once, 1 to :data:`MAX_WINDOW` (a task is one
+            draw or one batch; bounds memory and lost work).
 
     Returns:
         The :class:`~ivsrc.analysis.sweep.tables.SweepResult` (tables written into
         ``out`` when given).
+
+    Raises:
+        ParameterError: a bad argument (before any folder is made), or ``resume`` into a
+            folder whose ``spec.json`` is another sweep's or cannot be read.
+        PartError: a part that does not pickle.
+        ExecutorError: the executor failed; the finished draws are recorded.
     """
     from ..executors import SerialExecutor
 
+    window = _check_call(spec, executor, resume, progress, window)
     folder = None if out is None else Path(out)
+    pts = points(spec)
+    shipment = ship(spec)  # a part that does not pickle fails before the folder is made
     if folder is not None:
         check_tables()
-    done = {} if folder is None else _start_record(folder, spec, resume)
-    pts = points(spec)
+    done = {} if folder is None else _start_record(folder, spec, resume, pts)
     todo = tasks(spec, pts, [i for i in range(spec.count) if i not in done])
     pool = executor or SerialExecutor()
-    shipment = ship(spec)
     if isinstance(pool, SerialExecutor):
         # It runs a task at submission: a window of one records each draw as it ends,
         # so a Ctrl-C loses only the draw that was running.

@@ -8,8 +8,10 @@ or one of the named dimensions of :data:`DIMENSIONS` (``mass_error`` is
 ``noise_q`` the sensor's position noise, ``link:<name>`` one link's mass
 error, ...). :class:`SweepSpec` is picklable and stored beside the results,
 so a sweep can be resumed; both ends of every range are applied to the
-scenario when the spec is made, so a value the part refuses fails before
-any draw, naming the field.
+scenario when the spec is made (and a changed true arm built), so a value
+the part refuses, a link or a payload frame the robot does not have, or a
+run too large fails before any draw and before any folder is made, naming
+the field.
 """
 
 from __future__ import annotations
@@ -23,19 +25,26 @@ from typing import Any
 import numpy as np
 
 from ... import _validate
-from ...errors import ParameterError, PartError
+from ...errors import IvsrcError, ParameterError, PartError
 from ...model.parameters import MAX_MASS_ERROR, MAX_PAYLOAD, ParameterSet, Payload, build_model
+from ...model.robot import Robot
 from ...scenario.scenario import Scenario
 from ...sim.joint_sensor import JointSensorSpec
 from ...sim.mujoco_plant import MujocoPlantSpec
 from ...sim.sensor import PerfectSensor
+from ...sim.simulate import check_run_size
 
 __all__ = ["Dimension", "SweepSpec", "points", "apply", "replace_path", "DIMENSIONS",
-           "CONTROLLER_DIMENSIONS", "METHODS", "MAX_DRAWS", "DEFAULT_DRAWS"]
+           "LINK_DOMAIN", "CONTROLLER_DIMENSIONS", "METHODS", "MAX_DRAWS", "DEFAULT_DRAWS",
+           "MAX_DIMENSIONS", "MAX_NAME"]
 
-#: The named dimensions, with their unit and range (low, low excluded, high).
+#: Every kind of dimension by name, with its unit and physical domain (low, low excluded,
+#: high): a mass error above -1 (no negative mass), a payload, friction and noise std
+#: from 0, a sample time and a boundary layer above 0, gains from 0 (0: time-delay control).
 #: ``kx1``, ``kx2`` and ``delta`` set that gain of every joint; ``friction_scale``
-#: multiplies the true arm's joint friction (the truth's, else the URDF's).
+#: multiplies the true arm's joint friction (the truth's, else the URDF's). A
+#: ``link:<name>`` dimension has :data:`LINK_DOMAIN`; a field path the domain its
+#: part checks (both ends applied when the spec is made).
 DIMENSIONS: dict[str, tuple[str, tuple[float, bool, float]]] = {
     "mass_error": ("", (-1.0, True, MAX_MASS_ERROR)), "payload": ("kg", (0.0, False, MAX_PAYLOAD)),
     "viscous": ("N m s/rad", (0.0, False, 1e6)), "coulomb": ("N m", (0.0, False, 1e6)),
@@ -43,6 +52,8 @@ DIMENSIONS: dict[str, tuple[str, tuple[float, bool, float]]] = {
     "kx1": ("1/s", (0.0, False, 1e6)), "kx2": ("rad/s^2", (0.0, False, 1e6)),
     "delta": ("rad/s", (0.0, True, 1e6)),
     "friction_scale": ("", (0.0, False, 1e3))}
+#: The domain of ``link:<name>``: one link's relative mass error, as ``mass_error``'s.
+LINK_DOMAIN = DIMENSIONS["mass_error"]
 #: Dimensions that change the controller only. Draws equal in every other one share
 #: the true model, and run as one batch (:func:`~ivsrc.sim.batch.simulate_batch`).
 CONTROLLER_DIMENSIONS = ("kx1", "kx2", "delta", "controller.kx1", "controller.kx2",
@@ -53,6 +64,12 @@ METHODS = ("uniform", "lhs", "grid")
 MAX_DRAWS = 1_000_000
 #: Draws when none are asked for.
 DEFAULT_DRAWS = 100
+#: Most parameters one sweep varies: each is a column of the table and of the points
+#: (``count x dimensions`` floats in memory); a grid of two values over more already
+#: has more than MAX_DRAWS points.
+MAX_DIMENSIONS = 32
+#: Longest name of a dimension [characters] (a field path is a few dozen).
+MAX_NAME = 200
 
 
 def replace_path(obj: Any, path: str, value: Any, *, where: str = "") -> Any:
@@ -88,16 +105,20 @@ class Dimension:
     high: float
 
     def __post_init__(self) -> None:
-        if not isinstance(self.name, str) or not (
+        if not isinstance(self.name, str) or len(self.name) > MAX_NAME or not (
                 self.name in DIMENSIONS or "." in self.name
                 or (self.name.startswith("link:") and len(self.name) > 5)):
-            raise ParameterError("dimension", self.name, f"one of {', '.join(DIMENSIONS)}, "
-                                 "link:<name> or a field path (controller.kx1)")
-        bounds = DIMENSIONS.get(self.name, ("", (-1.0, True, MAX_MASS_ERROR)))[1] \
-            if "." not in self.name else (None, True, None)
+            shown = self.name if not isinstance(self.name, str) or len(self.name) <= MAX_NAME \
+                else f"{self.name[:MAX_NAME]}... ({len(self.name)} characters)"
+            raise ParameterError("dimension", shown, f"one of {', '.join(DIMENSIONS)}, "
+                                 "link:<name> or a field path (controller.kx1), at most "
+                                 f"{MAX_NAME} characters")
+        unit, bounds = DIMENSIONS.get(self.name, LINK_DOMAIN) if "." not in self.name \
+            else ("", (None, True, None))
         lo_b, excluded, hi_b = bounds
-        values = [_validate.scalar(f"{self.name} {end}", getattr(self, end), low=lo_b,
-                                   low_open=excluded, high=hi_b) for end in ("low", "high")]
+        values = [_validate.scalar(f"{self.name} {end}", getattr(self, end), unit=unit,
+                                   low=lo_b, low_open=excluded, high=hi_b)
+                  for end in ("low", "high")]
         if values[1] < values[0]:
             raise ParameterError(f"{self.name} high", values[1], f">= its low end {values[0]:g}")
         object.__setattr__(self, "low", values[0])
@@ -171,31 +192,71 @@ class SweepSpec:
 
     def __post_init__(self) -> None:
         _validate.instance("scenario", self.scenario, Scenario, "an ivsrc.Scenario")
-        if self.method not in METHODS:
+        if not isinstance(self.method, str) or self.method not in METHODS:
             raise ParameterError("method", self.method, f"one of {', '.join(METHODS)}")
-        for name, value, low in (("draws", self.draws, 1), ("grid", self.grid, 1),
-                                 ("seed", self.seed, 0)):
-            if isinstance(value, bool) or not isinstance(value, int) or value < low:
-                raise ParameterError(name, value, f"an integer >= {low}")
-        if isinstance(self.dimensions, (str, Dimension)) or not self.dimensions or not all(
-                isinstance(d, Dimension) for d in self.dimensions):
-            raise PartError("dimensions", self.dimensions, "a non-empty tuple of Dimension")
-        object.__setattr__(self, "dimensions", tuple(self.dimensions))
-        names = [d.name for d in self.dimensions]
-        if len(set(names)) != len(names):
-            raise ParameterError("dimensions", names, "each parameter swept once")
-        if self.count > MAX_DRAWS:
-            raise ParameterError("grid" if self.method == "grid" else "draws", self.count,
-                                 f"at most {MAX_DRAWS} simulations per sweep")
+        set_ = object.__setattr__
+        for name, low in (("draws", 1), ("grid", 1), ("seed", 0)):
+            set_(self, name, _validate.integer(name, getattr(self, name), low=low))
+        self._check_dimensions()
         if self.eps1 is not None:
-            eps1: float = _validate.scalar("eps1", self.eps1, unit="rad", low=0.0)
-            object.__setattr__(self, "eps1", eps1)
+            set_(self, "eps1", _validate.scalar("eps1", self.eps1, unit="rad", low=0.0))
+        if self.payload_frame is not None and (not isinstance(self.payload_frame, str)
+                                               or not self.payload_frame):
+            raise PartError("payload_frame", self.payload_frame, "a frame's name, or None "
+                            "(the tip frame)")
+        names = [d.name for d in self.dimensions]
         if isinstance(self.scenario.plant, MujocoPlantSpec) and "coulomb" in names:
             raise ParameterError("coulomb", "swept", "left out with the MuJoCo plant (MuJoCo's "
                                  "frictionloss is another law than ivsrc's tanh one)")
-        for d in self.dimensions:  # both ends through the parts' own checks, before any draw
+        robot = self.scenario.robot.load()  # a robot that cannot load fails here, not per draw
+        if self.payload_frame is not None and not robot.model.existFrame(self.payload_frame):
+            raise ParameterError("payload_frame", self.payload_frame,
+                                 f"a frame of the model (for example {robot.tip_frame!r})")
+        self._check_ends(robot)
+
+    def _check_dimensions(self) -> None:
+        """The box: a non-empty tuple of distinct dimensions, not too many, not too many points."""
+        dims = self.dimensions
+        if not isinstance(dims, (tuple, list)) or not dims or not all(
+                isinstance(d, Dimension) for d in dims):
+            raise PartError("dimensions", dims, "a non-empty tuple of Dimension")
+        if len(dims) > MAX_DIMENSIONS:
+            raise ParameterError("dimensions", f"{len(dims)} parameters",
+                                 f"at most {MAX_DIMENSIONS} swept parameters")
+        object.__setattr__(self, "dimensions", tuple(dims))
+        names = [d.name for d in dims]
+        if len(set(names)) != len(names):
+            raise ParameterError("dimensions", names, "each parameter swept once")
+        if self.method == "grid" and self.grid > MAX_DRAWS:  # before grid ** d, however large
+            raise ParameterError("grid", self.grid, f"at most {MAX_DRAWS} simulations per sweep")
+        if self.count > MAX_DRAWS:
+            raise ParameterError("grid" if self.method == "grid" else "draws", self.count,
+                                 f"at most {MAX_DRAWS} simulations per sweep")
+
+    def _check_ends(self, robot: Robot) -> None:
+        """Both ends of every range through the parts' own checks, and the run's size.
+
+        A changed true arm is built (a link or a payload frame the robot does not
+        have fails here); the run at the smallest and largest swept sample time
+        must fit (:func:`~ivsrc.sim.simulate.check_run_size`).
+        """
+        sc = self.scenario
+        for h in {sc.h, *(end for d in self.dimensions if d.name == "h"
+                          for end in (d.low, d.high))}:
+            check_run_size(sc.duration, h, sc.substeps, robot.nv)
+        for d in self.dimensions:
             for end in (d.low, d.high):
-                apply(self.scenario, d.name, end, self.payload_frame)
+                changed = apply(sc, d.name, end, self.payload_frame)
+                if changed.truth is sc.truth or not isinstance(changed.truth, ParameterSet):
+                    continue
+                try:
+                    build_model(robot, changed.truth)
+                except IvsrcError:
+                    if not d.name.startswith("link:"):
+                        raise
+                    raise ParameterError("dimension", d.name, "link:<a link or joint the "
+                                         "controlled joints move> (for example "
+                                         f"link:{robot.joint_names[-1]})") from None
 
     @property
     def count(self) -> int:
