@@ -132,7 +132,7 @@ CLI = [
  (["design", "--robot", "panda", "--target-deg", "400", "0", "0", "-100", "0", "100", "0"], "--target-deg must be inside joint panda_joint1"),
  (S + ["--via-deg", "10", "10"], "given with --segment-time S"),
  (S + ["--segment-time", "1"], "given with --via-deg"),
- (S + ["--via-deg", "10", "10", "--segment-time", "-1"], "--segment-time must be > 0"),
+ (S + ["--via-deg", "10", "10", "--segment-time", "-1"], "--segment-time must be >= 1e-06"),
  (S + ["--via-deg", "10", "10", "--segment-time", "1", "--limits"], "left out with --limits"),
  (S + ["--via-deg", "10", "10", "--limits", "--max-acc", "0"], "--max-acc must be > 0"),
  (S + ["--via-deg", "10", "10", "--limits", "--max-jerk", "-1"], "--max-jerk must be > 0"),
@@ -157,7 +157,6 @@ CLI = [
  (S + ["--torque-limit", "1", "--no-torque-limit"], "not allowed with argument"),
  (S + ["--torque-limit", "1"], "infeasible motion"),
  (S + ["--settle-tol", "0"], "--settle-tol must be > 0"),
- (S + ["--settle-tol", "1", "2", "3"], r"--settle-tol must have shape \(2,\)"),
  # outputs
  (S + ["--json", "/no/such/dir/x.json"], "--json must be a writable file path"),
  (S + ["--json", "{tmp}/afolder"], "is a folder, not a regular file"),
@@ -194,7 +193,7 @@ CLI = [
  (["design", "--robot", "two_link", "--payload", "-1"], "payload must be >= 0"),
  (["design", "--robot", "two_link", "--viscous", "-1"], "--viscous must be >= 0"),
  (["design", "--robot", "two_link", "--margin", "1.5", "--fit-limits"], "margin"),
- (["design", "--robot", "two_link", "--samples", "-1"], "--samples must be an integer >= 0"),
+ (["design", "--robot", "two_link", "--samples", "-1"], "--samples must be an integer from 0 to 100000"),
  (["design", "--robot", "two_link", "--json", "{tmp}/afolder"], "is a folder"),
  (["design", "--robot", "two_link", "--h", "0"], "--h must be > 0"),
  # check
@@ -419,6 +418,62 @@ API = [
 ]
 
 
+V = ["simulate", "--duration", "0.2", "--via-deg", "10", "10"]
+D = ["design", "--robot", "two_link"]
+#: The second round of hardening (issue 28): flags named as typed, sizes bounded before any
+#: work, a scenario file's own keys named, references that would overflow or vanish refused.
+CLI2 = [
+ (S + ["--settle-tol", "-1"], r"^ivsrc: error: --settle-tol must be > 0 \[deg\], got -1.0$"),
+ (S + ["--settle-tol", "1", "-2"], r"--settle-tol must be > 0 \[deg\], got -2.0"),
+ (S + ["--settle-tol", "nan"], r"--settle-tol must be finite \[deg\]"),
+ (S + ["--payload", "1", "--payload-at", "0.1", "1e9"], r"--payload-at KG must be <= 1e\+06"),
+ (S + ["--payload", "1", "--payload-at", "0.1", "nan"], "--payload-at KG must be finite"),
+ (S + ["--payload", "1", "--payload-at", "0.1", "inf"], "--payload-at KG must be finite"),
+ (S + ["--payload", "1", "--payload-at", "nan", "1"], "--payload-at T must be finite"),
+ (S + ["--encoder-counts", "1.5"], "--encoder-counts must be an integer"),
+ (S + ["--encoder-counts", "1e30"], "--encoder-counts must be an integer from 1 to"),
+ (S + ["--dropout", "2"], "--dropout must be <= 1"),
+ (S + ["--plant", "mujoco", "--mjcf", "{tmp}/broken.xml"], "^ivsrc: error: --mjcf MJCF '.*broken.xml' could not be parsed"),
+ (["simulate", "--mjcf", "{tmp}/broken.xml", "--duration", "0.2"], "--mjcf MJCF .* could not be parsed"),
+ (S + ["--robot", "{tmp}/broken.xml"], "--robot MJCF .* could not be parsed"),
+ (D + ["--mjcf", "{tmp}/broken.xml"], "--mjcf MJCF .* could not be parsed"),
+ (["design", "--mjcf", "{tmp}/broken.xml"], "--mjcf MJCF .* could not be parsed"),
+ (V + ["--segment-time", "1e-300"], r"--segment-time must be >= 1e-06 \[s\], got 1e-300"),
+ (V + ["--segment-time", "1e300"], r"--segment-time must be <= 500000 \[s\], got 1e\+300"),
+ (V + ["--segment-time", "0"], r"--segment-time must be >= 1e-06"),
+ (V + ["--segment-time", "nan"], "--segment-time must be finite"),
+ (V + ["--segment-time", "inf"], "--segment-time must be finite"),
+ (V + ["--segment-time", "1e-7"], r"--segment-time must be >= 1e-06"),
+ (["simulate", "--duration", "20000", "--record", "{tmp}/r.html"], "--fps must be <= 10 1/s for 20000 s"),
+ (["simulate", "--duration", "100", "--record", "{tmp}/r.html", "--fps", "2500"], "--fps must be <= the sample rate"),
+ (["simulate", "--duration", "5000", "--record", "{tmp}/r.html", "--fps", "50"], r"--fps must be <= 40 1/s for 5000 s \(at most 200000 frames"),
+ (D + ["--samples", "1000000000"], "--samples must be an integer from 0 to 100000, got 1000000000"),
+ (D + ["--samples", "100001"], "--samples must be an integer from 0 to 100000"),
+ (D + ["--delay-samples", "99"], "--delay-samples must be at most 4"),
+ (D + ["--delay-samples", "-1"], "--delay-samples must be"),
+ (D + ["--verify", "100000000"], "--verify must be an integer from 0"),
+ (["design", "--samples", "5"], "--samples must be used with --robot"),
+ (["simulate", "--scenario", "{tmp}/pole.toml"], r"^ivsrc: error: the scenario's controller.poles must be > 0, got -6.0$"),
+ (["simulate", "--scenario", "{tmp}/kx1.toml"], "the scenario's controller.kx1 must be >= 0"),
+ (["simulate", "--scenario", "{tmp}/nan.toml"], "the scenario's controller.kx2 must be finite"),
+ (["simulate", "--scenario", "{tmp}/text.toml"], "the scenario's controller.delta must be"),
+ (["simulate", "--scenario", "{tmp}/counts.toml"], "the scenario's sensor.counts must be an integer"),
+ (["simulate", "--scenario", "{tmp}/noise.toml"], "the scenario's sensor.noise_q must be >= 0"),
+ (["simulate", "--scenario", "{tmp}/limit.toml"], "the scenario's actuator.limit must be > 0"),
+ (["simulate", "--scenario", "{tmp}/duration.toml"], "the scenario's duration must be > 0"),
+ (["simulate", "--scenario", "{tmp}/h.toml"], "the scenario's h must be > 0"),
+ (["simulate", "--scenario", "{tmp}/settle.toml"], "the scenario's settle_tolerance must be"),
+ (["check", "--scenario", "{tmp}/pole.toml"], "the scenario's controller.poles must be > 0"),
+ (["design", "--scenario", "{tmp}/pole.toml"], "the scenario's controller.poles must be > 0"),
+ (["compare", "--scenario", "{tmp}/pole.toml"], "the scenario's controller.poles must be > 0"),
+ (["compare", "--duration", "0.2", "--out", "/proc/ivsrc-out"], "^ivsrc: error: --out must be a writable folder, '/proc/ivsrc-out' is in a folder that is not writable"),
+ (["sweep", "--duration", "0.2", "--mass-uncertainty", "0.1", "--draws", "2", "--out", "/proc/ivsrc-out"], "--out must be a writable folder, '/proc/ivsrc-out'"),
+ (["design", "--robot", "two_link", "--executor", "dask", "--dask", ""], "--dask must be local or .*not an empty address"),
+ (["compare", "--duration", "0.2", "--executor", "dask", "--dask", "ucx://127.0.0.1:1"], "--dask must be .*the scheme 'ucx' is not supported"),
+ (["design", "--robot", "two_link", "--executor", "dask", "--dask-timeout", "3"], "--dask-timeout must be given with --dask"),
+]
+
+
 @pytest.fixture(scope="module")
 def files(tmp_path_factory):
     """A folder with a symlink, a garbage URDF, a sub-folder and a copy of two_link.urdf."""
@@ -429,6 +484,16 @@ def files(tmp_path_factory):
     (tmp / "mine.urdf").write_text(R.urdf_path.read_text())
     (tmp / "bad.toml").write_text("nope = 1\n")
     (tmp / "good.toml").write_text("h = 0.002\n")
+    (tmp / "broken.xml").write_text("<mujoco><worldbody\n")
+    for name, table in (("pole", "poles = -6.0"), ("kx1", "kx1 = -1.0"), ("nan", "kx2 = nan"),
+                        ("text", 'delta = "wide"')):
+        (tmp / f"{name}.toml").write_text(f'[controller]\nkind = "ivsrc"\n{table}\n')
+    (tmp / "counts.toml").write_text('[sensor]\nkind = "joint"\ncounts = 1.5\n')
+    (tmp / "noise.toml").write_text('[sensor]\nkind = "joint"\nnoise_q = -1.0\n')
+    (tmp / "limit.toml").write_text('[actuator]\nkind = "torque_limit"\nlimit = [-1.0, 2.0]\n')
+    (tmp / "duration.toml").write_text("duration = -1.0\n")
+    (tmp / "h.toml").write_text("h = 0.0\n")
+    (tmp / "settle.toml").write_text("settle_tolerance = [-0.01, 0.01]\n")
     return tmp
 
 
@@ -456,6 +521,18 @@ def test_bad_cli_input_exits_2_with_one_line(files, argv, message, capsys):
     after = {p.name: p.read_bytes() if p.is_file() and not p.is_symlink() else None
              for p in files.iterdir()}
     assert after == before  # nothing written, replaced or left half-written
+
+
+@pytest.mark.parametrize("argv, message", CLI2, ids=[" ".join(a)[:60] for a, _ in CLI2])
+def test_bad_cli_input_of_the_second_round_exits_2_with_one_line(files, argv, message, capsys):
+    """Exit 2 before any work, stderr one line that names the flag (or file key) as typed."""
+    test_bad_cli_input_exits_2_with_one_line(files, argv, message, capsys)
+
+
+def test_the_second_round_has_distinct_cases():
+    """Every second-round case is a distinct command line, none already in the first round."""
+    assert len({tuple(a) for a, _ in CLI2}) == len(CLI2)
+    assert not {tuple(a) for a, _ in CLI2} & {tuple(a) for a, _ in CLI}
 
 
 @pytest.mark.parametrize("index", range(len(API)))

@@ -372,7 +372,7 @@ def test_fit_limits_on_a_robot_without_limits_exits_2(capsys):
 TRACK_BAD = [
     (["--via-deg", "90", "0", "0"], r"--via-deg must have shape \(2,\)"),
     (["--via-deg", "90", "-60"], "--via-deg must be given with --segment-time S"),
-    (["--via-deg", "90", "-60", "--segment-time", "0"], "--segment-time must be > 0"),
+    (["--via-deg", "90", "-60", "--segment-time", "0"], "--segment-time must be >= 1e-06"),
     (["--via-deg", "90", "inf", "--segment-time", "1"], "--via-deg must be finite"),
     (["--via-deg", "90", "-60", "--limits", "--max-acc", "0"], "--max-acc must be > 0"),
     (["--sine-deg", "20", "--sine-hz", "0"], "--sine-hz must be > 0"),
@@ -701,3 +701,41 @@ def test_json_on_the_scenario_file_is_refused_before_the_run(tmp_path, capsys, c
     before = path.read_bytes()
     assert main([command, "--scenario", str(path), "--json", str(path)]) == 2
     assert "would be overwritten" in capsys.readouterr().err and path.read_bytes() == before
+
+
+WARNING_REFERENCE = '''
+from dataclasses import dataclass
+import numpy as np
+from ivsrc import Reference, ReferenceSample
+
+
+@dataclass(frozen=True, eq=False)
+class Overflowing(Reference):
+    """Holds the start; overflows a float (numpy's RuntimeWarning) on every call."""
+
+    n: int = 2
+
+    def at(self, t):
+        big = np.float64(1e308) * np.float64(10.0)
+        return ReferenceSample(np.zeros(2) * (big > 0), np.zeros(2), np.zeros(2))
+'''
+
+
+def test_a_numpy_warning_during_a_run_is_one_line_of_ours(tmp_path, capfd):
+    """A user's part that overflows: no Python warning block on stderr, one ivsrc line per kind.
+
+    Run in a fresh interpreter so that stderr is exactly what a user sees.
+    """
+    (tmp_path / "overflowing.py").write_text(WARNING_REFERENCE)
+    (tmp_path / "run.toml").write_text('duration = 0.1\n[reference]\nkind = '
+                                       '"overflowing:Overflowing"\n')
+    proc = subprocess.run([sys.executable, "-m", "ivsrc", "simulate", "--scenario",
+                           str(tmp_path / "run.toml")], capture_output=True, text=True,
+                          timeout=120)
+    lines = proc.stderr.strip().splitlines()
+    said = [ln for ln in lines if "overflow" in ln]
+    assert len(said) == 1, lines
+    assert said[0].startswith("ivsrc: warning: overflow encountered")
+    assert "RuntimeWarning" in said[0]
+    assert not any("Warning:" in ln and not ln.startswith("ivsrc:") for ln in lines), lines
+    assert "Traceback" not in proc.stderr

@@ -47,6 +47,8 @@ PLANTS = ("pinocchio", "mujoco")
 VELOCITY_SOURCES = ("measured", "difference")
 #: Frame rate of a recording's animation [1/s] (``ivsrc simulate --record``).
 RECORD_FPS = 30.0
+#: Most frames one animation may have (an hour at 30 fps is 108 000).
+MAX_FRAMES = 200_000
 #: File formats of saved figures (:func:`ivsrc.viz.plots.save_figure`).
 FIGURE_FORMATS = ("png", "svg", "pdf")
 #: Resolution of saved raster figures [dots per inch].

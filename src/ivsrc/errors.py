@@ -258,15 +258,22 @@ class UnknownJointError(RobotError):
 
 
 class URDFError(RobotError):
-    """A URDF file is missing or cannot be parsed.
+    """A URDF (or MJCF) file is missing or cannot be parsed.
 
     Attributes:
         path: The path that was given.
+        reason: What is wrong with it.
+        fmt: ``"URDF"`` or ``"MJCF"``.
     """
 
-    def __init__(self, path: str, reason: str) -> None:
-        self.path = path
-        super().__init__(f"robot URDF {path!r} {reason}")
+    def __init__(self, path: str, reason: str, fmt: str = "URDF") -> None:
+        self.path, self.reason, self.fmt = path, reason, fmt
+        self.name = "robot"
+        super().__init__(f"robot {fmt} {path!r} {reason}")
+
+    def message_for(self, name: str) -> str:
+        """``"<name> <URDF|MJCF> '<path>' <reason>"``."""
+        return f"{name} {self.fmt} {self.path!r} {self.reason}"
 
 
 class OutputPathError(IvsrcError, ValueError):

@@ -51,14 +51,19 @@ def check_writable(path: str | os.PathLike[str], name: str) -> Path:
         raise OutputPathError(name, str(path), f"is {_kind(st.st_mode)}, not a regular file")
     if not folder.is_dir():
         raise OutputPathError(name, str(path), f"is in a folder that does not exist ({folder})")
+    _probe(folder, f".{p.name}.", name, str(path), "file path")
+    return p
+
+
+def _probe(folder: Path, prefix: str, name: str, shown: str, what: str) -> None:
+    """Create and remove a file in ``folder``: the one test of writability that holds."""
     try:
-        fd, probe = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".probe", dir=folder)
+        fd, probe = tempfile.mkstemp(prefix=prefix, suffix=".probe", dir=folder)
     except OSError as exc:
-        raise OutputPathError(name, str(path), f"is in a folder that is not writable ({folder}: "
-                              f"{exc.strerror})") from None
+        raise OutputPathError(name, shown, f"is in a folder that is not writable ({folder}: "
+                              f"{exc.strerror})", what) from None
     os.close(fd)
     os.unlink(probe)
-    return p
 
 
 def check_folder(path: str | os.PathLike[str], name: str) -> Path:
@@ -81,7 +86,7 @@ def check_folder(path: str | os.PathLike[str], name: str) -> Path:
     if not where.is_dir():
         raise OutputPathError(name, str(path), f"is in a folder that does not exist ({where})",
                               "folder")
-    check_writable(where / ".ivsrc-probe", name)
+    _probe(where, ".ivsrc.", name, str(path), "folder")
     return p
 
 

@@ -76,6 +76,8 @@ class ObserverCheck:
 #: A spectral radius at most this far above 1 is a marginal joint's pole at ``z = 1``
 #: (its round-off), not an unstable one.
 MARGINAL_TOLERANCE = 1e-9
+#: Most random configurations a check may draw (each is a CRBA per corner of the box).
+MAX_CONFIGURATIONS = 100_000
 #: ``(corner label, theta, J_N(theta), J(theta))``: one inertia pair of the checks.
 InertiaPair = tuple[str, np.ndarray, np.ndarray, np.ndarray]
 
@@ -86,8 +88,7 @@ def sample_configurations(robot: Robot, samples: int, seed: int,
 
     Joint coordinates [rad]; ``[-pi, pi]`` where a joint has no limit.
     """
-    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 0:
-        raise ParameterError("samples", samples, "an integer >= 0")
+    samples = _validate.integer("samples", samples, low=0, high=MAX_CONFIGURATIONS)
     lo = np.where(np.isfinite(robot.lower_limits), robot.lower_limits, -math.pi)
     hi = np.where(np.isfinite(robot.upper_limits), robot.upper_limits, math.pi)
     rng = np.random.default_rng(seed)

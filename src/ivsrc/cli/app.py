@@ -13,6 +13,7 @@ import argparse
 import importlib
 import os
 import sys
+import warnings
 from collections.abc import Sequence
 
 from ivsrc._parser import (
@@ -27,7 +28,7 @@ from ivsrc._parser import (
 )
 from ivsrc.errors import DivergedError, ExecutorError, IvsrcError, ParameterError, interrupted
 
-from .common import BOX_FLAGS, FLAGS, error_line
+from .common import BOX_FLAGS, FLAGS, SCENARIO_KEYS, error_line
 
 __all__ = ["main", "run_args", "COMMANDS"]
 
@@ -35,6 +36,10 @@ __all__ = ["main", "run_args", "COMMANDS"]
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``ivsrc`` command; returns the exit status (the module's)."""
     return run_args(parse(argv))
+
+
+#: Warnings about the libraries' own future, not about this run's numbers.
+_NOT_THE_USERS = (DeprecationWarning, PendingDeprecationWarning, ImportWarning, ResourceWarning)
 
 
 def _names(args: argparse.Namespace) -> dict[str, str]:
@@ -45,6 +50,10 @@ def _names(args: argparse.Namespace) -> dict[str, str]:
     out = {**FLAGS, **box, **(names(args) if args.command != "reproduce" else {})}
     if args.command == "compare":  # it has no --controller: a scenario file's is its own
         out.pop("controller")
+    if getattr(args, "mjcf", None):  # the robot is the --mjcf file
+        out["robot"] = "--mjcf"
+    if getattr(args, "scenario", None):  # the file is what to mend, not a flag
+        out.update({k: f"the scenario's {v}" for k, v in SCENARIO_KEYS.items()})
     return out
 
 
@@ -62,13 +71,34 @@ def _check_needs(args: argparse.Namespace) -> None:
             raise ParameterError(flag, value, f"given with {needed} ({why})")
 
 
+def _say_warnings(caught: list[warnings.WarningMessage]) -> None:
+    """Each distinct warning a run raised, as one line of ours, not Python's two-line form.
+
+    They are numeric trouble the checks before the run did not foresee (numpy's
+    overflow or invalid value). A library's deprecation notices are not the user's.
+    """
+    seen: dict[tuple[str, str, str], None] = {}
+    for w in caught:
+        if not issubclass(w.category, _NOT_THE_USERS):
+            where = f"{os.path.basename(w.filename)}:{w.lineno}"
+            seen.setdefault((str(w.message).splitlines()[0], w.category.__name__, where), None)
+    for message, category, where in seen:
+        print(f"ivsrc: warning: {message} ({category} at {where}; the run's numbers may not be "
+              "trustworthy)", file=sys.stderr)
+
+
 def run_args(args: argparse.Namespace) -> int:
     """Run the command ``args`` names (parsed by :func:`ivsrc._parser.parse`); the exit status."""
     try:
         _check_needs(args)
         # Only the command that runs is imported: a simulate loads no sweep, no design.
         command = importlib.import_module(f"{__package__}.{args.command}")
-        status: int = command.main(args)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                status: int = command.main(args)
+            finally:
+                _say_warnings(caught)
         return status
     except DivergedError as exc:
         print(error_line(exc, _names(args)), file=sys.stderr)

@@ -58,7 +58,26 @@ FLAGS: dict[str, str] = {
     "dask_timeout": "--dask-timeout", "resume": "--resume", "method": "--method", "fps": "--fps",
     "fmt": "--format",
     "dpi": "--dpi", "dimension": "--dimension", "controllers": "--controllers",
-    "budget": "--budget",
+    "budget": "--budget", "times": "--segment-time",
+    **{f"sensor.{k}": f"--{k.replace('_', '-')}" for k in ("noise_q", "noise_v", "velocity",
+                                                             "delay_samples", "dropout")},
+    "sensor.counts": "--encoder-counts",
+}
+#: With --scenario, the names of what the file holds: its own keys, not the flags.
+SCENARIO_KEYS: dict[str, str] = {
+    **{k: "controller.poles" for k in ("pole", "poles", "controller.poles")},
+    **{k: f"controller.{k}" for k in ("kx1", "kx2", "delta", "switching")},
+    **{f"controller.{k}": f"controller.{k}" for k in ("kx1", "kx2", "delta", "switching")},
+    "controller": "controller", "h": "h", "duration": "duration", "substeps": "substeps",
+    "theta0": "theta0", "target": "reference.target", "reference": "reference",
+    **{k: "truth.mass_scale" for k in ("mass_error", "mass_scale", "truth.mass_scale")},
+    **{k: f"sensor.{k}" for k in ("counts", "noise_q", "noise_v", "velocity", "delay_samples",
+                                  "dropout")},
+    **{f"sensor.{k}": f"sensor.{k}" for k in ("counts", "noise_q", "noise_v", "velocity",
+                                              "delay_samples", "dropout")},
+    "seed": "seed", "settle_tolerance": "settle_tolerance",
+    "torque_limit": "actuator.limit", "actuator.limit": "actuator.limit",
+    "bandwidth": "observer.bandwidth", "observer.bandwidth": "observer.bandwidth",
 }
 #: Where a command takes a box (design, check) or sweeps (sweep), the mass error is its box.
 BOX_FLAGS: dict[str, str] = {"mass_error": "--mass-uncertainty",

@@ -35,6 +35,7 @@ from ivsrc import (
     ShapeError,
     TDEObserverSpec,
     TorqueLimitSpec,
+    _validate,
     controller_spec,
     is_mjcf,
     read_scenario,
@@ -42,7 +43,7 @@ from ivsrc import (
 from ivsrc._choices import COULOMB_VELOCITY, DEFAULT_OBSERVER_BANDWIDTH
 from ivsrc._parser import defaults
 from ivsrc.constants import PAPER_ROBOT
-from ivsrc.model.parameters import MAX_JOINT_VALUE
+from ivsrc.model.parameters import MAX_JOINT_VALUE, MAX_PAYLOAD
 
 from .common import number
 from .motion import reference, start_and_target
@@ -128,9 +129,16 @@ def read(args: argparse.Namespace) -> Flags:
         actuator=_actuator(args, values), h=args.h, duration=args.duration,
         substeps=getattr(args, "substeps", 1),
         seed=getattr(args, "seed", 0) if args.command != "sweep" else 0,
-        settle_tolerance=None if values["settle_tol"] is None else tuple(
-            robot.from_degrees("--settle-tol", values["settle_tol"]).tolist()))
+        settle_tolerance=_settle_tolerance(robot, values["settle_tol"]))
     return Flags(scenario, order, robot)
+
+
+def _settle_tolerance(robot: Robot, degrees: Any) -> tuple[float, ...] | None:
+    """--settle-tol in SI, its bounds checked (and said) in the degrees it was given in."""
+    if degrees is None:
+        return None
+    _validate.vector("--settle-tol", degrees, robot.nv, unit="deg", broadcast=True, low=0.0)
+    return tuple(robot.from_degrees("--settle-tol", degrees).tolist())
 
 
 def nominal_friction(words: list[str]) -> ParameterSet:
@@ -242,7 +250,7 @@ def _truth(args: argparse.Namespace, values: dict[str, Any]) -> ParameterSet | P
         if t >= args.duration or t <= phases[-1][0]:
             raise ParameterError("--payload-at T", t, f"in (0, {args.duration:g}) s (--duration), "
                                  "one change per time")
-        number("--payload-at KG", kg, unit="kg", low=0.0, low_open=False)
+        number("--payload-at KG", kg, unit="kg", low=0.0, low_open=False, high=MAX_PAYLOAD)
         phases.append((t, replace(base, payloads=ParameterSet.from_errors(
             payload=kg, payload_frame=args.payload_frame).payloads)))
     return ParameterSchedule(tuple(phases))

@@ -18,6 +18,7 @@ from ivsrc import (
     SineReference,
 )
 from ivsrc.constants import PAPER_Q0, PAPER_ROBOT, PAPER_TARGET
+from ivsrc.control.reference import MAX_REFERENCE_TIME, MIN_SEGMENT_TIME
 
 from .common import number
 
@@ -62,7 +63,8 @@ def reference(args: argparse.Namespace, robot: Robot, q0: np.ndarray, target: np
         vias = [robot.from_degrees("--via-deg", v) for v in values["via_deg"]]
         points = np.array([q0, *vias] + ([target] if values["target_deg"] is not None else []))
         if args.segment_time is not None:
-            step = number("--segment-time", args.segment_time, unit="s", low=0.0)
+            step = number("--segment-time", args.segment_time, unit="s", low=MIN_SEGMENT_TIME,
+                          low_open=False, high=MAX_REFERENCE_TIME / len(points))
             ref = QuinticReference(step * np.arange(len(points)), points)
         elif args.limits:
             vel = values["max_vel"]

@@ -16,7 +16,7 @@ from ivsrc import (
     SimulationResult,
     check_feasibility,
 )
-from ivsrc._choices import RECORD_FPS
+from ivsrc._choices import MAX_FRAMES, RECORD_FPS
 from ivsrc._parser import EXIT_NOT_SETTLED
 from ivsrc.analysis.preflight import (
     check_inside_limits,
@@ -48,6 +48,10 @@ def _check_record(args: argparse.Namespace) -> float | None:
         h = number("--h", args.h, unit="s", low=0.0)
         if fps * h > 1.0 + 1e-9:
             raise ParameterError("--fps", fps, f"<= the sample rate 1/h = {1 / h:g} 1/s")
+        duration = number("--duration", args.duration, unit="s", low=0.0)
+        if duration * fps + 1 > MAX_FRAMES:  # refused before the run, not after it
+            raise ParameterError("--fps", fps, f"<= {(MAX_FRAMES - 1) / duration:.4g} 1/s for "
+                                 f"{duration:g} s (at most {MAX_FRAMES} frames a recording)")
         return fps
     for flag, value in (("--no-loop", args.no_loop or None), ("--fps", args.fps)):
         if value is not None:

@@ -411,7 +411,8 @@ def _parse(urdf: Path) -> pin.Model:
             # Pinocchio's MJCF parser says where it failed first and why after "message:".
             why = text.split("message:", 1)[1].strip().splitlines() if "message:" in text else []
             reason = why[0] if why else said[0] if said else text.splitlines()[0]
-            raise URDFError(str(urdf), f"could not be parsed: {reason}") from None
+            raise URDFError(str(urdf), f"could not be parsed: {reason}",
+                            "MJCF" if build is pin.buildModelFromMJCF else "URDF") from None
         finally:
             os.close(saved)
 

@@ -42,6 +42,7 @@ from meshcat.animation import Animation
 from pinocchio.visualize import MeshcatVisualizer
 
 from .. import _validate
+from .._choices import MAX_FRAMES as MAX_FRAMES
 from ..errors import ParameterError, ShapeError
 from ..model.robot import Robot
 from ..sim.result import SimulationResult
@@ -53,8 +54,6 @@ __all__ = ["Scene", "trajectories", "ROBOT_PATH", "GHOST_PATH", "GHOST_RGBA", "M
 ROBOT_PATH = "ivsrc/robot"
 GHOST_PATH = "ivsrc/ghost"
 GHOST_RGBA = (0.2, 0.8, 0.3, 0.35)
-#: Most frames one animation may have (an hour at 30 fps is 108 000).
-MAX_FRAMES = 200_000
 #: Camera direction from the pivot (world, z up).
 VIEW = np.array([0.55, -0.75, 0.4])
 #: The floor's half-width per radius of the robot's sweep (the record camera
