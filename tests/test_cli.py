@@ -739,3 +739,24 @@ def test_a_numpy_warning_during_a_run_is_one_line_of_ours(tmp_path, capfd):
     assert "RuntimeWarning" in said[0]
     assert not any("Warning:" in ln and not ln.startswith("ivsrc:") for ln in lines), lines
     assert "Traceback" not in proc.stderr
+
+
+@pytest.mark.parametrize("motion, end", [
+    (["--via-deg", "10", "10", "--segment-time", "10"], "10"),
+    (["--via-deg", "10", "10", "--limits", "--max-vel", "0.05"], r"\d+\.\d+"),
+])
+def test_a_run_cut_short_by_duration_exits_3_saying_so(tmp_path, motion, end, capsys):
+    """A motion longer than --duration: exit 3, one line naming both ends, errors to the goal."""
+    code = main(["simulate", "--duration", "1", *motion, "--json", str(tmp_path / "o.json")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 3 and len(err) == 1, err
+    assert re.fullmatch(rf"ivsrc: cut short: the run ends at t = 1 s, before its reference "
+                        rf"does \(t = {end} s\).*a --duration of at least {end} s .*", err[0])
+    data = json.loads((tmp_path / "o.json").read_text())
+    assert min(data["final_error_deg"]) > 5.0 and data["settled"] is False  # 10 deg to go
+
+
+def test_a_run_that_lets_the_motion_finish_exits_0(capsys):
+    """The same waypoint with time to spare: no cut-short line, exit 0."""
+    code = main(["simulate", "--duration", "2", "--via-deg", "10", "10", "--segment-time", "1"])
+    assert code == 0 and "cut short" not in capsys.readouterr().err

@@ -139,3 +139,37 @@ def test_a_torque_limit_of_the_wrong_length_is_refused(two_link, paper_controlle
     """A one-joint limit on a two-joint arm is a clear error, not an out-of-bounds read."""
     with pytest.raises(ivsrc.ParameterError, match=r"actuator must be one limit per joint \(2\)"):
         run(two_link, paper_controller(two_link), [0.0, 0.0], actuator=ivsrc.TorqueLimit(5.0))
+
+
+def _quintic_to(robot, goal_deg, end):
+    goal = np.deg2rad(goal_deg)
+    return ivsrc.QuinticReference([0.0, end], [np.zeros(robot.nv), goal])
+
+
+def test_a_run_cut_short_is_scored_against_the_goal(two_link):
+    """A 10 s quintic stopped at 1 s: the target is the last waypoint, and it has not settled."""
+    ref = _quintic_to(two_link, [10.0, 10.0], 10.0)
+    ctrl = ivsrc.IVSRC(two_link, ref, surfaces=ivsrc.surfaces_from_poles(6.0, 2), h=PAPER_H)
+    res = run(two_link, ctrl, [0.0, 0.0], duration=1.0)
+    assert res.target == pytest.approx(np.deg2rad([10.0, 10.0]), abs=1e-15)
+    assert np.all(res.final_error * DEG > 9.0)  # where the arm is, 10 deg short of the goal
+    assert not res.settled()
+    assert res.settings["reference_end"] == 10.0
+
+
+def test_a_run_that_outlasts_its_reference_ends_at_the_goal(two_link):
+    """The same motion given 3 s over 1 s: the target is where the reference rests."""
+    ref = _quintic_to(two_link, [10.0, 10.0], 1.0)
+    ctrl = ivsrc.IVSRC(two_link, ref, surfaces=ivsrc.surfaces_from_poles(6.0, 2), h=PAPER_H)
+    res = run(two_link, ctrl, [0.0, 0.0], duration=3.0)
+    assert res.target == pytest.approx(np.deg2rad([10.0, 10.0]), abs=1e-15)
+    assert res.settled() and res.settings["reference_end"] == 1.0
+
+
+def test_a_reference_that_never_rests_is_scored_where_it_stands(two_link):
+    """A sine has no end: the target is the reference at the last sample, not its centre."""
+    ref = ivsrc.SineReference(np.deg2rad([5.0, 5.0]), 1.0)
+    ctrl = ivsrc.IVSRC(two_link, ref, surfaces=ivsrc.surfaces_from_poles(6.0, 2), h=PAPER_H)
+    res = run(two_link, ctrl, [0.0, 0.0], duration=1.25)
+    assert res.settings["reference_end"] is None
+    assert res.target == pytest.approx(ref.at(float(res.t[-1]))[0], abs=1e-12)

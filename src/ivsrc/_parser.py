@@ -83,7 +83,8 @@ EXIT_STATUS = """exit status:
   0    done
   1    design: no gains meet the accuracy; check: the motion is infeasible
   2    bad input (one line, naming the flag), or a motion simulate refuses as infeasible
-  3    simulate: the run did not settle (--settle-tol), the closed loop diverged, or
+  3    simulate: the run did not settle (--settle-tol), ended before its reference
+       did (a --duration too short for the motion), the closed loop diverged, or
        it broke the promise --epsilon1-deg gives; sweep: every draw failed;
        compare: IVSRC's own run diverged or did not settle
   4    sweep, design, compare: a worker or the cluster failed (a sweep keeps its

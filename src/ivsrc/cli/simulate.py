@@ -41,6 +41,11 @@ def names(args: argparse.Namespace) -> dict[str, str]:
     return {}
 
 
+#: A reference may end this many samples after the last one and the run still count as
+#: whole (its last segment ends between two samples).
+CUT_SHORT_SLACK = 1.0
+
+
 def _check_record(args: argparse.Namespace) -> float | None:
     """--fps and --no-loop: given with --record, and a frame rate the samples can feed."""
     if args.record:
@@ -190,6 +195,17 @@ def notes(flags: Flags) -> list[str]:
     return out
 
 
+def cut_short(result: SimulationResult) -> str:
+    """'' unless the run ended before its reference did; else when each ended."""
+    end = result.settings.get("reference_end")
+    t_end = float(result.t[-1])
+    if end is None or end <= t_end + CUT_SHORT_SLACK * result.settings.get("h", 0.0):
+        return ""
+    return (f"the run ends at t = {t_end:g} s, before its reference does (t = {end:.6g} s), so "
+            f"the final errors are to the goal it never reached: a --duration of at least "
+            f"{end:.6g} s lets the motion finish")
+
+
 def unsettled(result: SimulationResult) -> str:
     """'' when every joint settled, else the worst joint's final error against its tolerance."""
     m = result.metrics()
@@ -222,6 +238,10 @@ def main(args: argparse.Namespace) -> int:
                      loop=not args.no_loop)
         print(f"wrote {rec.path} ({rec.size_bytes / 1e6:.1f} MB, {rec.frames} frames "
               f"at {rec.fps:g} fps)")
+    short = cut_short(result)
+    if short:
+        print(f"ivsrc: cut short: {short}", file=sys.stderr)
+        return EXIT_NOT_SETTLED
     if late:
         print(f"ivsrc: not settled: {late}", file=sys.stderr)
         return EXIT_NOT_SETTLED

@@ -151,6 +151,11 @@ class JerkLimitedReference(Reference):
         return self.waypoints[-1].copy()
 
     @property
+    def end(self) -> float:
+        """When the last waypoint is reached [s] (:attr:`duration`)."""
+        return self.duration
+
+    @property
     def duration(self) -> float:
         """Time at which the last waypoint is reached [s]."""
         return float(self.starts[-1] + self._segments[-1].duration)

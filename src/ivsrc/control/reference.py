@@ -180,6 +180,15 @@ class Reference(FieldEquality, ReferenceSpec):
         """Where the motion ends [rad or m]; the target or the last waypoint, None for no end."""
         return None
 
+    @property
+    def end(self) -> float | None:
+        """Time [s] from which the reference rests at its :attr:`goal`; None if it never does.
+
+        A run that stops before it is cut short: it is scored against the goal and
+        ``ivsrc simulate`` says so (exit 3).
+        """
+        return None
+
     def __add__(self, other: object) -> SumReference:
         """``a + b``: the :class:`SumReference` of the two (e.g. waypoints plus a sine)."""
         if not isinstance(other, Reference):
@@ -261,6 +270,11 @@ class ConstantReference(Reference):
     def goal(self) -> np.ndarray:
         """The target."""
         return self.target
+
+    @property
+    def end(self) -> float:
+        """0: it rests at its target from the start [s]."""
+        return 0.0
 
     def __repr__(self) -> str:
         return f"ConstantReference({self.target.tolist()})"
@@ -393,6 +407,11 @@ class QuinticReference(Reference):
         """The last waypoint."""
         return self.waypoints[-1].copy()
 
+    @property
+    def end(self) -> float:
+        """The time of the last waypoint [s]."""
+        return float(self.times[-1])
+
     def sample(self, t: np.ndarray) -> ReferenceSample:
         """The reference at every time of ``t`` (vectorized)."""
         t = np.asarray(t, dtype=float).reshape(-1)
@@ -495,6 +514,12 @@ class SumReference(Reference):
         """The sum of the parts' goals (None if one has none)."""
         goals = [p.goal for p in self.parts]
         return None if any(g is None for g in goals) else _added(goals)  # type: ignore[arg-type]
+
+    @property
+    def end(self) -> float | None:
+        """The latest of the parts' ends (None if one never rests)."""
+        ends = [p.end for p in self.parts]
+        return None if any(e is None for e in ends) else max(ends)  # type: ignore[type-var]
 
     def sample(self, t: np.ndarray) -> ReferenceSample:
         """The sum of the parts' samples."""

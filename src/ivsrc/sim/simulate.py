@@ -24,6 +24,7 @@ import numpy as np
 
 from .. import _validate
 from ..control.controller import Controller, Telemetry, check_torque
+from ..control.reference import Reference
 from ..errors import DivergedError, MeasurementError, ParameterError
 from ..model.robot import Robot
 from .actuator import Actuator, IdealActuator
@@ -279,6 +280,19 @@ def _reference(controller: Controller, t: np.ndarray, theta_pred: np.ndarray,
     return theta_d
 
 
+def _left_to_go(reference: Reference, t_end: float) -> np.ndarray:
+    """How far the reference's goal lies beyond where it stands at ``t_end`` [rad or m].
+
+    Zero for a run that outlasts its reference (the goal is where it stands) and for one
+    that never ends (a sine); a run cut short is scored against the goal, not against
+    where the reference had got to.
+    """
+    goal, end = reference.goal, reference.end
+    if goal is None or end is None or end <= t_end:
+        return np.zeros(reference.n)
+    return np.asarray(goal, dtype=float) - np.asarray(reference.at(t_end)[0], dtype=float)
+
+
 def make_result(robot: Robot, controller: Controller, actuator: Actuator, t: np.ndarray,
                 rec: Record, substeps: int, start: np.ndarray,
                 settings: dict[str, Any] | None) -> SimulationResult:
@@ -290,6 +304,7 @@ def make_result(robot: Robot, controller: Controller, actuator: Actuator, t: np.
         target = np.array(controller.reference.at(float(t[-1]))[0], dtype=float)
     else:
         theta_pred, v_pred, target = pred.theta, pred.v, pred.target.copy()
+    target += _left_to_go(controller.reference, float(t[-1]))
     starts = (None if telemetry is None else telemetry.segment_starts) or ()
     promised = None
     if telemetry is not None and any(len(s) > 1 for s in starts):
@@ -299,7 +314,8 @@ def make_result(robot: Robot, controller: Controller, actuator: Actuator, t: np.
     h = float(t[1] - t[0])
     info: dict[str, Any] = {"h": h, "duration": float((t.size - 1) * h), "substeps": substeps,
                             "q0": start.tolist(),
-                            "target": np.asarray(controller.reference.at(0.0)[0]).tolist()}
+                            "target": np.asarray(controller.reference.at(0.0)[0]).tolist(),
+                            "reference_end": controller.reference.end}
     info.update(settings or {})
     return SimulationResult(t=t, theta=rec.theta, v=rec.v, tau=rec.tau, s=rec.s,
                             theta_pred=theta_pred, v_pred=v_pred, target=target,
