@@ -6,6 +6,7 @@ import json
 import math
 import os
 import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -21,19 +22,29 @@ from hypothesis import strategies as st
 
 import ivsrc
 from ivsrc.analysis.executors import make_executor
+from ivsrc.analysis.preflight import sampled_loop_report
 from ivsrc.analysis.sweep import (
     BATCH_DRAWS,
     MAX_CHUNK,
+    MAX_DIMENSIONS,
+    MAX_DRAWS,
+    MAX_WINDOW,
     Dimension,
     SweepSpec,
+    draw_scenario,
     points,
+    record_ok,
     run_draw,
     run_draws,
     sweep,
     tasks,
 )
+from ivsrc.analysis.sweep.draw import COMMON, PER_JOINT
+from ivsrc.analysis.sweep.engine import MAX_SPEC_BYTES
 from ivsrc.cli import main
+from ivsrc.columns import RECORDED
 from ivsrc.constants import PAPER_H, PAPER_TARGET
+from ivsrc.errors import ParameterError, PartError, RobotError, ShapeError
 
 BOX = (Dimension("mass_error", -0.1, 0.1), Dimension("payload", 0.0, 1.0))
 ROOT = Path(__file__).resolve().parents[1]
@@ -144,7 +155,7 @@ def test_tasks_share_out_exactly_the_draws_left_to_do(method, draws, grid, remov
 
 
 def test_batched_draws_equal_the_same_draws_run_alone():
-    """run_draws (one batch) gives run_draw's records to 1e-9 in every column."""
+    """run_draws (one batch) gives run_draw's records to 1e-9 in every column, flags equal."""
     grid = spec(dimensions=GAINS, method="grid", grid=3)
     pts = points(grid)
     batch = run_draws(grid, [3, 4, 5], [pts[i].tolist() for i in (3, 4, 5)])
@@ -154,6 +165,7 @@ def test_batched_draws_equal_the_same_draws_run_alone():
         for key in ("max_deviation_deg", "final_error_deg", "peak_torque"):
             np.testing.assert_allclose(rec[key], alone[key], rtol=0, atol=1e-9)
         assert rec["settled"] == alone["settled"]
+        assert rec["outside_sampled_limit"] is alone["outside_sampled_limit"] is False
 
 
 def test_batched_tables_are_bitwise_identical_on_every_executor(tmp_path):
@@ -362,8 +374,11 @@ BAD = [
     (["--mass-uncertainty", "0.1", "--dask", "local"], "--dask must be given with --executor dask"),
     (["--mass-uncertainty", "0.1", "--joints", "nope"], "--joints must name 1-DOF joints"),
     (["--mass-uncertainty", "0.1", "--resume"], "--resume must be a folder a sweep wrote"),
+    ([*MU_BOX, "--epsilon1-deg", "nan"], "--epsilon1-deg must be finite"),
+    ([*MU_BOX, "--draws", str(MAX_DRAWS + 1)], "--draws must be at most 1000000 simulations"),
+    (["--payload", "0", "1", "--payload-frame", "nope"], "--payload-frame must be a frame of"),
     (["--mass-uncertainty", "0.1", "--executor", "dask", "--dask", "tcp://127.0.0.1:9"],
-     "--dask must be the address of a reachable Dask scheduler"),
+     "--dask must be the address of a"),
 ]
 
 
@@ -375,7 +390,7 @@ def test_cli_sweep_bad_input_exits_2(tmp_path, capsys, extra, message):
     code = main(["sweep", *extra, "--out", str(out), "--no-progress", *serial])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and message in err[0], err
-    assert not (out / "draws.jsonl").exists()
+    assert not out.exists()  # refused before the folder is made
 
 
 def test_cli_sweep_ctrl_c_exits_130_and_resumes(tmp_path):
@@ -562,3 +577,469 @@ def test_a_ctrl_c_inside_a_draw_stops_the_sweep_instead_of_becoming_a_row(monkey
     s = spec()
     with pytest.raises(KeyboardInterrupt):
         draw_module.run_draw(s, 0, points(s)[0].tolist())
+
+
+# --- Resume trusts no record it has not checked --------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory):
+    """An undamaged sweep of spec(): its folder, its sweep.csv and its record's lines."""
+    folder = tmp_path_factory.mktemp("finished") / "out"
+    sweep(spec(), folder)
+    lines = (folder / "draws.jsonl").read_text().splitlines(keepends=True)
+    return folder, (folder / "sweep.csv").read_text(), lines
+
+
+def _copy(finished, tmp_path) -> Path:
+    folder = tmp_path / "out"
+    shutil.copytree(finished[0], folder)
+    return folder
+
+
+def _edit(change, k=0):
+    """A tampering: line ``k``'s record changed in place by ``change``; that draw is lost."""
+    def tamper(lines):
+        rec = json.loads(lines[k])
+        lost = {rec["draw"]}
+        change(rec)
+        return "".join([*lines[:k], json.dumps(rec) + "\n", *lines[k + 1:]]), lost
+    return tamper
+
+
+def _replace_line(make, k=0):
+    """A tampering: line ``k`` replaced by ``make(record)`` (text or bytes); that draw is lost."""
+    def tamper(lines):
+        rec = json.loads(lines[k])
+        new = make(rec)
+        rest = [ln.encode() for ln in lines]
+        rest[k] = new if isinstance(new, bytes) else new.encode()
+        return b"".join(rest), {rec["draw"]}
+    return tamper
+
+
+def _twice(lines):
+    """Line 1 recorded again with another deviation: which copy is right is unknown."""
+    rec = json.loads(lines[1])
+    rec["max_deviation_deg"] = [0.0, 0.0]
+    return "".join(lines) + json.dumps(rec) + "\n", {rec["draw"]}
+
+
+def _cut_last(lines):
+    """The last line cut in the middle of its write (a kill)."""
+    return "".join(lines[:-1]) + lines[-1][:40], {json.loads(lines[-1])["draw"]}
+
+
+def _nested(rec):
+    return (f'{{"draw": {rec["draw"]}, "params": ' + "[" * 100_000 + "]" * 100_000
+            + ', "error": ""}\n')
+
+
+def _huge(rec):
+    """A record that would pass, but for its size: a failed draw's 2 MiB message."""
+    return json.dumps({"draw": rec["draw"], "params": rec["params"], "error": "x" * (2 << 20),
+                       "outside_sampled_limit": None}) + "\n"
+
+
+def _set(key, index, value):
+    def change(rec):
+        rec[key][index] = value
+    return change
+
+
+#: Each kind of damage to draws.jsonl: it is recomputed, never trusted.
+TAMPERED = {
+    "strings for numbers": _edit(lambda r: r.update(
+        max_deviation_deg=[str(x) for x in r["max_deviation_deg"]])),
+    "a bool for a number": _edit(_set("peak_torque", 0, True)),
+    "an integer for a parameter": _edit(lambda r: r["params"].update(payload=0)),
+    "one joint's metrics missing": _edit(lambda r: r.update(
+        final_error_deg=r["final_error_deg"][:1])),
+    "NaN for a deviation": _edit(_set("max_deviation_deg", 1, math.nan)),
+    "infinity for a torque": _edit(_set("peak_torque", 1, math.inf)),
+    "null for a number": _edit(_set("saturated_fraction", 0, None)),
+    "a number for settled": _edit(_set("settled", 0, 1)),
+    "a field missing": _edit(lambda r: r.pop("settled")),
+    "a field more": _edit(lambda r: r.update(extra=[1, 2])),
+    "a text for the flag": _edit(lambda r: r.update(outside_sampled_limit="no")),
+    "nested 100 000 brackets deep": _replace_line(_nested),
+    "another robot's joint names": _edit(lambda r: r.update(
+        joint_names=["shoulder_pan_joint", "elbow_joint"])),
+    "a draw out of range": _edit(lambda r: r.update(draw=6)),
+    "a negative draw": _edit(lambda r: r.update(draw=-1)),
+    "a bool for the draw": _edit(lambda r: r.update(draw=True)),
+    "a draw recorded twice": _twice,
+    "a line over 1 MiB": _replace_line(_huge),
+    "wrong params keys": _edit(lambda r: r.update(
+        params={"mass_error": r["params"]["mass_error"], "viscous": 0.5})),
+    "params outside the range": _edit(lambda r: r["params"].update(payload=5.0)),
+    "params of another point of the box": _edit(lambda r: r["params"].update(
+        payload=r["params"]["payload"] / 2)),
+    "a line not UTF-8": _replace_line(lambda r: json.dumps(
+        {"draw": r["draw"], "params": r["params"], "error": "@", "outside_sampled_limit": None}
+    ).encode().replace(b"@", b"\xff") + b"\n"),
+    "a truncated last line": _cut_last,
+}
+
+
+@pytest.mark.parametrize("tamper", TAMPERED.values(), ids=TAMPERED.keys())
+def test_a_tampered_record_is_recomputed_to_the_undamaged_table(finished, tmp_path, tamper):
+    """A damaged line of draws.jsonl is not trusted: its draw runs again and nothing else.
+
+    sweep.csv is then byte for byte the undamaged sweep's.
+    """
+    folder = _copy(finished, tmp_path)
+    content, lost = tamper(finished[2])
+    record = folder / "draws.jsonl"
+    record.write_bytes(content if isinstance(content, bytes) else content.encode())
+    resumed = sweep(spec(), folder, resume=True)
+    assert set(resumed.computed) == lost
+    assert (folder / "sweep.csv").read_text() == finished[1]
+
+
+def test_an_undamaged_record_is_trusted_whole(finished, tmp_path):
+    """Resumed over its own untouched record, a finished sweep computes nothing, same table."""
+    folder = _copy(finished, tmp_path)
+    assert sweep(spec(), folder, resume=True).computed == ()
+    assert (folder / "sweep.csv").read_text() == finished[1]
+
+
+#: Sweeps whose records hold what a plain one's do not, and how to see it: a failed draw,
+#: NaN overshoots (a tracking run), no sampled-loop check (a PD controller: empty flags).
+UNUSUAL = {
+    "failed draws": (lambda: spec(dimensions=(Dimension("h", PAPER_H, 0.05),), method="grid",
+                                  grid=2, kx1=(2000.0,)),
+                     lambda r: r["error"] != ""),
+    "a tracking run": (lambda: spec(reference=ivsrc.SineReference(np.array([0.1, 0.1]), 1.0),
+                                    draws=2),
+                       lambda r: math.isnan(r["overshoot_deg"][0])),
+    "a PD controller": (lambda: SweepSpec(replace(spec().scenario, controller=ivsrc.PDSpec()),
+                                          BOX, draws=2),
+                        lambda r: r["outside_sampled_limit"] is None),
+}
+
+
+@pytest.mark.parametrize("make,unusual", UNUSUAL.values(), ids=UNUSUAL.keys())
+def test_every_kind_of_record_a_sweep_writes_is_trusted_on_resume(tmp_path, make, unusual):
+    """Failed draws, NaN overshoots and empty flags are the sweep's own records: none rerun."""
+    s = make()
+    assert any(unusual(r) for r in sweep(s, tmp_path / "out").records)
+    table = (tmp_path / "out" / "sweep.csv").read_text()
+    assert sweep(s, tmp_path / "out", resume=True).computed == ()
+    assert (tmp_path / "out" / "sweep.csv").read_text() == table
+
+
+def test_a_finished_draw_writes_exactly_the_fields_resume_checks():
+    """run_draw's record: COMMON, PER_JOINT and joint_names, no other; record_ok passes it.
+
+    Every result column the table reads is among the checked ones.
+    """
+    s = spec(draws=2)
+    pts = points(s)
+    rec = run_draw(s, 1, pts[1].tolist())
+    assert rec.keys() == {*COMMON, *PER_JOINT, "joint_names"}
+    assert set(RECORDED) <= set(PER_JOINT)
+    assert record_ok(json.loads(json.dumps(rec)), s, pts, ["joint1", "joint2"])
+
+
+def _write(name, content):
+    def damage(folder):
+        path = folder / name
+        path.write_bytes(content if isinstance(content, bytes) else content.encode())
+    return damage
+
+
+def _spec_folder(folder):
+    (folder / "spec.json").unlink()
+    (folder / "spec.json").mkdir()
+
+
+def _spec_huge(folder):
+    with open(folder / "spec.json", "r+b") as fh:  # sparse: no 64 MiB written
+        fh.truncate(MAX_SPEC_BYTES + 1)
+
+
+#: Damage to spec.json, and the refusal naming resume.
+SPEC_DAMAGE = {
+    "another spec": (_write("spec.json", spec(seed=3).to_json() + "\n"),
+                     r"resume must be a sweep of the same settings \(its spec.json differs"),
+    "another shape of JSON": (_write("spec.json", "[1, 2]\n"),
+                              "resume must be a sweep of the same settings"),
+    "garbage": (_write("spec.json", "{not json"),
+                r"resume must be a folder a sweep wrote \(its spec.json is not JSON\)"),
+    "empty": (_write("spec.json", ""), r"\(its spec.json is not JSON\)"),
+    "nested 100 000 deep": (_write("spec.json", "[" * 100_000 + "]" * 100_000),
+                            r"its spec.json is not JSON \(nested over 32 deep\)"),
+    "not UTF-8": (_write("spec.json", b'{"draws": "\xff"}'),
+                  r"its spec.json is not JSON \(not UTF-8\)"),
+    "over 64 MiB": (_spec_huge, r"its spec.json is over 64 MiB"),
+    "missing": (lambda folder: (folder / "spec.json").unlink(),
+                r"resume must be a folder a sweep wrote \(no spec.json\)"),
+    "a folder": (_spec_folder, r"\(no spec.json\)"),
+}
+
+
+@pytest.mark.parametrize("damage,message", SPEC_DAMAGE.values(), ids=SPEC_DAMAGE.keys())
+def test_a_resume_whose_spec_json_is_not_this_sweeps_is_refused(finished, tmp_path, damage,
+                                                                message):
+    """spec.json of other settings, or not readable as ours: ParameterError naming resume.
+
+    Nothing runs and the record is left as it was.
+    """
+    folder = _copy(finished, tmp_path)
+    damage(folder)
+    before = (folder / "draws.jsonl").read_bytes()
+    with pytest.raises(ParameterError, match=message):
+        sweep(spec(), folder, resume=True)
+    assert (folder / "draws.jsonl").read_bytes() == before
+
+
+CLI_SWEEP = ["sweep", "--mass-uncertainty", "0.1", "--draws", "2", "--duration", "0.3",
+             "--no-progress", "--executor", "serial"]
+
+
+def test_cli_resume_over_a_tampered_record_recomputes_to_the_same_table(tmp_path, capsys):
+    """ivsrc sweep --resume over a line nested 100 000 deep and a NaN: exit 0, no traceback.
+
+    The damaged draws run again and sweep.csv is byte for byte the undamaged one.
+    """
+    out = tmp_path / "s"
+    assert main([*CLI_SWEEP, "--out", str(out)]) == 0
+    whole = (out / "sweep.csv").read_text()
+    lines = (out / "draws.jsonl").read_text().splitlines(keepends=True)
+    rec = json.loads(lines[1])
+    rec["max_deviation_deg"][0] = math.nan
+    (out / "draws.jsonl").write_text(_nested(json.loads(lines[0])) + json.dumps(rec) + "\n")
+    capsys.readouterr()
+    assert main([*CLI_SWEEP, "--out", str(out), "--resume"]) == 0
+    captured = capsys.readouterr()
+    assert "2 draws (2 simulated now" in captured.out and captured.err == ""
+    assert (out / "sweep.csv").read_text() == whole
+
+
+def test_cli_resume_refuses_a_deeply_nested_spec_in_one_line(tmp_path, capsys):
+    """A spec.json nested 100 000 deep: exit 2, one line naming --resume, no RecursionError."""
+    out = tmp_path / "s"
+    assert main([*CLI_SWEEP, "--out", str(out)]) == 0
+    (out / "spec.json").write_text("[" * 100_000 + "]" * 100_000)
+    capsys.readouterr()
+    assert main([*CLI_SWEEP, "--out", str(out), "--resume"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("ivsrc: error: --resume must be a folder a "
+                                               "sweep wrote (its spec.json is not JSON"), err
+
+
+# --- The sampled loop's stability limit, draw by draw ----------------------------------------
+
+
+#: kx1 from the paper's range to past the sampled-loop limit at h = 2 ms
+#: (h kx1 = 6 against a limit about 2): draw 0 inside, draw 1 outside.
+ACROSS_LIMIT = dict(dimensions=(Dimension("kx1", 10.0, 3000.0),), method="grid", grid=2)
+
+
+def test_each_draw_records_whether_its_gains_are_outside_the_sampled_limit(tmp_path):
+    """The flag per draw, as simulate's check says for that draw; in the CSV, Parquet, summary."""
+    s = spec(**ACROSS_LIMIT)
+    result = sweep(s, tmp_path / "out")
+    flags = [r["outside_sampled_limit"] for r in result.records]
+    assert flags == [False, True]
+    for i, flag in enumerate(flags):
+        scenario = draw_scenario(s, i, points(s)[i].tolist())
+        assert (not sampled_loop_report(scenario, scenario.build()).check.ok) is flag
+    rows = (tmp_path / "out" / "sweep.csv").read_text().splitlines()
+    column = rows[0].split(",").index("outside_sampled_limit")
+    assert [r.split(",")[column] for r in rows[1:]] == ["False", "False", "True", "True"]
+    table = pq.read_table(tmp_path / "out" / "sweep.parquet")
+    assert str(table.schema.field("outside_sampled_limit").type) == "bool"
+    assert json.loads((tmp_path / "out" / "summary.json").read_text())[
+        "outside_sampled_limit"] == 1
+
+
+def test_a_draw_that_diverges_still_says_its_gains_were_outside_the_limit():
+    """The flag is decided before the run: a diverged draw's error row carries it."""
+    s = spec(dimensions=(Dimension("h", PAPER_H, 0.05),), method="grid", grid=2, kx1=(2000.0,))
+    rec = run_draw(s, 1, points(s)[1].tolist())
+    assert "diverged" in rec["error"] and rec["outside_sampled_limit"] is True
+
+
+@pytest.mark.parametrize("kx1,warned", [(("10", "3000"), 1), (("10", "40"), 0)])
+def test_cli_sweep_warns_once_when_gains_are_outside_the_sampled_limit(tmp_path, capsys,
+                                                                       recwarn, kx1, warned):
+    """One stderr line in the CLI's format (not a Python warning) when draws are outside.
+
+    It says how many and simulate's warning for the first; none when every draw is inside.
+    """
+    code = main(["sweep", "--kx1-range", *kx1, "--grid", "2", "--duration", "0.3",
+                 "--executor", "serial", "--out", str(tmp_path / "s"), "--no-progress"])
+    err = capsys.readouterr().err.splitlines()
+    assert code == 0 and len(err) == warned, err
+    if warned:
+        assert err[0].startswith("ivsrc: warning: the gains of 1 of 2 draws are outside the "
+                                 "sampled loop's stability limit (outside_sampled_limit in "
+                                 "sweep.csv); draw 1: the sampled loop is unstable"), err
+    assert not [w for w in recwarn.list if "sampled" in str(w.message)]
+
+
+# --- The Python API refuses by name, before any folder or work -------------------------------
+
+
+#: SweepSpec's bad arguments (on spec()'s), the error and its message.
+BAD_SPECS = [
+    (dict(scenario=123), PartError, "scenario must be an ivsrc.Scenario"),
+    (dict(robot="nope"), RobotError, "robot must be a URDF path or one of"),
+    (dict(eps1=math.nan), ParameterError, r"eps1 must be finite \[rad\], got nan"),
+    (dict(eps1="0.1"), ParameterError, "eps1 must be a real number"),
+    (dict(eps1=-0.1), ParameterError, "eps1 must be > 0"),
+    (dict(draws=1.5), ParameterError, "draws must be an integer >= 1, got 1.5"),
+    (dict(draws=-3), ParameterError, "draws must be an integer >= 1"),
+    (dict(draws="6"), ParameterError, "draws must be an integer >= 1"),
+    (dict(draws=True), ParameterError, "draws must be an integer >= 1"),
+    (dict(draws=MAX_DRAWS + 1), ParameterError, "draws must be at most 1000000 simulations"),
+    (dict(method="grid", grid=0), ParameterError, "grid must be an integer >= 1"),
+    (dict(method="grid", grid=2.5), ParameterError, "grid must be an integer >= 1"),
+    (dict(method="grid", grid=10**7), ParameterError, "grid must be at most 1000000"),
+    (dict(method="grid", grid=10**30), ParameterError, "grid must be an integer from 1 to"),
+    (dict(seed=-1), ParameterError, "seed must be an integer from 0 to"),
+    (dict(seed="0"), ParameterError, "seed must be an integer from 0 to"),
+    (dict(seed=10**5000), ParameterError, "seed must be an integer from 0 to .* bits"),
+    (dict(draws=10**5000), ParameterError, "draws must be an integer from 1 to .*, got 'an"),
+    (dict(method="sobol"), ParameterError, "method must be one of uniform, lhs, grid"),
+    (dict(method=1), ParameterError, "method must be one of uniform, lhs, grid"),
+    (dict(method=np.array([1, 2])), ParameterError, "method must be one of"),
+    (dict(dimensions=()), PartError, "dimensions must be a non-empty tuple of Dimension"),
+    (dict(dimensions=iter(BOX)), PartError, "dimensions must be a non-empty tuple"),
+    (dict(dimensions=("mass_error",)), PartError, "dimensions must be a non-empty tuple"),
+    (dict(dimensions=BOX * 2), ParameterError, "dimensions must be each parameter swept once"),
+    (dict(dimensions=tuple(Dimension(f"link:l{i}", 0.0, 0.1)
+                           for i in range(MAX_DIMENSIONS + 1))),
+     ParameterError, "dimensions must be at most 32 swept parameters"),
+    (dict(dimensions=(Dimension("link:nolink", 0.0, 0.1),)), ParameterError,
+     "dimension must be link:<a link or joint the controlled joints move>"),
+    (dict(dimensions=(Dimension("payload", 0.0, 1.0),), payload_frame=3), PartError,
+     "payload_frame must be a frame's name, or None"),
+    (dict(dimensions=(Dimension("payload", 0.0, 1.0),), payload_frame="nope"),
+     ParameterError, "payload_frame must be a frame of the model"),
+    (dict(dimensions=(Dimension("h", 0.001, 0.5),)), ParameterError, "h must be < duration"),
+    (dict(duration=500.0, h=1e-5), ParameterError, "duration must be <="),
+    (dict(dimensions=(Dimension("controller.kx1", -5.0, 1.0),)), ParameterError,
+     "controller.kx1 must be >= 0"),
+]
+
+
+@pytest.mark.parametrize("kw,error,message", BAD_SPECS)
+def test_a_bad_sweep_spec_is_refused_naming_the_argument(kw, error, message):
+    """SweepSpec refuses wrong types, values and sizes with the package's errors, by name."""
+    kw = dict(kw)
+    with pytest.raises(error, match=message):
+        if "scenario" in kw:
+            SweepSpec(kw.pop("scenario"), BOX)
+        else:
+            spec(**kw)
+
+
+#: Dimensions outside their physical domain, or not numbers, and the message.
+BAD_DIMENSIONS = [
+    (("payload", -5, -1), r"payload low must be >= 0 \[kg\], got -5.0"),
+    (("noise_q", -1e-3, 0.0), r"noise_q low must be >= 0 \[rad\]"),
+    (("noise_q", 0.0, 4.0), r"noise_q high must be <= 3.14159 \[rad\]"),
+    (("mass_error", -2.0, 0.0), "mass_error low must be > -1"),
+    (("mass_error", 0.0, 11.0), "mass_error high must be <= 10"),
+    (("link:link1", -1.5, 0.0), "link:link1 low must be > -1"),
+    (("viscous", -1.0, 1.0), r"viscous low must be >= 0 \[N m s/rad\]"),
+    (("coulomb", -1.0, 1.0), r"coulomb low must be >= 0 \[N m\]"),
+    (("friction_scale", -0.5, 1.0), "friction_scale low must be >= 0"),
+    (("h", 0.0, 0.01), r"h low must be > 0 \[s\]"),
+    (("delta", 0.0, 1.0), r"delta low must be > 0 \[rad/s\]"),
+    (("kx2", -1.0, 1.0), r"kx2 low must be >= 0 \[rad/s\^2\]"),
+    (("payload", "0", 1.0), "payload low must be a real number"),
+    (("payload", None, 1.0), "payload low must be a real number"),
+    (("payload", 0.0, math.nan), "payload high must be finite"),
+    (("payload", 0.0, math.inf), "payload high must be finite"),
+    (("payload", True, 1.0), "payload low must be a real number"),
+    (("payload", 1.0, 0.5), "payload high must be >= its low end 1"),
+    ((3, 0.0, 1.0), "dimension must be one of mass_error"),
+    (("link:", 0.0, 1.0), "dimension must be one of mass_error"),
+    (("x." + "y" * 500, 0.0, 1.0), r"at most 200 characters, got 'x.yyy"),
+]
+
+
+@pytest.mark.parametrize("args,message", BAD_DIMENSIONS)
+def test_a_dimension_outside_its_domain_is_refused(args, message):
+    """Each kind of dimension has its physical domain; its ends are finite numbers in it."""
+    with pytest.raises(ParameterError, match=message):
+        Dimension(*args)
+
+
+#: run_draw's bad arguments (on a 6-draw spec() of two dimensions).
+BAD_DRAWS = [
+    (("x", 0, [0.0, 0.5]), PartError, "spec must be an ivsrc SweepSpec"),
+    ((None, 0, [0.0]), ShapeError, r"values must have shape \(2,\), got shape \(1,\)"),
+    ((None, 0, [0.0, 0.5, 1.0]), ShapeError, r"values must have shape \(2,\)"),
+    ((None, 0, 0.5), ShapeError, r"values must have shape \(2,\)"),
+    ((None, 0, "ab"), ParameterError, "values must be an array of 2 real numbers, not text"),
+    ((None, 0, [0.0, "x"]), ParameterError, "values must be an array of 2 real numbers"),
+    ((None, 0, [0.0, None]), ParameterError, "values must be .* not text, booleans or None"),
+    ((None, 0, [math.nan, 0.5]), ParameterError, "values must be finite"),
+    ((None, 6, [0.0, 0.5]), ParameterError, "index must be an integer from 0 to 5, got 6"),
+    ((None, -1, [0.0, 0.5]), ParameterError, "index must be an integer from 0 to 5"),
+    ((None, 1.5, [0.0, 0.5]), ParameterError, "index must be an integer from 0 to 5"),
+    ((None, True, [0.0, 0.5]), ParameterError, "index must be an integer from 0 to 5"),
+    ((None, "0", [0.0, 0.5]), ParameterError, "index must be an integer from 0 to 5"),
+]
+
+
+@pytest.mark.parametrize("args,error,message", BAD_DRAWS)
+def test_run_draw_refuses_what_is_not_a_draw_of_its_sweep(args, error, message):
+    """A point of the wrong length or type, an index outside the sweep: refused by name."""
+    s, index, values = args
+    with pytest.raises(error, match=message):
+        run_draw(spec() if s is None else s, index, values)
+
+
+def test_run_draws_refuses_indices_and_points_that_do_not_pair():
+    """Points not one per index, or a draw twice: ShapeError and ParameterError by name."""
+    s = spec(dimensions=GAINS, method="grid", grid=3)
+    with pytest.raises(ShapeError, match=r"values must have shape \(2, 2\), got shape \(1,\)"):
+        run_draws(s, [0, 1], [[0.0, 10.0]])
+    with pytest.raises(ParameterError, match=r"indices must be each draw once, got \[1, 1\]"):
+        run_draws(s, [1, 1], [[0.0, 10.0], [0.0, 10.0]])
+
+
+#: sweep()'s bad arguments, and the error.
+BAD_CALLS = [
+    (dict(sweep_spec=object()), PartError, "spec must be an ivsrc SweepSpec"),
+    (dict(window=0), ParameterError, f"window must be an integer from 1 to {MAX_WINDOW}"),
+    (dict(window=1.5), ParameterError, "window must be an integer from 1 to"),
+    (dict(window=10**9), ParameterError, "window must be an integer from 1 to"),
+    (dict(executor="serial"), PartError, "executor must be a concurrent.futures.Executor"),
+    (dict(resume="yes"), ParameterError, "resume must be True or False"),
+    (dict(progress=3), PartError, r"progress must be a function progress\(done, total"),
+]
+
+
+@pytest.mark.parametrize("kw,error,message", BAD_CALLS)
+def test_sweep_refuses_bad_arguments_before_making_its_folder(tmp_path, kw, error, message):
+    """sweep(...) with a bad argument: the package's error by name, and no folder left."""
+    kw = dict(kw)
+    with pytest.raises(error, match=message):
+        sweep(kw.pop("sweep_spec", spec(draws=2)), tmp_path / "out", **kw)
+    assert not (tmp_path / "out").exists()
+
+
+class _Local:
+    """Holder of a reference class made inside a function (pickle cannot find it)."""
+
+    @staticmethod
+    def reference():
+        class Target(ivsrc.ConstantReference):
+            pass
+
+        return Target(np.array(PAPER_TARGET))
+
+
+def test_a_part_that_does_not_pickle_is_refused_before_the_folder(tmp_path):
+    """A part pickle cannot ship to the workers: ParameterError naming scenario, no folder."""
+    s = spec(reference=_Local.reference(), draws=2)
+    with pytest.raises(ParameterError, match="scenario must be made of parts that pickle"):
+        sweep(s, tmp_path / "out")
+    assert not (tmp_path / "out").exists()

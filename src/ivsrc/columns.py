@@ -18,12 +18,14 @@ KEYS = ("draw", "joint")
 #: Per-joint result columns, after the keys and the parameters. ``theory_bound_deg`` is
 #: what Theorems 1 and 2 promise for the disturbance the draw met; ``promise_kept``
 #: whether the joint stayed within the sweep's eps1 of the prediction made before the
-#: motion (empty without an eps1).
+#: motion (empty without an eps1); ``outside_sampled_limit`` whether the draw's gains
+#: are outside the sampled loop's stability limit (``ivsrc simulate``'s warning).
 RESULTS = ("max_deviation_deg", "theory_bound_deg", "overshoot_deg", "final_error_deg",
            "peak_torque", "peak_torque_over_limit", "saturated_fraction", "settled",
-           "promise_kept", "error")
-#: The result columns a draw's record holds (the others the table derives).
-RECORDED = RESULTS[:-2]
+           "promise_kept", "outside_sampled_limit", "error")
+#: The per-joint result columns a draw's record holds (the others the table derives).
+RECORDED = ("max_deviation_deg", "theory_bound_deg", "overshoot_deg", "final_error_deg",
+            "peak_torque", "peak_torque_over_limit", "saturated_fraction", "settled")
 
 
 def parameter_columns(columns: Iterable[str]) -> list[str]:

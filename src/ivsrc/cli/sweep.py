@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from pathlib import Path
 
 from ivsrc import (
@@ -18,15 +19,23 @@ from ivsrc import (
     sweep,
 )
 from ivsrc._parser import EXIT_ALL_FAILED
-from ivsrc.analysis.preflight import check_inside_limits
-from ivsrc.analysis.sweep import DEFAULT_DRAWS, DIMENSIONS, FIGURES, TABLES, check_tables
+from ivsrc.analysis.preflight import check_inside_limits, sampled_loop_report
+from ivsrc.analysis.sweep import (
+    DEFAULT_DRAWS,
+    DIMENSIONS,
+    DRAW_COLUMNS,
+    FIGURES,
+    TABLES,
+    check_tables,
+    draw_scenario,
+)
 from ivsrc.outputs import check_folder, check_writable
 from ivsrc.sim.simulate import check_run_size
 
 from .common import bar, executor_of, number
 from .flags import Flags, read
 
-__all__ = ["main", "run", "dimensions"]
+__all__ = ["main", "run", "dimensions", "sampled_limit_warning"]
 
 #: The range flags, the dimension each sweeps.
 RANGES = (("--mass-uncertainty", "mass_error"), ("--payload", "payload"),
@@ -187,17 +196,44 @@ def report(result: SweepResult, given: list[str]) -> str:
     return "\n".join(lines)
 
 
+def sampled_limit_warning(result: SweepResult) -> str | None:
+    """One line when draws' gains are outside the sampled loop's stability limit, else None.
+
+    How many, and ``ivsrc simulate``'s warning for the first of them (its check
+    run again here, for that draw alone).
+    """
+    outside = result.outside_sampled_limit()
+    if not outside:
+        return None
+    spec = result.spec
+    rec = next(r for r in result.records if r["draw"] == outside[0])
+    scenario = draw_scenario(spec, outside[0], [rec["params"][d.name] for d in spec.dimensions])
+    why = sampled_loop_report(scenario, scenario.build()).warning
+    return (f"the gains of {len(outside)} of {len(result.records)} draws are outside the "
+            "sampled loop's stability limit (outside_sampled_limit in sweep.csv); draw "
+            f"{outside[0]}: {why}")
+
+
 def main(args: argparse.Namespace) -> int:
-    """``ivsrc sweep``: the tables, the summary printed; exit 3 when every draw failed."""
+    """``ivsrc sweep``: the tables, the summary printed; exit 3 when every draw failed.
+
+    Draws whose gains are outside the sampled loop's stability limit are said once,
+    on stderr, as ``ivsrc simulate`` warns (:func:`sampled_limit_warning`).
+    """
     result, flags = run(args)
     given = flags.order.to_given(result.joint_names)
+    warning = sampled_limit_warning(result)
+    if warning is not None:
+        print(f"ivsrc: warning: {warning}", file=sys.stderr)
     print(report(result, given))
     for path in TABLES:
         print(f"wrote {Path(args.out) / path}")
     if args.plot:
         from ivsrc.viz.plots import save_figure, sweep_figures
 
-        for name, fig in sweep_figures(result.columns(), given,
+        # The draw's own columns are results, not swept parameters to scatter against.
+        table = {k: v for k, v in result.columns().items() if k not in DRAW_COLUMNS}
+        for name, fig in sweep_figures(table, given,
                                        eps1_deg=result.summary()["eps1_deg"]).items():
             print(f"wrote {save_figure(fig, Path(args.out) / f'{name}.png')}")
     if not any(not rec["error"] for rec in result.records):

@@ -65,15 +65,16 @@ def ship(spec: SweepSpec) -> Parcel:
     """The parcel of ``spec`` for the workers (:mod:`ivsrc.analysis.parcel`).
 
     Raises:
-        PartError: a part that does not pickle (a class defined inside a function, a
-            lambda, an open file), before any folder is made or any draw runs.
+        ParameterError: named ``scenario``: a part that does not pickle (a class defined
+            inside a function, a lambda, an open file), before any folder is made or any
+            draw runs.
     """
     try:
         return pack(spec, spec.scenario.paths)
     except (pickle.PicklingError, TypeError, AttributeError) as exc:
-        raise PartError("scenario", type(exc).__name__, "parts that pickle (classes and "
-                        f"functions defined at a module's top level), to ship to the workers: "
-                        f"{exc}") from None
+        raise ParameterError("scenario", str(exc), "made of parts that pickle (classes and "
+                             "functions defined at a module's top level), to ship them to "
+                             "the workers") from None
 
 
 def run_task(shipment: Parcel, batched: bool, indices: Sequence[int],

@@ -73,6 +73,16 @@ def _refuse(folder: Path, why: str) -> ParameterError:
     return ParameterError("resume", str(folder), f"a folder a sweep wrote ({why})")
 
 
+def _shallow(text: str) -> bool:
+    """Whether ``text`` nests at most MAX_JSON_DEPTH deep, so json.loads cannot recurse out.
+
+    Its nesting is at most the brackets it opens, counted fast (in C); only a text
+    with more is scanned (:func:`~ivsrc._validate.json_depth_ok`).
+    """
+    return (text.count("[") + text.count("{") <= _validate.MAX_JSON_DEPTH
+            or _validate.json_depth_ok(text))
+
+
 def _check_stored_spec(folder: Path, spec: SweepSpec) -> None:
     """The folder's ``spec.json`` is ``spec``'s, or the resume is refused naming ``resume``."""
     stored = folder / SPEC
@@ -93,7 +103,7 @@ def _check_stored_spec(folder: Path, spec: SweepSpec) -> None:
     if text.strip() == mine:  # the text we wrote
         return
     # Another text is parsed (its nesting bounded first: json.loads recurses) and compared.
-    if not _validate.json_depth_ok(text):
+    if not _shallow(text):
         raise _refuse(folder, f"its {SPEC} is not JSON (nested over "
                       f"{_validate.MAX_JSON_DEPTH} deep)")
     try:
@@ -155,9 +165,7 @@ def _parse_record(line: bytes | None, spec: SweepSpec, pts: np.ndarray, joints: 
         text = line.decode("utf-8")
     except UnicodeDecodeError:
         return None
-    # Nesting is at most the brackets counted (fast, in C); only a line with many is scanned.
-    if (text.count("[") + text.count("{") > _validate.MAX_JSON_DEPTH
-            and not _validate.json_depth_ok(text)):
+    if not _shallow(text):
         return None
     try:
         rec = json.loads(text)
@@ -274,6 +282,39 @@ def _records_of(fut: Future[Any], done: int, total: int) -> list[dict[str, Any]]
     return rec if isinstance(rec, list) else [rec]
 
 
+def _run(pool: Executor, shipment: Parcel, todo: list[Task], pts: np.ndarray,
+         done: dict[int, dict[str, Any]], folder: Path | None,
+         progress: Callable[[int, int, str], None] | None, window: int) -> list[int]:
+    """Run the tasks, ``window`` at a time, each record into ``done`` and the record file.
+
+    Returns:
+        The draws computed, in the order they finished.
+    """
+    total = len(pts)
+    computed: list[int] = []
+    pending: set[Future[Any]] = set()
+    it = iter(todo)
+    try:
+        while True:
+            while len(pending) < window and (task := next(it, None)) is not None:
+                pending.add(_submit(pool, shipment, task, pts, len(done), total))
+            if not pending:
+                break
+            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                for rec in _records_of(fut, len(done), total):
+                    done[rec["draw"]] = rec
+                    computed.append(rec["draw"])
+                    if folder is not None:
+                        _append(folder, rec)
+                    if progress is not None:
+                        progress(len(done), total, "draws")
+    finally:
+        for fut in pending:
+            fut.cancel()
+    return computed
+
+
 def _check_call(spec: SweepSpec, executor: Executor | None, resume: bool,
                 progress: Callable[[int, int, str], None] | None, window: int) -> int:
     """:func:`sweep`'s arguments, refused by name before any folder is made; the window."""
@@ -327,27 +368,7 @@ def sweep(spec: SweepSpec, out: str | os.PathLike[str] | None = None, *,
         # It runs a task at submission: a window of one records each draw as it ends,
         # so a Ctrl-C loses only the draw that was running.
         window = 1
-    computed: list[int] = []
-    pending: set[Future[Any]] = set()
-    it = iter(todo)
-    try:
-        while True:
-            while len(pending) < window and (task := next(it, None)) is not None:
-                pending.add(_submit(pool, shipment, task, pts, len(done), spec.count))
-            if not pending:
-                break
-            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for fut in finished:
-                for rec in _records_of(fut, len(done), spec.count):
-                    done[rec["draw"]] = rec
-                    computed.append(rec["draw"])
-                    if folder is not None:
-                        _append(folder, rec)
-                    if progress is not None:
-                        progress(len(done), spec.count, "draws")
-    finally:
-        for fut in pending:
-            fut.cancel()
+    computed = _run(pool, shipment, todo, pts, done, folder, progress, window)
     result = SweepResult(spec, tuple(done[i] for i in sorted(done)), tuple(sorted(computed)),
                          folder)
     if folder is not None:

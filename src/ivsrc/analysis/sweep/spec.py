@@ -36,7 +36,7 @@ from ...sim.simulate import check_run_size
 
 __all__ = ["Dimension", "SweepSpec", "points", "apply", "replace_path", "DIMENSIONS",
            "LINK_DOMAIN", "CONTROLLER_DIMENSIONS", "METHODS", "MAX_DRAWS", "DEFAULT_DRAWS",
-           "MAX_DIMENSIONS", "MAX_NAME"]
+           "MAX_DIMENSIONS", "MAX_NAME", "MAX_SEED"]
 
 #: Every kind of dimension by name, with its unit and physical domain (low, low excluded,
 #: high): a mass error above -1 (no negative mass), a payload, friction and noise std
@@ -70,6 +70,21 @@ DEFAULT_DRAWS = 100
 MAX_DIMENSIONS = 32
 #: Longest name of a dimension [characters] (a field path is a few dozen).
 MAX_NAME = 200
+#: Largest seed: every draw's noise seed ``seed + i`` stays a 64-bit integer (and a
+#: number spec.json reads back; JSON readers refuse integers of thousands of digits).
+MAX_SEED = 2**63 - 1 - MAX_DRAWS
+
+
+def _whole(name: str, value: object, low: int, high: int | None) -> int:
+    """:func:`~ivsrc._validate.integer`, an integer of more than 64 bits refused by its size.
+
+    Such a number could not be a count or a seed here, and its thousands of digits
+    would not even print in the message.
+    """
+    if isinstance(value, int) and value.bit_length() > 64:
+        raise ParameterError(name, f"an integer of {value.bit_length()} bits",
+                             f"an integer from {low} to {high if high is not None else 2**64}")
+    return _validate.integer(name, value, low=low, high=high)
 
 
 def replace_path(obj: Any, path: str, value: Any, *, where: str = "") -> Any:
@@ -195,8 +210,8 @@ class SweepSpec:
         if not isinstance(self.method, str) or self.method not in METHODS:
             raise ParameterError("method", self.method, f"one of {', '.join(METHODS)}")
         set_ = object.__setattr__
-        for name, low in (("draws", 1), ("grid", 1), ("seed", 0)):
-            set_(self, name, _validate.integer(name, getattr(self, name), low=low))
+        for name, low, high in (("draws", 1, None), ("grid", 1, None), ("seed", 0, MAX_SEED)):
+            set_(self, name, _whole(name, getattr(self, name), low, high))
         self._check_dimensions()
         if self.eps1 is not None:
             set_(self, "eps1", _validate.scalar("eps1", self.eps1, unit="rad", low=0.0))
@@ -241,8 +256,8 @@ class SweepSpec:
         must fit (:func:`~ivsrc.sim.simulate.check_run_size`).
         """
         sc = self.scenario
-        for h in {sc.h, *(end for d in self.dimensions if d.name == "h"
-                          for end in (d.low, d.high))}:
+        swept = [end for d in self.dimensions if d.name == "h" for end in (d.low, d.high)]
+        for h in swept or [sc.h]:  # a swept h replaces the scenario's in every draw
             check_run_size(sc.duration, h, sc.substeps, robot.nv)
         for d in self.dimensions:
             for end in (d.low, d.high):

@@ -3,7 +3,8 @@
 Written at the end of a sweep, each whole: ``sweep.csv`` (every float at full
 precision, read back exactly), ``sweep.parquet`` (pyarrow, the optional
 ``sweep`` extra) and ``summary.json``. The columns are
-:mod:`ivsrc.columns`'s: ``draw``, the swept dimensions, ``joint`` and the results.
+:mod:`ivsrc.columns`'s: ``draw``, the swept dimensions, ``joint`` and the results,
+with :data:`DRAW_COLUMNS` (the draw's, on each of its rows) before ``error``.
 """
 
 from __future__ import annotations
@@ -22,11 +23,22 @@ from ...errors import ParameterError
 from ...outputs import write_text_atomic
 from .spec import SweepSpec
 
-__all__ = ["SweepResult", "check_tables", "TABLES", "FIGURES"]
+__all__ = ["SweepResult", "check_tables", "TABLES", "FIGURES", "DRAW_COLUMNS",
+           "table_columns"]
 
 #: The tables written at the end, and the figures of ``ivsrc sweep --plot``.
 TABLES = ("sweep.csv", "sweep.parquet", "summary.json")
 FIGURES = ("sweep_cdf.png", "sweep_scatter.png")
+#: Result columns of the draw rather than of a joint, repeated on each of its rows:
+#: ``outside_sampled_limit``, whether its gains are outside the sampled loop's stability
+#: limit (what ``ivsrc simulate`` warns on; empty where the check does not model the loop).
+DRAW_COLUMNS = ("outside_sampled_limit",)
+
+
+def table_columns(dimensions: list[str]) -> list[str]:
+    """The table's columns: the keys, the swept ``dimensions``, the results, ``error`` last."""
+    extra = [c for c in DRAW_COLUMNS if c not in RESULTS]
+    return ["draw", *dimensions, "joint", *RESULTS[:-1], *extra, RESULTS[-1]]
 
 
 @dataclass(frozen=True)
@@ -64,7 +76,7 @@ class SweepResult:
     def columns(self) -> dict[str, list[Any]]:
         """The tidy table, column by column: one row per draw and joint."""
         dims = [d.name for d in self.spec.dimensions]
-        cols: dict[str, list[Any]] = {k: [] for k in ["draw", *dims, "joint", *RESULTS]}
+        cols: dict[str, list[Any]] = {k: [] for k in table_columns(dims)}
         for rec in self.records:
             for j, joint in self._shown():
                 cols["draw"].append(rec["draw"])
@@ -75,6 +87,8 @@ class SweepResult:
                     cols[key].append(math.nan if rec["error"] else rec[key][j])
                 cols["settled"].append(None if rec["error"] else rec["settled"][j])
                 cols["promise_kept"].append(self._kept(rec, j))
+                for key in DRAW_COLUMNS:
+                    cols[key].append(rec[key])
                 cols["error"].append(rec["error"])
         return cols
 
@@ -83,6 +97,10 @@ class SweepResult:
         if rec["error"] or self.spec.eps1 is None:
             return None
         return bool(rec["max_deviation_deg"][j] <= math.degrees(self.spec.eps1))
+
+    def outside_sampled_limit(self) -> list[int]:
+        """The draws whose gains are outside the sampled loop's stability limit, in order."""
+        return [r["draw"] for r in self.records if r["outside_sampled_limit"]]
 
     def promise(self) -> dict[str, Any] | None:
         """Draws that kept eps1 on every joint: their count and share (None without eps1).
@@ -100,13 +118,17 @@ class SweepResult:
         """Per joint: quantiles of ``max |q - q_s*|``, the worst draw, and counts.
 
         Counted: draws over eps1, over their own theory bound
-        (:func:`~ivsrc.analysis.sweep.draw.theory_bound`), and not settled.
+        (:func:`~ivsrc.analysis.sweep.draw.theory_bound`), and not settled; and
+        over all joints, the failed draws and those whose gains are outside the
+        sampled loop's stability limit.
         """
         good = [r for r in self.records if not r["error"]]
         out: dict[str, Any] = {"draws": len(self.records), "errors": len(self.records)
                                - len(good), "eps1_deg": None if self.spec.eps1 is None
                                else math.degrees(self.spec.eps1),
-                               "promise_kept": self.promise(), "joints": {}}
+                               "promise_kept": self.promise(),
+                               "outside_sampled_limit": len(self.outside_sampled_limit()),
+                               "joints": {}}
         for j, joint in self._shown():
             dev = np.array([r["max_deviation_deg"][j] for r in good])
             if dev.size == 0:
@@ -171,6 +193,7 @@ def _write_parquet(path: Path, cols: dict[str, list[Any]]) -> None:
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
     types = {"draw": pa.int64(), "joint": pa.string(), "settled": pa.bool_(),
+             "outside_sampled_limit": pa.bool_(),
              "error": pa.string()}
     schema = pa.schema([(k, types.get(k, pa.float64())) for k in cols])
     try:
