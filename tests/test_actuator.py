@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 import ivsrc
 from ivsrc.control.observer import TimeDelayObserver
@@ -52,3 +53,50 @@ def test_applied_command_leaves_the_observer_as_it_was(two_link):
     before = obs.tau_prev.copy()
     obs.applied(command)
     np.testing.assert_array_equal(obs.tau_prev, before)
+
+
+P, SH, T = ivsrc.ParameterError, ivsrc.ShapeError, ivsrc.PartError
+BAD_ACTUATORS = [
+    (lambda: ivsrc.TorqueLimit("5"), P, "torque_limit must be positive numbers .*not text"),
+    (lambda: ivsrc.TorqueLimit("abc"), P, "torque_limit must be positive numbers .*not text"),
+    (lambda: ivsrc.TorqueLimit(["5", "5"]), P, "torque_limit must be .*not text"),
+    (lambda: ivsrc.TorqueLimit(True, 2), P, "torque_limit must be .*booleans"),
+    (lambda: ivsrc.TorqueLimit([True, 5.0]), P, "torque_limit must be .*booleans"),
+    (lambda: ivsrc.TorqueLimit(np.array([True, False])), P, "torque_limit must be .*booleans"),
+    (lambda: ivsrc.TorqueLimit(None), P, "torque_limit must be .*or None"),
+    (lambda: ivsrc.TorqueLimit([5.0, np.nan]), P, "torque_limit must be finite or \\+inf"),
+    (lambda: ivsrc.TorqueLimit([5.0, -np.inf]), P, "torque_limit must be finite or \\+inf"),
+    (lambda: ivsrc.TorqueLimit([5.0, 0.0]), P, "torque_limit must be > 0"),
+    (lambda: ivsrc.TorqueLimit([]), SH, r"torque_limit must have shape \(1,\)"),
+    (lambda: ivsrc.TorqueLimit([1.0, 2.0, 3.0], 2), SH, r"torque_limit must have shape \(2,\)"),
+    (lambda: ivsrc.TorqueLimit(5.0, True), P, "n must be an integer >= 1"),
+    (lambda: ivsrc.TorqueLimit(5.0, "2"), P, "n must be an integer >= 1"),
+    (lambda: ivsrc.TorqueLimit(5.0, 1.5), P, "n must be an integer >= 1"),
+    (lambda: ivsrc.TorqueLimit(5.0, 0), P, "n must be an integer >= 1"),
+    (lambda: ivsrc.TorqueLimit(5.0, -2), P, "n must be an integer >= 1"),
+    (lambda: ivsrc.TorqueLimit.from_robot("two_link"), T, "robot must be an ivsrc.Robot"),
+    (lambda: ivsrc.TorqueLimitSpec(True), P, "actuator.limit must be .*booleans"),
+    (lambda: ivsrc.TorqueLimitSpec((1.0, None)), P, "actuator.limit must be .*or None"),
+    (lambda: ivsrc.TorqueLimitSpec("none"), P, "actuator.limit must be .*not text"),
+    (lambda: ivsrc.TorqueLimitSpec(np.nan), P, "actuator.limit must be finite or \\+inf"),
+    (lambda: ivsrc.TorqueLimitSpec(()), SH, r"actuator.limit must have shape \(1,\)"),
+]
+
+
+@pytest.mark.parametrize("make, error, match", BAD_ACTUATORS,
+                         ids=[m for _, _, m in BAD_ACTUATORS])
+def test_bad_actuator_arguments_are_refused_by_name(make, error, match):
+    """Text, flags, None, NaN, -inf, empty and non-positive limits or counts name the argument."""
+    with pytest.raises(error, match=match):
+        make()
+
+
+@pytest.mark.parametrize("make, limit", [
+    (lambda: ivsrc.TorqueLimit(5.0, 2), [5.0, 5.0]),
+    (lambda: ivsrc.TorqueLimit([np.inf, 3], np.int64(2)), [np.inf, 3.0]),
+    (lambda: ivsrc.TorqueLimit(np.array([4, 5]), 2.0), [4.0, 5.0]),
+    (lambda: ivsrc.TorqueLimit(ivsrc.TorqueLimitSpec(("inf", 2.0)).limit), [np.inf, 2.0]),
+])
+def test_good_limits_are_read_as_before(make, limit):
+    """Numbers of any numeric type, inf and the scenario's "inf" are still limits."""
+    np.testing.assert_array_equal(make().limit, limit)

@@ -164,3 +164,51 @@ def test_an_unknown_friction_model_is_refused(two_link):
         ivsrc.PinocchioPlant(two_link, friction_model="stribeck")
     with pytest.raises(ivsrc.ParameterError, match="plant.friction_model must be"):
         ivsrc.PinocchioPlantSpec(friction_model="coulomb")
+
+
+def _pgs(one_joint, **changes):
+    args = dict(model=one_joint.model, q1=one_joint.q_ref, v1=np.zeros(1), viscous=[0.0],
+                coulomb=[COULOMB], dt=PAPER_H)
+    args.update(changes)
+    return pinocchio_pgs(**args)
+
+
+P, SH, T = ivsrc.ParameterError, ivsrc.ShapeError, ivsrc.PartError
+BAD_FRICTION = [
+    (lambda r: DryFriction("model", [0.0], [COULOMB]), T, "model must be a pinocchio.Model"),
+    (lambda r: DryFriction(r.model, "x", [COULOMB]), P, "viscous must be .*not text"),
+    (lambda r: DryFriction(r.model, True, [COULOMB]), P, "viscous must be .*booleans"),
+    (lambda r: DryFriction(r.model, None, [COULOMB]), P, "viscous must be .*or None"),
+    (lambda r: DryFriction(r.model, [np.nan], [COULOMB]), P, "viscous must be finite"),
+    (lambda r: DryFriction(r.model, [np.inf], [COULOMB]), P, "viscous must be finite"),
+    (lambda r: DryFriction(r.model, [-0.1], [COULOMB]), P, "viscous must be >= 0"),
+    (lambda r: DryFriction(r.model, [0.1, 0.2], [COULOMB]), SH, r"viscous must have shape \(1,\)"),
+    (lambda r: DryFriction(r.model, [0.0], [False]), P, "coulomb must be .*booleans"),
+    (lambda r: DryFriction(r.model, [0.0], [-1.0]), P, "coulomb must be >= 0"),
+    (lambda r: _pgs(r, model=None), T, "model must be a pinocchio.Model"),
+    (lambda r: _pgs(r, q1=np.zeros(3)), SH, r"q1 must have shape \(1,\)"),
+    (lambda r: _pgs(r, v1="0"), P, "v1 must be .*not text"),
+    (lambda r: _pgs(r, v1=[np.nan]), P, "v1 must be finite"),
+    (lambda r: _pgs(r, coulomb=[np.inf]), P, "coulomb must be finite"),
+    (lambda r: _pgs(r, dt=0.0), P, "dt must be > 0"),
+    (lambda r: _pgs(r, dt=True), P, "dt must be a real number"),
+    (lambda r: _pgs(r, dt="1ms"), P, "dt must be a real number"),
+    (lambda r: _pgs(r, tolerance=-1e-9), P, "tolerance must be > 0"),
+    (lambda r: _pgs(r, max_iterations=0), P, "max_iterations must be an integer >= 1"),
+    (lambda r: _pgs(r, max_iterations=2.5), P, "max_iterations must be an integer >= 1"),
+    (lambda r: _pgs(r, max_iterations=True), P, "max_iterations must be an integer >= 1"),
+]
+
+
+@pytest.mark.parametrize("call, error, match", BAD_FRICTION, ids=[m for _, _, m in BAD_FRICTION])
+def test_bad_friction_arguments_are_refused_by_name(one_joint, call, error, match):
+    """The friction step and its PGS reference name a wrong model, friction, step or setting."""
+    with pytest.raises(error, match=match):
+        call(one_joint)
+
+
+def test_one_friction_value_holds_for_every_joint(two_link):
+    """DryFriction(model, b, c) with one number each: every joint's b and c."""
+    step = DryFriction(two_link.model, 0.5, COULOMB)
+    np.testing.assert_array_equal(step.viscous, [0.5, 0.5])
+    np.testing.assert_array_equal(step.coulomb, [COULOMB, COULOMB])

@@ -122,3 +122,73 @@ def test_bad_settings_are_refused_by_name(two_link, kwargs, match):
     """Every bad setting raises a ParameterError that names it and what is valid."""
     with pytest.raises(ivsrc.ParameterError, match=match):
         JointSensor(two_link, **kwargs)
+
+
+P, SH, T = ivsrc.ParameterError, ivsrc.ShapeError, ivsrc.PartError
+BAD_SENSORS = [
+    ({"counts": True}, P, "counts must be .*booleans"),
+    ({"counts": [4096, True]}, P, "counts must be .*booleans"),
+    ({"counts": 1.5}, P, "counts must be an integer from 1 to"),
+    ({"counts": [4096, 2.5]}, P, "counts must be an integer from 1 to"),
+    ({"counts": "4096"}, P, "counts must be .*not text"),
+    ({"counts": [4096, None]}, P, "counts must be .*or None"),
+    ({"counts": np.nan}, P, "counts must be finite"),
+    ({"counts": np.inf}, P, "counts must be finite"),
+    ({"counts": -4}, P, "counts must be >= 1"),
+    ({"counts": 1e13}, P, "counts must be an integer from 1 to 1000000000000"),
+    ({"counts": [4096] * 3}, SH, r"counts must have shape \(2,\)"),
+    ({"noise_q": True}, P, "noise_q must be .*booleans"),
+    ({"noise_q": "0.1"}, P, "noise_q must be .*not text"),
+    ({"noise_q": None}, P, "noise_q must be .*or None"),
+    ({"noise_q": np.nan}, P, "noise_q must be finite"),
+    ({"noise_q": np.inf}, P, "noise_q must be finite"),
+    ({"noise_q": 4.0}, P, "noise_q must be <= 3.14159"),
+    ({"noise_v": [0.1, False]}, P, "noise_v must be .*booleans"),
+    ({"noise_v": -0.1}, P, "noise_v must be >= 0"),
+    ({"noise_v": 2e3}, P, "noise_v must be <= 1000"),
+    ({"velocity": 3}, P, "velocity must be 'measured' or 'difference'"),
+    ({"velocity": None}, P, "velocity must be 'measured' or 'difference'"),
+    ({"velocity": ["measured"]}, P, "velocity must be 'measured' or 'difference'"),
+    ({"delay_samples": True}, P, "delay_samples must be an integer >= 0"),
+    ({"delay_samples": "1"}, P, "delay_samples must be an integer >= 0"),
+    ({"delay_samples": None}, P, "delay_samples must be an integer >= 0"),
+    ({"delay_samples": np.inf}, P, "delay_samples must be an integer >= 0"),
+    ({"dropout": True}, P, "dropout must be a real number"),
+    ({"dropout": None}, P, "dropout must be a real number"),
+    ({"dropout": np.nan}, P, "dropout must be finite"),
+    ({"seed": True}, P, "seed must be an integer >= 0"),
+    ({"seed": "7"}, P, "seed must be an integer >= 0"),
+    ({"seed": None}, P, "seed must be an integer >= 0"),
+]
+
+
+@pytest.mark.parametrize("kwargs, error, match", BAD_SENSORS,
+                         ids=[f"{next(iter(k))}={next(iter(k.values()))!r}"
+                              for k, _, _ in BAD_SENSORS])
+def test_bad_sensor_arguments_are_refused_by_name(two_link, kwargs, error, match):
+    """Flags, text, None, NaN, inf, fractions of a count and wrong lengths name the argument."""
+    with pytest.raises(error, match=match):
+        JointSensor(two_link, **kwargs)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"counts": True}, "sensor.counts must be .*booleans"),
+    ({"counts": (4096, 1.5)}, "sensor.counts must be an integer from 1"),
+    ({"noise_q": "x"}, "sensor.noise_q must be .*not text"),
+    ({"noise_v": -1.0}, "sensor.noise_v must be >= 0"),
+    ({"velocity": 3}, "sensor.velocity must be 'measured' or 'difference'"),
+    ({"delay_samples": True}, "sensor.delay_samples must be an integer >= 0"),
+    ({"dropout": 1.0}, r"sensor.dropout must be in \[0, 1\)"),
+    ({"dropout": "0.1"}, "sensor.dropout must be a real number"),
+])
+def test_a_scenario_sensor_is_checked_when_it_is_made(kwargs, match):
+    """JointSensorSpec refuses what JointSensor would, at once, named sensor.<field>."""
+    with pytest.raises(ivsrc.ParameterError, match=match):
+        ivsrc.JointSensorSpec(**kwargs)
+
+
+@pytest.mark.parametrize("counts", [4096.0, np.int64(4096), [4096, np.float64(1024.0)]])
+def test_whole_counts_of_any_numeric_type_are_encoders(two_link, counts):
+    """A count given as a float with no fraction, or a numpy integer, quantizes as the int."""
+    expected = 2 * np.pi / np.broadcast_to(np.asarray(counts, dtype=float), (2,))
+    np.testing.assert_array_equal(JointSensor(two_link, counts=counts).resolution, expected)

@@ -203,3 +203,76 @@ def test_the_stiffness_cache_tells_apart_arms_locked_at_other_poses():
     plant_module._RATES.clear()
     fresh = ivsrc.PinocchioPlant(b, friction, friction_model="tanh").stiffness_rate
     assert second == fresh and first != fresh
+
+
+#: The three steps a PinocchioPlant binds: frictionless RK4, RK4 then dry friction, the
+#: stage-friction law.
+STEPS = {"frictionless": (ivsrc.ParameterSet(), "exact"),
+         "dry": (ivsrc.ParameterSet(coulomb=0.5), "exact"),
+         "tanh": (ivsrc.ParameterSet(viscous=0.1, coulomb=0.5), "tanh")}
+GOOD = {"q": np.zeros(2), "v": np.zeros(2), "tau": np.zeros(2), "dt": PAPER_H}
+BAD_STEPS = [
+    ("q", np.zeros(3), ivsrc.ShapeError, r"q must have shape \(2,\), got shape \(3,\)"),
+    ("q", np.zeros((2, 1)), ivsrc.ShapeError, r"q must have shape \(2,\), got shape \(2, 1\)"),
+    ("q", [0.0, 0.0], ivsrc.ParameterError, r"q must be a numpy array of shape \(2,\)"),
+    ("q", None, ivsrc.ParameterError, r"q must be a numpy array of shape \(2,\)"),
+    ("v", np.zeros(1), ivsrc.ShapeError, r"v must have shape \(2,\), got shape \(1,\)"),
+    ("v", np.array(0.0), ivsrc.ShapeError, r"v must have shape \(2,\), got shape \(\)"),
+    ("tau", np.zeros(3), ivsrc.ShapeError, r"tau must have shape \(2,\), got shape \(3,\)"),
+    ("tau", np.zeros(1), ivsrc.ShapeError, r"tau must have shape \(2,\), got shape \(1,\)"),
+    ("tau", np.zeros((2, 1)), ivsrc.ShapeError, r"tau must have shape \(2,\)"),
+    ("tau", (1.0, 2.0), ivsrc.ParameterError, r"tau must be a numpy array of shape \(2,\)"),
+    ("dt", "1ms", ivsrc.ParameterError, "dt must be a real number"),
+    ("dt", None, ivsrc.ParameterError, "dt must be a real number"),
+    ("dt", 0.0, ivsrc.ParameterError, "dt must be > 0"),
+    ("dt", -PAPER_H, ivsrc.ParameterError, "dt must be > 0"),
+    ("dt", np.nan, ivsrc.ParameterError, "dt must be finite"),
+]
+
+
+@pytest.fixture(scope="module")
+def plants(two_link):
+    """One plant per step kind, made once (a plant with friction samples its stiffness)."""
+    return {kind: ivsrc.PinocchioPlant(two_link, truth, friction_model=law)
+            for kind, (truth, law) in STEPS.items()}
+
+
+@pytest.mark.parametrize("kind", list(STEPS))
+@pytest.mark.parametrize("name, value, error, match", BAD_STEPS,
+                         ids=[f"{n}={v!r}" for n, v, _, _ in BAD_STEPS])
+def test_a_step_of_wrong_arguments_is_refused_by_name(plants, kind, name, value, error, match):
+    """Every step kind names a state or torque of the wrong shape, or a dt that is not > 0.
+
+    (Pinocchio's C++ message, numba's typing error or a silently wrong torque before.)
+    """
+    with pytest.raises(error, match=match):
+        plants[kind].step(**{**GOOD, name: value})
+
+
+@pytest.mark.parametrize("name, value, error, match", [case for case in BAD_STEPS
+                                                       if case[0] != "dt"])
+def test_acceleration_of_wrong_arguments_is_refused_by_name(plants, name, value, error, match):
+    """acceleration(q, v, tau) names a wrong argument as step does."""
+    args = {k: v for k, v in {**GOOD, name: value}.items() if k != "dt"}
+    with pytest.raises(error, match=match):
+        plants["frictionless"].acceleration(**args)
+
+
+@pytest.mark.parametrize("dt, match", [("1ms", "a real number"), (True, "a real number"),
+                                       (0.0, "> 0"), (np.inf, "finite")])
+def test_substeps_of_a_step_that_is_not_one_are_refused(plants, dt, match):
+    """substeps(dt), which the simulator asks once per run, refuses a dt that is not > 0."""
+    for plant in plants.values():
+        with pytest.raises(ivsrc.ParameterError, match="dt must be " + match):
+            plant.substeps(dt)
+
+
+def test_continuous_joints_check_their_configuration_size():
+    """kinova (nq = 9 > nv = 6): q has the configuration's size, v and tau the joints'."""
+    robot = ivsrc.load_robot("kinova")
+    plant = ivsrc.PinocchioPlant(robot, ivsrc.ParameterSet(viscous=0.0))
+    zero = np.zeros(robot.nv)
+    with pytest.raises(ivsrc.ShapeError, match=r"q must have shape \(9,\), got shape \(6,\)"):
+        plant.step(zero, zero, zero, PAPER_H)
+    q, v = plant.step(robot.q_ref, zero, zero, PAPER_H)
+    assert q.shape == (9,) and v.shape == (6,)

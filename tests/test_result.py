@@ -244,3 +244,218 @@ def test_the_promise_names_the_worst_joint_and_when():
     assert res.promise([0.2, 0.2])["kept"]
     with pytest.raises(ivsrc.ShapeError, match="eps1 must have shape"):
         res.promise([0.1, 0.1, 0.1])
+
+
+@pytest.fixture(scope="module")
+def good_npz(two_link, tmp_path_factory):
+    """A result's .npz entries as to_npz wrote them, and its meta as a dict (read once)."""
+    path = tmp_path_factory.mktemp("npz") / "good.npz"
+    _run_with_everything(two_link).to_npz(path)
+    with np.load(path) as data:
+        arrays = {k: data[k] for k in data.files}
+    return arrays, json.loads(str(arrays["meta"]))
+
+
+def _written(tmp_path, good_npz, arrays=None, meta=None, text=None):
+    """The good archive with entries replaced: ``arrays``, ``meta`` (a dict) or its ``text``."""
+    entries = {**good_npz[0], **(arrays or {})}
+    if meta is not None or text is not None:
+        entries["meta"] = np.array(text if text is not None else json.dumps(
+            {**good_npz[1], **meta}))
+    path = tmp_path / "bad.npz"
+    np.savez(path, **entries)
+    return path
+
+
+def _rows(good_npz, rows):
+    """Every per-sample entry cut to ``rows`` samples."""
+    per_sample = [k for k, v in good_npz[0].items() if v.ndim >= 1 and k not in (
+        "target", "torque_limit", "prismatic")]
+    return {k: good_npz[0][k][:rows] for k in per_sample}
+
+
+def _deep(depth):
+    return "[" * depth + "]" * depth
+
+
+BAD_CONTENTS = [
+    # the arrays: kinds, shapes, samples, values
+    ({"arrays": lambda a: {"theta": a["theta"] > 0}}, "theta is not numeric"),
+    ({"arrays": lambda a: {"t": a["t"] + 0j}}, "t is not numeric"),
+    ({"arrays": lambda a: {"saturated": a["saturated"] * 1.0}}, "saturated is not booleans"),
+    ({"arrays": lambda a: {"prismatic": a["prismatic"] * 1.0}}, "prismatic is not booleans"),
+    ({"arrays": lambda a: {"prismatic": np.zeros(3, dtype=bool)}}, r"prismatic has shape \(3,\)"),
+    ({"rows": 0}, "it holds no samples"),
+    ({"arrays": lambda a: {"t": a["t"] + np.inf}}, "time axis t is not finite and increasing"),
+    ({"arrays": lambda a: {"v": a["v"] + np.inf}}, "v is not finite"),
+    ({"arrays": lambda a: {"target": np.array([np.inf, 0.0])}}, "target is not finite"),
+    ({"arrays": lambda a: {"theta_d": a["theta_d"] - np.inf}}, "theta_d is not finite"),
+    ({"arrays": lambda a: {"theta_promised": a["theta"] * np.nan}}, "theta_promised is not finite"),
+    ({"arrays": lambda a: {"s": a["s"] + np.inf}}, "s is infinite"),
+    ({"arrays": lambda a: {"torque_limit": np.array([np.nan, 1.0])}}, r"torque_limit is not > 0"),
+    ({"arrays": lambda a: {"torque_limit": np.array([0.0, 1.0])}}, r"torque_limit is not > 0"),
+    # the meta: a JSON object of bounded nesting, of this format
+    ({"text": _deep(100_000)}, "its meta nests deeper than 32"),
+    ({"text": '{"format": 1, "x": NaN}'}, "its meta is not JSON .*NaN"),
+    ({"text": "{not json"}, "its meta is not JSON"),
+    ({"text": "1" * 5000}, "its meta is not JSON"),
+    ({"arrays": lambda a: {"meta": np.zeros(3)}}, "its meta is not a JSON text"),
+    ({"meta": {"format": True}}, "its format is True"),
+    ({"meta": {"format": 1.0}}, "its format is 1.0"),
+    ({"meta": {"joint_names": []}}, "its joint_names are not a list of names"),
+    ({"meta": {"joint_names": ["joint1", 2]}}, "its joint_names are not a list of names"),
+    ({"meta": {"joint_names": ["joint1", ""]}}, "its joint_names are not a list of names"),
+    ({"meta": {"joint_names": ["joint1", "joint1"]}}, "its joint_names name a joint twice"),
+    ({"meta": {"settings": ["h", 1e-3]}}, "its settings are not a JSON object"),
+    ({"meta": {"settings": {"settle_tolerance": "tight"}}}, "settle_tolerance must be"),
+    ({"meta": {"settings": {"settle_tolerance": [True, 0.1]}}}, "settle_tolerance must be"),
+    ({"meta": {"settings": {"settle_tolerance": [-0.1, 0.1]}}}, "settle_tolerance must be > 0"),
+    ({"meta": {"settings": {"settle_tolerance": [0.1, 0.1, 0.1]}}}, "settle_tolerance must have"),
+    ({"meta": {"segment_starts": [[0.0]] * 3}}, r"segment_starts are not one list per joint \(2\)"),
+    ({"meta": {"segment_starts": "0.0"}}, "its segment_starts are not one list per joint"),
+    ({"meta": {"segment_starts": [[0.0], "x"]}}, r"segment_starts\[1\] is not a list of times"),
+    ({"meta": {"segment_starts": [[0.0], [True]]}}, r"segment_starts\[1\] is not a list of times"),
+    ({"meta": {"segment_starts": [[0.0], [None]]}}, r"segment_starts\[1\] is not a list of times"),
+    ({"meta": {"segment_starts": [[0.0, 0.2, 0.1], [0.0]]}},
+     r"segment_starts\[0\] are not increasing times within the time axis \[0, 0.3\]"),
+    ({"meta": {"segment_starts": [[-1.0], [0.0]]}}, r"segment_starts\[0\] are not increasing"),
+    ({"meta": {"segment_starts": [[0.0], [0.0, 99.0]]}}, r"segment_starts\[1\] are not incr"),
+    ({"text": '{"format": 1, "joint_names": ["joint1", "joint2"], "settings": {}, '
+              '"segment_starts": [[0.0, 1e999], [0.0]]}'}, r"segment_starts\[0\] are not"),
+]
+
+
+@pytest.mark.parametrize("change, message", BAD_CONTENTS, ids=[m for _, m in BAD_CONTENTS])
+def test_from_npz_refuses_what_to_npz_never_writes(tmp_path, good_npz, change, message):
+    """Each entry is checked as it is read: a bad kind, shape, value or meta names path and why."""
+    arrays = (_rows(good_npz, change["rows"]) if "rows" in change
+              else change["arrays"](good_npz[0]) if "arrays" in change else None)
+    path = _written(tmp_path, good_npz, arrays, change.get("meta"), change.get("text"))
+    with pytest.raises(ivsrc.ParameterError, match="^path must be an .npz file that "
+                                                   f"SimulationResult.to_npz wrote.*{message}"):
+        ivsrc.SimulationResult.from_npz(path)
+
+
+def test_from_npz_reads_back_what_the_checks_let_through(tmp_path, good_npz):
+    """The good archive, NaN in s (no surface) and no segments at all read back as written."""
+    arrays = {"s": np.full_like(good_npz[0]["s"], np.nan)}
+    back = ivsrc.SimulationResult.from_npz(_written(tmp_path, good_npz, arrays,
+                                                    {"segment_starts": []}))
+    assert np.isnan(back.s).all() and back.segment_starts == ()
+    np.testing.assert_array_equal(back.theta, good_npz[0]["theta"])
+
+
+class _NoPath:
+    def __fspath__(self):
+        return 3
+
+
+@pytest.mark.parametrize("path", [123, None, True, 1.5, ["r.npz"], _NoPath()],
+                         ids=["int", "None", "bool", "float", "list", "bad-fspath"])
+def test_from_npz_of_something_that_is_no_path_names_path(path):
+    """A number, None or a list where a path belongs is a ParameterError naming path."""
+    with pytest.raises(ivsrc.ParameterError, match=r"^path must be a path \(str or os.PathLike\)"):
+        ivsrc.SimulationResult.from_npz(path)
+
+
+def _refused_within(path, seconds=10.0):
+    """The error from_npz(path) raises, from a thread that must end within ``seconds``.
+
+    A FIFO opened for reading blocks until a writer comes: if the read hangs, a writer is
+    opened (which releases it) and the test fails instead of hanging.
+    """
+    import threading
+
+    out = {}
+
+    def read():
+        try:
+            ivsrc.SimulationResult.from_npz(path)
+        except Exception as exc:  # noqa: BLE001 - handed to the test, which checks it
+            out["error"] = exc
+
+    worker = threading.Thread(target=read, daemon=True)
+    worker.start()
+    worker.join(seconds)
+    if worker.is_alive():
+        with open(path, "wb"):  # releases a reader blocked in open()
+            pass
+        worker.join(seconds)
+        pytest.fail(f"from_npz({path}) blocked")
+    return out.get("error")
+
+
+def test_from_npz_of_a_fifo_is_refused_before_it_is_opened(tmp_path):
+    """A FIFO (whose open blocks until a writer comes) is refused at once, named a FIFO."""
+    fifo = tmp_path / "r.npz"
+    os.mkfifo(fifo)
+    error = _refused_within(fifo)
+    assert isinstance(error, ivsrc.ParameterError)
+    assert "it is a FIFO, not a regular file" in str(error) and error.name == "path"
+
+
+@pytest.mark.parametrize("path, kind", [("/dev/zero", "a device"), ("/dev/null", "a device"),
+                                        ("{tmp}", "a directory")])
+def test_from_npz_of_what_is_not_a_regular_file_is_refused(tmp_path, path, kind):
+    """A device (which may never end) or a directory is refused, named for what it is."""
+    path = path.replace("{tmp}", str(tmp_path))
+    with pytest.raises(ivsrc.ParameterError, match=f"path must be .*it is {kind}, not a regular"):
+        ivsrc.SimulationResult.from_npz(path)
+
+
+def test_from_npz_of_a_symlink_to_a_fifo_is_refused(tmp_path):
+    """The stat follows links: a link to a FIFO is a FIFO."""
+    os.mkfifo(tmp_path / "fifo")
+    (tmp_path / "r.npz").symlink_to(tmp_path / "fifo")
+    error = _refused_within(tmp_path / "r.npz")
+    assert isinstance(error, ivsrc.ParameterError) and "it is a FIFO" in str(error)
+
+
+def test_from_npz_of_a_file_over_the_size_bound_is_refused_unread(tmp_path):
+    """A file larger than MAX_NPZ_BYTES (a sparse one: no disk used) is refused by its size."""
+    from ivsrc.sim.result import MAX_NPZ_BYTES
+
+    path = tmp_path / "big.npz"
+    with open(path, "wb") as fh:
+        fh.truncate(MAX_NPZ_BYTES + 1)
+    with pytest.raises(ivsrc.ParameterError, match=r"it has 8e\+09 bytes, over 8e\+09"):
+        ivsrc.SimulationResult.from_npz(path)
+
+
+def _claiming(path, size):
+    """Rewrite the zip's central directory so its entries claim ``size`` bytes unpacked in all.
+
+    What a zip bomb looks like to a reader that trusts it; the data itself is unchanged.
+    """
+    import struct
+
+    data = bytearray(path.read_bytes())
+    end = data.rindex(b"PK\x05\x06")
+    count, _, start = struct.unpack_from("<HII", data, end + 10)
+    each = min(0xFFFFFFF0, -(-size // count))  # ceil, below zip64's marker
+    offset = start
+    for _ in range(count):
+        assert data[offset:offset + 4] == b"PK\x01\x02"
+        struct.pack_into("<I", data, offset + 24, each)
+        name, extra, comment = struct.unpack_from("<HHH", data, offset + 28)
+        offset += 46 + name + extra + comment
+    path.write_bytes(bytes(data))
+    return path
+
+
+def test_from_npz_of_an_archive_that_unpacks_over_the_bound_is_refused_unread(tmp_path,
+                                                                                good_npz):
+    """An archive whose entries claim more than MAX_NPZ_BYTES unpacked is refused before reading."""
+    from ivsrc.sim.result import MAX_NPZ_BYTES
+
+    path = _claiming(_written(tmp_path, good_npz), MAX_NPZ_BYTES + 1)
+    with pytest.raises(ivsrc.ParameterError, match="its arrays unpack to .* bytes, over 8e"):
+        ivsrc.SimulationResult.from_npz(path)
+
+
+def test_from_npz_takes_a_bytes_path_and_a_symlink_to_a_file(tmp_path, good_npz):
+    """A bytes path and a symlink to a regular file are paths to one: they read."""
+    path = _written(tmp_path, good_npz)
+    (tmp_path / "link.npz").symlink_to(path)
+    for name in (os.fsencode(path), tmp_path / "link.npz"):
+        assert ivsrc.SimulationResult.from_npz(name).joint_names == ("joint1", "joint2")

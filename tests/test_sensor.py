@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 import ivsrc
 from ivsrc.constants import PAPER_TARGET
+from ivsrc.sim.sensor import check_measurement
 
 
 class Biased(ivsrc.Sensor):
@@ -45,3 +47,19 @@ def test_sensor_is_reset_once_and_read_once_per_sample(two_link, paper_controlle
     res = ivsrc.simulate(ivsrc.PinocchioPlant(two_link), paper_controller(two_link),
                          [0.0, 0.0], 0.1, sensor=sensor)
     assert sensor.resets == 1 and sensor.calls == res.t.size
+
+
+@pytest.mark.parametrize("sample, match", [
+    ([np.zeros(2), np.zeros(2)], r"measure returns \(q, v\)"),
+    ((np.zeros(2),), r"measure returns \(q, v\)"),
+    ((np.zeros(3), np.zeros(2)), r"returns q as a float array of shape \(2,\)"),
+    ((np.zeros(2), [0.0, 0.0]), r"returns v as a float array of shape \(2,\)"),
+    ((np.zeros(2, dtype=int), np.zeros(2)), r"returns q as a float array"),
+    ((np.zeros(2), np.array([True, False])), r"returns v as a float array"),
+    ((np.array([0.0, np.nan]), np.zeros(2)), "first measure returns a finite q"),
+    ((np.zeros(2), np.array([np.inf, 0.0])), "first measure returns a finite v"),
+])
+def test_a_sensors_first_measurement_is_checked_by_name(two_link, sample, match):
+    """What a sensor's first measure returns is refused naming the sensor, not used."""
+    with pytest.raises(ivsrc.PartError, match="^sensor must be a sensor whose .*" + match):
+        check_measurement("sensor", sample, two_link)

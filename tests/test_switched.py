@@ -81,3 +81,49 @@ def test_phases_must_start_at_zero_and_increase(two_link):
         SwitchedPlant([(0.5, p)])
     with pytest.raises(ivsrc.ParameterError, match="increasing order"):
         SwitchedPlant([(0.0, p), (1.0, p), (1.0, p)])
+
+
+FREE = ivsrc.ParameterSet()
+BAD_SCHEDULES = [
+    ("ab", ivsrc.ParameterError, r"schedule must be a list of \(time \[s\], parameters\) pairs"),
+    (None, ivsrc.ParameterError, r"schedule must be a list of \(time \[s\], parameters\) pairs"),
+    ([], ivsrc.ParameterError, r"schedule must be at least one \(time, parameters\) pair"),
+    ([3], ivsrc.ParameterError, r"schedule\[0\] must be a \(time \[s\], parameters\) pair"),
+    ([(0.0,)], ivsrc.ParameterError, r"schedule\[0\] must be a \(time"),
+    ([(0.0, FREE, 1)], ivsrc.ParameterError, r"schedule\[0\] must be a \(time"),
+    ([(0.0, "x")], ivsrc.PartError, r"schedule\[0\] parameters must be an ivsrc.ParameterSet"),
+    ([(0.0, FREE), (1.0, None)], ivsrc.PartError, r"schedule\[1\] parameters must be"),
+    ([("0", FREE)], ivsrc.ParameterError, r"schedule\[0\] time must be a real number"),
+    ([(False, FREE)], ivsrc.ParameterError, r"schedule\[0\] time must be a real number"),
+    ([(np.nan, FREE)], ivsrc.ParameterError, r"schedule\[0\] time must be finite"),
+    ([(0.0, FREE), (-1.0, FREE)], ivsrc.ParameterError, r"schedule\[1\] time must be >= 0"),
+    ([(0.5, FREE)], ivsrc.ParameterError, r"schedule\[0\] time must be 0"),
+    ([(0.0, FREE), (0.0, FREE)], ivsrc.ParameterError, "schedule must be start times in incr"),
+]
+
+
+@pytest.mark.parametrize("schedule, error, match", BAD_SCHEDULES,
+                         ids=[repr(s)[:40] for s, _, _ in BAD_SCHEDULES])
+def test_bad_schedules_are_refused_by_name(two_link, schedule, error, match):
+    """from_parameters names the schedule's pair and part (not an unpacking TypeError)."""
+    with pytest.raises(error, match=match):
+        SwitchedPlant.from_parameters(two_link, schedule)
+
+
+@pytest.mark.parametrize("kwargs, error, match", [
+    ({"robot": "two_link"}, ivsrc.PartError, "robot must be an ivsrc.Robot"),
+    ({"coulomb_velocity": 0.0}, ivsrc.ParameterError, "coulomb_velocity must be > 0"),
+    ({"coulomb_velocity": True}, ivsrc.ParameterError, "coulomb_velocity must be a real number"),
+    ({"friction_model": "ideal"}, ivsrc.ParameterError, "friction_model must be 'exact' or"),
+])
+def test_bad_plant_settings_of_a_schedule_are_refused_by_name(two_link, kwargs, error, match):
+    """The robot and the plants' settings are checked as PinocchioPlant checks them."""
+    args = {"robot": two_link, "schedule": [(0.0, FREE)], **kwargs}
+    with pytest.raises(error, match=match):
+        SwitchedPlant.from_parameters(**args)
+
+
+def test_a_phase_time_that_is_a_flag_is_refused(two_link):
+    """SwitchedPlant([(False, plant)]) is not a phase at t = 0: False is no time."""
+    with pytest.raises(ivsrc.ParameterError, match=r"phases\[0\] time must be a real number"):
+        SwitchedPlant([(False, ivsrc.PinocchioPlant(two_link))])

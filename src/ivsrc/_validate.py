@@ -29,18 +29,57 @@ def scalar(name: str, value: object, *, unit: str = "", low: float | None = None
     return x
 
 
-def vector(name: str, value: ArrayLike, n: int, *, unit: str = "",
+#: What numpy would turn into a number without a word: ``True`` becomes 1.0, ``"2"`` 2.0,
+#: ``None`` NaN, and a complex number loses its imaginary part.
+_NOT_NUMBERS = (bool, np.bool_, str, bytes, complex, type(None))
+
+
+def numbers(name: str, value: object, valid: str) -> None:
+    """Refuse ``value`` if any of its elements is a flag, text, complex or None.
+
+    Looked for before numpy converts (it would take them silently); anything else is
+    left to the conversion that follows, which says what is wrong with it.
+
+    Raises:
+        ParameterError: naming ``name``, with ``valid`` as what is valid.
+    """
+    if isinstance(value, np.ndarray) and value.dtype.kind in "iuf":
+        return
+    try:
+        items = np.asarray(value, dtype=object).reshape(-1)  # nested lists, kept as objects
+    except (TypeError, ValueError):
+        return
+    if any(isinstance(x, _NOT_NUMBERS) for x in items):
+        raise ParameterError(name, value, valid)
+
+
+def array(name: str, value: object, unit: str) -> np.ndarray:
+    """``value`` as a new float array of any shape; flags, text and None refused by name.
+
+    Raises:
+        ParameterError: naming ``name``.
+    """
+    valid = f"an array of real numbers [{unit}], not text, booleans or None"
+    numbers(name, value, valid)
+    try:
+        return np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(name, value, valid) from None
+
+
+def vector(name: str, value: object, n: int, *, unit: str = "",
            broadcast: bool = False, low: float | None = None,
-           low_open: bool = True, allow_inf: bool = False) -> np.ndarray:
+           low_open: bool = True, allow_inf: bool = False,
+           bound: float | None = None) -> np.ndarray:
     """Return ``value`` as a new finite float array of length ``n``.
 
     A scalar (or length-1 sequence) is repeated ``n`` times when ``broadcast``;
-    ``allow_inf`` also accepts ``+inf`` (a limit that is not there).
+    ``allow_inf`` also accepts ``+inf`` (a limit that is not there); ``bound`` is the
+    largest ``|x|`` an element may have. Flags, text, complex numbers and None are
+    refused, not converted.
     """
     suffix = f" [{unit}]" if unit else ""
-    if isinstance(value, (str, bytes)) or (isinstance(value, (list, tuple)) and any(
-            isinstance(x, (str, bytes)) for x in value)):
-        raise ParameterError(name, value, f"an array of {n} real numbers{suffix}, not text")
+    numbers(name, value, f"an array of {n} real numbers{suffix}, not text, booleans or None")
     try:
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError):
@@ -59,6 +98,9 @@ def vector(name: str, value: ArrayLike, n: int, *, unit: str = "",
             raise ParameterError(
                 name, float(arr[np.argmax(bad)]), f"{'>' if low_open else '>='} {low:g}{suffix}"
             )
+    if bound is not None and np.any(np.abs(arr) > bound):
+        raise ParameterError(name, float(arr[np.argmax(np.abs(arr) > bound)]),
+                             f"within +-{bound:g}{suffix}")
     return arr
 
 

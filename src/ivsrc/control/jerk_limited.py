@@ -25,8 +25,6 @@ from .reference import (
     MAX_REFERENCE_TIME,
     Reference,
     ReferenceSample,
-    real_array,
-    real_vector,
 )
 
 __all__ = ["JerkLimitedReference"]
@@ -77,7 +75,7 @@ class JerkLimitedReference(Reference):
         set_(self, "waypoints", w)
         for name, unit in (("max_velocity", "rad/s"), ("max_acceleration", "rad/s^2"),
                            ("max_jerk", "rad/s^3")):
-            set_(self, name, real_vector(name, getattr(self, name), n, unit=unit,
+            set_(self, name, _validate.vector(name, getattr(self, name), n, unit=unit,
                                          broadcast=True, low=0.0))
         set_(self, "limits", {k: getattr(self, k) for k in ("max_velocity", "max_acceleration",
                                                              "max_jerk")})
@@ -189,7 +187,7 @@ def _waypoints(value: object) -> np.ndarray:
     Raises:
         ParameterError: not such numbers (a :class:`ShapeError` for the shape).
     """
-    w = real_array("waypoints", value, "rad")
+    w = _validate.array("waypoints", value, "rad")
     if w.ndim != 2 or w.shape[0] < 2:
         raise ShapeError("waypoints", (2, w.shape[-1] if w.ndim else 1), w.shape)
     if not np.all(np.isfinite(w)):

@@ -18,7 +18,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, fields, is_dataclass
-from typing import TYPE_CHECKING, Any, NamedTuple, cast
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
@@ -46,67 +46,6 @@ MAX_REFERENCE_TIME = 1e6
 MAX_COORDINATE = 1e6
 #: Highest frequency of a sine reference [Hz]: one period per :data:`MIN_SEGMENT_TIME`.
 MAX_FREQUENCY = 1.0 / MIN_SEGMENT_TIME
-#: What numpy reads as a number without a word, but no caller means as one:
-#: ``True`` becomes 1.0, ``"2"`` 2.0, ``None`` NaN (complex values lose their imaginary part).
-_NOT_NUMBERS = (bool, np.bool_, str, bytes, complex, type(None))
-
-
-def check_numbers(name: str, value: object, valid: str) -> None:
-    """Refuse ``value`` if any of its elements is a flag, text, complex or None.
-
-    Looked for before numpy converts (it would take them silently); anything else is
-    left to the conversion that follows, which says what is wrong with it.
-
-    Raises:
-        ParameterError: naming ``name``, with ``valid`` as what is valid.
-    """
-    if isinstance(value, np.ndarray) and value.dtype.kind in "iuf":
-        return
-    try:
-        items = np.asarray(value, dtype=object).reshape(-1)  # nested lists, kept as objects
-    except (TypeError, ValueError):
-        return
-    if any(isinstance(x, _NOT_NUMBERS) for x in items):
-        raise ParameterError(name, value, valid)
-
-
-def real_vector(name: str, value: object, n: int, *, unit: str = "", bound: float | None = None,
-                **options: Any) -> np.ndarray:
-    """:func:`ivsrc._validate.vector`, with flags, text and None refused first.
-
-    Args:
-        name: The argument's name.
-        value: What was given.
-        n: The length it must have.
-        unit: Its unit, for the message.
-        bound: Largest ``|x|`` of an element, if any.
-        **options: ``broadcast``, ``low``, ``low_open``, ``allow_inf`` of ``vector``.
-
-    Raises:
-        ParameterError: naming ``name`` (a :class:`ShapeError` for a wrong length).
-    """
-    suffix = f" [{unit}]" if unit else ""
-    check_numbers(name, value, f"an array of {n} real numbers{suffix}, not text, booleans "
-                  "or None")
-    arr = _validate.vector(name, cast(_validate.ArrayLike, value), n, unit=unit, **options)
-    if bound is not None and np.any(np.abs(arr) > bound):
-        raise ParameterError(name, float(arr[np.argmax(np.abs(arr) > bound)]),
-                             f"within +-{bound:g}{suffix}")
-    return arr
-
-
-def real_array(name: str, value: object, unit: str) -> np.ndarray:
-    """``value`` as a new float array of any shape; flags, text and None refused by name.
-
-    Raises:
-        ParameterError: naming ``name``.
-    """
-    valid = f"an array of real numbers [{unit}], not text, booleans or None"
-    check_numbers(name, value, valid)
-    try:
-        return np.array(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ParameterError(name, value, valid) from None
 
 
 class ReferenceSample(NamedTuple):
@@ -248,7 +187,7 @@ class ConstantReference(Reference):
                 n = int(np.asarray(self.target, dtype=float).size)
             except (TypeError, ValueError):
                 n = 1  # not numbers: the check below says so
-        value = real_vector("target", self.target, n, unit="rad")
+        value = _validate.vector("target", self.target, n, unit="rad")
         zero = np.zeros(n)
         for arr in (value, zero):
             arr.flags.writeable = False
@@ -377,7 +316,7 @@ class QuinticReference(Reference):
     waypoints: np.ndarray
 
     def __post_init__(self) -> None:
-        t = real_array("times", self.times, "s").reshape(-1)
+        t = _validate.array("times", self.times, "s").reshape(-1)
         if t.size < 2 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0) or t[0] < 0:
             raise ParameterError("times", t.tolist(), "at least two finite, strictly "
                                  "increasing times >= 0 [s]")
@@ -390,7 +329,7 @@ class QuinticReference(Reference):
             raise ParameterError("times", f"a segment of {t[k + 1] - t[k]:.3g} s from "
                                  f"t = {t[k]:.6g} s", f"segments of at least "
                                  f"{MIN_SEGMENT_TIME:g} s (shorter ones are a jump)")
-        w = real_array("waypoints", self.waypoints, "rad")
+        w = _validate.array("waypoints", self.waypoints, "rad")
         if w.ndim != 2 or w.shape[0] != t.size:
             raise ShapeError("waypoints", (t.size, w.shape[-1] if w.ndim else 1), w.shape)
         if not np.all(np.isfinite(w)):
@@ -456,18 +395,18 @@ class SineReference(Reference):
     omega: float = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        amp = np.atleast_1d(real_array("amplitude", self.amplitude, "rad"))
+        amp = np.atleast_1d(_validate.array("amplitude", self.amplitude, "rad"))
         n = amp.size
         if n == 0:
             raise ParameterError("amplitude", [], "one amplitude per joint, at least one [rad]")
         object.__setattr__(self, "n", n)
-        object.__setattr__(self, "amplitude", real_vector("amplitude", amp, n, unit="rad",
+        object.__setattr__(self, "amplitude", _validate.vector("amplitude", amp, n, unit="rad",
                                                           bound=MAX_COORDINATE))
         object.__setattr__(self, "frequency", _validate.scalar(
             "frequency", self.frequency, unit="Hz", low=0.0, high=MAX_FREQUENCY))
         object.__setattr__(self, "omega", 2 * np.pi * self.frequency)
         object.__setattr__(self, "center", np.zeros(n) if self.center is None else
-                           real_vector("center", self.center, n, unit="rad",
+                           _validate.vector("center", self.center, n, unit="rad",
                                        bound=MAX_COORDINATE))
 
     @property

@@ -43,7 +43,7 @@ __all__ = ["ControllerSpec", "ObserverSpec", "per_joint", "check_gains"]
 
 def per_joint(name: str, value: object, n: int) -> tuple[float, ...]:
     """A spec's number or per-joint tuple as ``n`` floats (validated as a vector)."""
-    return tuple(_validate.vector(name, value, n, broadcast=True).tolist())  # type: ignore[arg-type]
+    return tuple(_validate.vector(name, value, n, broadcast=True).tolist())
 
 
 def check_gains(spec: object, **low_open: bool) -> None:

@@ -29,6 +29,9 @@ if TYPE_CHECKING:
 
 __all__ = ["Actuator", "ActuatorSpec", "IdealActuator", "TorqueLimit", "TorqueLimitSpec"]
 
+#: What a torque limit is, for the message that refuses a flag, text or None in one.
+_LIMIT = "positive numbers [N m] (inf: no limit), not text, booleans or None"
+
 
 class ActuatorSpec(ABC):
     """How a scenario makes its actuator once the robot and the plant are known.
@@ -90,14 +93,27 @@ class TorqueLimit(FieldEquality, Actuator):
     Args:
         limit: Per-joint limit [N m or N], > 0 (``inf`` for none); one value
             or one per joint.
-        n: Number of joints (needed when ``limit`` is one value).
+        n: Number of joints, >= 1 (needed when ``limit`` is one value).
+
+    Raises:
+        ParameterError: ``limit`` is not positive numbers or ``inf`` (text, flags and None
+            refused; a :class:`ShapeError` for the wrong length), or ``n`` is not an
+            integer >= 1.
     """
 
     limit: np.ndarray
     n: int | None = None
 
     def __post_init__(self) -> None:
-        size = self.n if self.n is not None else np.asarray(self.limit, dtype=float).size
+        _validate.numbers("torque_limit", self.limit, _LIMIT)
+        if self.n is not None:
+            size = _validate.integer("n", self.n, low=1)
+        else:
+            try:
+                # At least one: an empty limit is then refused as not one value.
+                size = max(1, np.asarray(self.limit, dtype=float).size)
+            except (TypeError, ValueError):
+                size = 1  # not numbers: the check below says so
         lim = _validate.vector("torque_limit", self.limit, size, unit="N m", broadcast=True,
                                low=0.0, allow_inf=True)
         lim.flags.writeable = False
@@ -106,7 +122,13 @@ class TorqueLimit(FieldEquality, Actuator):
 
     @classmethod
     def from_robot(cls, robot: Robot, limit: _validate.ArrayLike | None = None) -> TorqueLimit:
-        """The URDF's effort limits, or ``limit`` (one value or one per joint) instead."""
+        """The URDF's effort limits, or ``limit`` (one value or one per joint) instead.
+
+        Raises:
+            PartError: ``robot`` is not an :class:`~ivsrc.Robot`.
+            ParameterError: ``limit`` is refused as by the class.
+        """
+        _validate.instance("robot", robot, Robot, "an ivsrc.Robot (load_robot)")
         return cls(robot.effort_limits if limit is None else cast(np.ndarray, limit), robot.nv)
 
     @property
@@ -144,8 +166,9 @@ class TorqueLimitSpec(ActuatorSpec):
         # A scenario's JSON writes "no limit" as "inf" (JSON has no infinity).
         values = [math.inf if isinstance(x, str) and x == "inf" else x
                   for x in ([given] if np.ndim(given) == 0 else list(given))]
-        arr = _validate.vector("actuator.limit", values, len(values), unit="N m", low=0.0,
-                               allow_inf=True)
+        _validate.numbers("actuator.limit", values, _LIMIT)
+        arr = _validate.vector("actuator.limit", values, max(1, len(values)), unit="N m",
+                               low=0.0, allow_inf=True)
         object.__setattr__(self, "limit", float(arr[0]) if np.ndim(self.limit) == 0
                            else tuple(arr.tolist()))
 

@@ -34,6 +34,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from .. import _validate
 from . import _kernels
 
 __all__ = ["DryFriction", "MAX_SWEEPS", "pinocchio_pgs"]
@@ -48,19 +49,24 @@ class DryFriction:
 
     Args:
         model: The true model (its CRBA gives ``M``, armature included).
-        viscous: ``b`` [N m s/rad] per joint.
-        coulomb: ``c`` [N m] per joint.
+        viscous: ``b`` [N m s/rad] per joint, >= 0 (one value or one per joint).
+        coulomb: ``c`` [N m] per joint, >= 0 (one value or one per joint).
 
     Attributes:
         worst_sweeps: Most sweeps a step has needed so far (a step ended by the
             polish counts its sweeps before it).
+
+    Raises:
+        PartError: ``model`` is not a ``pinocchio.Model``.
+        ParameterError: ``viscous`` or ``coulomb`` not finite numbers >= 0 (text, flags
+            and None refused; a :class:`ShapeError` for the wrong length).
     """
 
     def __init__(self, model: pin.Model, viscous: np.ndarray, coulomb: np.ndarray) -> None:
+        _validate.instance("model", model, pin.Model, "a pinocchio.Model (the true model)")
         self.model = model
         self.data = model.createData()
-        self.viscous = np.array(viscous, dtype=float)
-        self.coulomb = np.array(coulomb, dtype=float)
+        self.viscous, self.coulomb = _friction(model, viscous, coulomb)
         self.flat = model.nq == model.nv
         self.worst_sweeps = 0
 
@@ -90,7 +96,28 @@ def pinocchio_pgs(model: pin.Model, q1: np.ndarray, v1: np.ndarray, viscous: np.
     with ``c > 0`` carry a ``JointFrictionConstraintModel`` boxed in ``[-c, c]``,
     the Delassus operator is ``dt (M + dt B)^-1``, and the free velocity is
     ``(M + dt B)^-1 M v1``.
+
+    Args:
+        model: The true model.
+        q1: Configuration (length ``nq``) after the smooth step.
+        v1: Velocity [rad/s] (length ``nv``) after the smooth step.
+        viscous: ``b`` [N m s/rad] per joint, >= 0.
+        coulomb: ``c`` [N m] per joint, >= 0.
+        dt: Step [s], > 0.
+        tolerance: PGS's absolute and relative tolerances, > 0.
+        max_iterations: Most PGS iterations, >= 1.
+
+    Raises:
+        PartError: ``model`` is not a ``pinocchio.Model``.
+        ParameterError: an argument out of its range or of the wrong length.
     """
+    _validate.instance("model", model, pin.Model, "a pinocchio.Model (the true model)")
+    q1 = _validate.vector("q1", q1, model.nq)
+    v1 = _validate.vector("v1", v1, model.nv, unit="rad/s")
+    viscous, coulomb = _friction(model, viscous, coulomb)
+    dt = _validate.scalar("dt", dt, unit="s", low=0.0)
+    tolerance = _validate.scalar("tolerance", tolerance, low=0.0)
+    max_iterations = _validate.integer("max_iterations", max_iterations, low=1)
     data = model.createData()
     m = pin.crba(model, data, q1)
     a = m + dt * np.diag(viscous)
@@ -118,3 +145,11 @@ def pinocchio_pgs(model: pin.Model, q1: np.ndarray, v1: np.ndarray, viscous: np.
                                              result)
     impulses = np.array(result.retrieveConstraintImpulses(), dtype=float).ravel()
     return free + dt * np.linalg.solve(a, select.T @ impulses)
+
+
+def _friction(model: pin.Model, viscous: object, coulomb: object) -> tuple[np.ndarray, np.ndarray]:
+    """``(b, c)`` per joint: finite, >= 0, one value for all or one per joint."""
+    return (_validate.vector("viscous", viscous, model.nv, unit="N m s/rad", broadcast=True,
+                        low=0.0, low_open=False),
+            _validate.vector("coulomb", coulomb, model.nv, unit="N m", broadcast=True, low=0.0,
+                        low_open=False))

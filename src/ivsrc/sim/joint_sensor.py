@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass
-from typing import ClassVar, Literal
+from typing import ClassVar, Literal, cast
 
 import numpy as np
 
@@ -34,6 +34,9 @@ __all__ = ["JointSensor", "JointSensorSpec", "VELOCITY_SOURCES"]
 
 #: Largest position noise [rad] (half a turn) and velocity noise [rad/s] a sensor may have.
 MAX_NOISE_Q, MAX_NOISE_V = np.pi, 1e3
+#: Most encoder counts per revolution (or metre): 6e-12 rad a count, finer than any
+#: encoder, and ``theta / resolution`` stays far from overflow.
+MAX_COUNTS = 1e12
 
 
 class JointSensor(Sensor):
@@ -41,8 +44,9 @@ class JointSensor(Sensor):
 
     Args:
         robot: The robot (its joint types and coordinates).
-        counts: Encoder counts per revolution (per metre for prismatic joints),
-            >= 1: one value or one per joint; ``None`` does not quantize.
+        counts: Encoder counts per revolution (per metre for prismatic joints), whole
+            numbers from 1 to :data:`MAX_COUNTS`: one value or one per joint; ``None``
+            does not quantize.
         noise_q: Standard deviation of the position noise [rad or m], >= 0.
         noise_v: Standard deviation of the measured velocity's noise [rad/s], >= 0
             (0 with ``velocity="difference"``: that velocity comes from the positions).
@@ -50,7 +54,12 @@ class JointSensor(Sensor):
             ``"difference"`` (backward difference of the measured positions).
         delay_samples: Samples between measurement and use, >= 0.
         dropout: Probability that a sample is lost (the last one is held), in [0, 1).
-        seed: Seed of the noise and dropout draws.
+        seed: Seed of the noise and dropout draws, an integer >= 0.
+
+    Raises:
+        ParameterError: an argument out of its range, or not a number where one belongs
+            (text, flags and None refused; a :class:`ShapeError` for the wrong length).
+        PartError: ``robot`` is not an :class:`~ivsrc.Robot`.
     """
 
     def __init__(self, robot: Robot, *, counts: _validate.ArrayLike | None = None,
@@ -60,30 +69,19 @@ class JointSensor(Sensor):
         _validate.instance("robot", robot, Robot, "an ivsrc.Robot (load_robot)")
         n = robot.nv
         self.robot = robot
-        if velocity not in VELOCITY_SOURCES:
-            raise ParameterError("velocity", velocity, "'measured' or 'difference'")
-        self.velocity = velocity
+        self.velocity = _velocity_source("velocity", velocity)
         self.resolution: np.ndarray | None = None
         if counts is not None:
-            c = _validate.vector("counts", counts, n, broadcast=True, low=1.0, low_open=False)
+            c = _counts("counts", counts, n)
             self.resolution = np.where(robot.prismatic, 1.0, 2.0 * np.pi) / c
-        self.noise_q = _validate.vector("noise_q", noise_q, n, unit="rad", broadcast=True,
-                                        low=0.0, low_open=False)
-        self.noise_v = _validate.vector("noise_v", noise_v, n, unit="rad/s", broadcast=True,
-                                        low=0.0, low_open=False)
-        for name, arr, top, unit in (("noise_q", self.noise_q, MAX_NOISE_Q, "rad"),
-                                     ("noise_v", self.noise_v, MAX_NOISE_V, "rad/s")):
-            if np.any(arr > top):
-                raise ParameterError(name, float(arr.max()), f"<= {top:g} [{unit}] (a spread "
-                                     "beyond it is no measurement)")
+        self.noise_q = _noise("noise_q", noise_q, n, MAX_NOISE_Q, "rad")
+        self.noise_v = _noise("noise_v", noise_v, n, MAX_NOISE_V, "rad/s")
         if velocity == "difference" and self.noise_v.any():
             raise ParameterError("noise_v", self.noise_v.tolist(), "0 with velocity='difference' "
                                  "(that velocity is computed from the noisy positions)")
-        self.delay_samples = _count("delay_samples", delay_samples)
-        self.dropout = _validate.scalar("dropout", dropout, low=0.0, low_open=False, high=1.0)
-        if self.dropout >= 1.0:
-            raise ParameterError("dropout", self.dropout, "in [0, 1) (1 loses every sample)")
-        self.seed = _count("seed", seed)
+        self.delay_samples = _validate.integer("delay_samples", delay_samples, low=0)
+        self.dropout = _dropout("dropout", dropout)
+        self.seed = _validate.integer("seed", seed, low=0)
         self.reset()
 
     def reset(self) -> None:
@@ -139,10 +137,38 @@ class JointSensor(Sensor):
         return step / (t - prev[0])
 
 
-def _count(name: str, value: object) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
-        raise ParameterError(name, value, "an integer >= 0")
-    return int(value)
+def _velocity_source(name: str, value: object) -> Literal["measured", "difference"]:
+    if not isinstance(value, str) or value not in VELOCITY_SOURCES:
+        raise ParameterError(name, value, "'measured' or 'difference'")
+    return cast(Literal["measured", "difference"], value)
+
+
+def _counts(name: str, value: object, n: int) -> np.ndarray:
+    """Encoder counts: ``n`` whole numbers >= 1 (one value for every joint, or one each).
+
+    ``True`` would read as one count per revolution and ``1.5`` as a fraction of a count:
+    neither is an encoder.
+    """
+    c = _validate.vector(name, value, n, broadcast=True, low=1.0, low_open=False)
+    for x in c.tolist():
+        _validate.integer(name, x, low=1, high=int(MAX_COUNTS))
+    return c
+
+
+def _noise(name: str, value: object, n: int, top: float, unit: str) -> np.ndarray:
+    """A noise's standard deviations: ``n`` values in ``[0, top]`` [unit]."""
+    arr = _validate.vector(name, value, n, unit=unit, broadcast=True, low=0.0, low_open=False)
+    if np.any(arr > top):
+        raise ParameterError(name, float(arr.max()), f"<= {top:g} [{unit}] (a spread "
+                             "beyond it is no measurement)")
+    return arr
+
+
+def _dropout(name: str, value: object) -> float:
+    p = _validate.scalar(name, value, low=0.0, low_open=False, high=1.0)
+    if p >= 1.0:
+        raise ParameterError(name, p, "in [0, 1) (1 loses every sample)")
+    return p
 
 
 @dataclass(frozen=True)
@@ -157,6 +183,10 @@ class JointSensorSpec(SensorSpec):
         velocity: ``"measured"`` or ``"difference"``.
         delay_samples: Samples between measurement and use.
         dropout: Probability that a sample is lost, in [0, 1).
+
+    Raises:
+        ParameterError: a value refused as :class:`JointSensor` refuses it, named
+            ``sensor.<field>``.
     """
 
     kind: ClassVar[str] = "joint"
@@ -172,12 +202,29 @@ class JointSensorSpec(SensorSpec):
             value = getattr(self, key)
             if isinstance(value, list):
                 object.__setattr__(self, key, tuple(value))
-        if self.velocity not in VELOCITY_SOURCES:
-            raise ParameterError("sensor.velocity", self.velocity, "'measured' or 'difference'")
-        _count("sensor.delay_samples", self.delay_samples)
+        _velocity_source("sensor.velocity", self.velocity)
+        _validate.integer("sensor.delay_samples", self.delay_samples, low=0)
+        _dropout("sensor.dropout", self.dropout)
+        # Per joint or one for all: checked at the length given (the robot's comes at build).
+        if self.counts is not None:
+            _counts("sensor.counts", self.counts, _given_length(self.counts))
+        _noise("sensor.noise_q", self.noise_q, _given_length(self.noise_q), MAX_NOISE_Q, "rad")
+        _noise("sensor.noise_v", self.noise_v, _given_length(self.noise_v), MAX_NOISE_V, "rad/s")
+
 
     def build(self, robot: Robot, seed: int) -> JointSensor:
-        """The :class:`JointSensor` of ``robot``, its draws seeded by ``seed``."""
+        """The :class:`JointSensor` of ``robot``, its draws seeded by ``seed``.
+
+        Raises:
+            ShapeError: per-joint values of another length than the robot's joints.
+        """
         return JointSensor(robot, counts=self.counts, noise_q=self.noise_q,
                            noise_v=self.noise_v, velocity=self.velocity,
                            delay_samples=self.delay_samples, dropout=self.dropout, seed=seed)
+
+
+def _given_length(value: object) -> int:
+    """How many values ``value`` gives: its length for a list or a 1-D array, else 1."""
+    if isinstance(value, (list, tuple)):
+        return len(value)
+    return value.size if isinstance(value, np.ndarray) and value.ndim == 1 else 1

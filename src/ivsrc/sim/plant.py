@@ -42,7 +42,7 @@ import scipy.linalg
 from .. import _validate
 from .._choices import COULOMB_VELOCITY as COULOMB_VELOCITY
 from .._choices import DEFAULT_FRICTION_MODEL, FRICTION_MODELS
-from ..errors import ParameterError
+from ..errors import ParameterError, ShapeError
 from ..model.friction import friction_torque as friction_torque
 from ..model.parameters import ParameterSet, build_model
 from ..model.robot import Robot
@@ -82,6 +82,8 @@ class PlantState(NamedTuple):
 
 #: ``PlantState`` from a ``(q, v)`` tuple at a tuple's cost (the step's hot path).
 _state = tuple.__new__
+#: What :meth:`PinocchioPlant._check` is given for ``dt`` where there is no step.
+_NO_STEP = object()
 
 
 def check_state(name: str, state: object, robot: Robot) -> PlantState:
@@ -193,6 +195,8 @@ class PinocchioPlant(Plant):
         self.data = self.model.createData()
         self._flat = self.model.nq == self.model.nv
         nv = self.model.nv
+        # The shapes step's arguments must have, compared every step (a tuple compare).
+        self._q_shape, self._v_shape = (self.model.nq,), (nv,)
         # The three RK4 stage states, reused every step (the returned state is new).
         self._stages = ([(np.empty(nv), np.empty(nv)) for _ in range(3)]
                         if self._flat else None)
@@ -274,7 +278,13 @@ class PinocchioPlant(Plant):
         return rate
 
     def substeps(self, dt: float) -> int:
-        """RK4 sub-steps this plant takes in a step of ``dt`` [s] (1 without a stiff law)."""
+        """RK4 sub-steps this plant takes in a step of ``dt`` [s] (1 without a stiff law).
+
+        Raises:
+            ParameterError: ``dt`` is not a real number > 0, or friction too stiff for
+                :data:`MAX_SUBSTEPS` sub-steps.
+        """
+        dt = _validate.scalar("dt", dt, unit="s", low=0.0)
         if not self._has_friction or self.dry is not None:
             return 1
         split = self._splits.get(dt)
@@ -292,14 +302,50 @@ class PinocchioPlant(Plant):
         return split
 
     def acceleration(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        """Forward dynamics ``ddq = ABA(q, v, tau)`` [rad/s^2]."""
+        """Forward dynamics ``ddq = ABA(q, v, tau)`` [rad/s^2].
+
+        Raises:
+            ParameterError: ``q``, ``v`` or ``tau`` is not a numpy array of the model's
+                size (a :class:`ShapeError` for the wrong shape).
+        """
+        self._check(q, v, tau)
         return pin.aba(self.model, self.data, q, v, tau)
+
+    def _check(self, q: object, v: object, tau: object, dt: object = _NO_STEP) -> None:
+        """Name the first of ``q``, ``v``, ``tau`` that is not an array of its shape, or ``dt``.
+
+        The steps compare the shapes (and ``dt > 0``) inline, about 0.1 us a step;
+        only a wrong argument comes here to find which it is (``dt`` if one is given).
+
+        Raises:
+            ParameterError: naming it (a :class:`ShapeError` for an array of another shape).
+        """
+        for name, value, shape, what in (("q", q, self._q_shape, "the configuration"),
+                                         ("v", v, self._v_shape, "the velocity [rad/s]"),
+                                         ("tau", tau, self._v_shape, "the torque [N m]")):
+            if not isinstance(value, np.ndarray):
+                raise ParameterError(name, value, f"a numpy array of shape {shape} ({what})")
+            if value.shape != shape:
+                raise ShapeError(name, shape, value.shape)
+        if dt is not _NO_STEP:
+            _validate.scalar("dt", dt, unit="s", low=0.0)
 
     def step(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float) -> PlantState:
         """The state after ``dt`` [s] under constant ``tau``: RK4, sub-stepped under friction.
 
-        (Without friction, ``__init__`` binds ``_rk4`` here instead.)
+        (Without friction, ``__init__`` binds ``_rk4`` here instead, and under dry
+        friction ``_dry_step``.)
+
+        Raises:
+            ParameterError: ``q``, ``v`` or ``tau`` is not a numpy array of the model's
+                size (a :class:`ShapeError` for the wrong shape), or ``dt`` is not > 0.
         """
+        try:  # inline, not a call (as in _rk4)
+            if q.shape != self._q_shape or v.shape != self._v_shape \
+                    or tau.shape != self._v_shape or not dt > 0.0:
+                self._check(q, v, tau, dt)
+        except (AttributeError, TypeError):  # not an array, or dt not a number
+            self._check(q, v, tau, dt)
         split = self._splits.get(dt) or self.substeps(dt)
         small = dt / split
         if not self._flat:
@@ -332,7 +378,17 @@ class PinocchioPlant(Plant):
         return PlantState(*self.dry.after(q, v, q1, v1, dt))  # type: ignore[union-attr]
 
     def _rk4(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float) -> PlantState:
-        """One RK4 step of length ``dt`` [s] under constant torque ``tau``, no friction."""
+        """One RK4 step of length ``dt`` [s] under constant torque ``tau``, no friction.
+
+        The frictionless plant's :meth:`step` (and the dry one's first part): its
+        arguments are checked as :meth:`step` checks them.
+        """
+        try:  # inline, not a call: this is the frictionless plant's whole step
+            if q.shape != self._q_shape or v.shape != self._v_shape \
+                    or tau.shape != self._v_shape or not dt > 0.0:
+                self._check(q, v, tau, dt)
+        except (AttributeError, TypeError):  # not an array, or dt not a number
+            self._check(q, v, tau, dt)
         m, d, aba = self.model, self.data, pin.aba
         half = 0.5 * dt
         if self._stages is not None:

@@ -9,9 +9,12 @@ from __future__ import annotations
 import json
 import math
 import os
+import stat
 import zipfile
+import zlib
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, BinaryIO
 
 import numpy as np
 
@@ -23,7 +26,7 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 __all__ = ["SimulationResult", "SETTLE_TOLERANCE", "SETTLE_FRACTION", "NPZ_FORMAT",
-           "MOVING_SPEED"]
+           "MOVING_SPEED", "MAX_NPZ_BYTES"]
 
 #: Version of the ``.npz`` layout :meth:`SimulationResult.to_npz` writes.
 NPZ_FORMAT = 1
@@ -32,6 +35,18 @@ _ARRAYS = ("t", "theta", "v", "tau", "s", "theta_pred", "v_pred", "target", "sat
 #: The arrays a result may lack (None).
 _OPTIONAL = ("torque_limit", "theta_d", "prismatic", "theta_promised")
 _DEG = 180.0 / math.pi
+#: Largest .npz file :meth:`SimulationResult.from_npz` reads, and the most its arrays may
+#: unpack to [bytes]: the longest run :func:`~ivsrc.simulate` makes (1e7 samples) of a
+#: 7-joint arm, every array present, is 4.6 GB.
+MAX_NPZ_BYTES = 8_000_000_000
+#: The arrays that are the motion itself: finite wherever a result holds them.
+_FINITE = ("theta", "v", "tau", "theta_pred", "v_pred", "target", "theta_d", "theta_promised")
+#: The arrays of booleans (per sample and joint, per joint).
+_MASKS = ("saturated", "prismatic")
+#: What reading an archive that is not one of ours raises (a corrupt deflate stream: zlib).
+_UNREADABLE = (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error)
+#: How the file is opened: never blocking (a FIFO swapped in after the stat), binary.
+_OPEN_FLAGS = getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0)
 
 #: Smallest default final-error tolerance of :meth:`SimulationResult.settled` [rad] (0.1 deg).
 SETTLE_TOLERANCE = math.radians(0.1)
@@ -382,35 +397,33 @@ class SimulationResult:
 
     @classmethod
     def from_npz(cls, path: str | os.PathLike[str]) -> SimulationResult:
-        """Read a result :meth:`to_npz` wrote, checking its arrays agree with each other.
+        """Read a result :meth:`to_npz` wrote, checking everything it holds.
 
         Raises:
-            ParameterError: ``path`` is not such a file: missing, not an ``.npz``
-                archive, an entry or the format version missing, or arrays whose shapes
-                or values disagree (a time axis that is not finite and increasing).
+            ParameterError: ``path`` is not a path, or not such a file: missing, not a
+                regular file (a FIFO, a directory, a device; refused before it is
+                opened), over :data:`MAX_NPZ_BYTES` packed or unpacked, not an ``.npz``
+                archive, an entry or the format version missing, or contents that are
+                out of range or disagree: arrays of other kinds or shapes, no samples,
+                a time axis that is not finite and increasing, a motion that is not
+                finite, joint names that are not distinct names, settings that are not
+                a JSON object (nested at most 32 deep), or segment starts that are not
+                increasing times within the time axis, one list per joint.
         """
+        name = _npz_path(path)
+
         def refuse(why: str) -> ParameterError:
-            return ParameterError("path", os.fspath(path), "an .npz file that "
+            return ParameterError("path", name, "an .npz file that "
                                   f"SimulationResult.to_npz wrote (format {NPZ_FORMAT}); {why}")
-        try:
-            data = np.load(path, allow_pickle=False)
-        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
-            raise refuse(f"it cannot be read as one ({type(exc).__name__})") from None
-        if not isinstance(data, np.lib.npyio.NpzFile):
-            raise refuse("it holds a single array (.npy), not an archive")
-        with data:
-            missing = [k for k in ("meta", *_ARRAYS) if k not in data.files]
-            if missing:
-                raise refuse(f"it has no {', '.join(missing)}")
+        with _open_regular(name, refuse) as fh:
             try:
-                meta = json.loads(str(data["meta"]))
-                fields: dict[str, Any] = {k: data[k] for k in _ARRAYS}
-                fields.update({k: data[k] if k in data.files else None for k in _OPTIONAL})
-            except (ValueError, TypeError) as exc:
-                raise refuse(f"an entry does not read ({exc.__class__.__name__})") from None
-        if not isinstance(meta, dict) or meta.get("format") != NPZ_FORMAT:
-            got = meta.get("format") if isinstance(meta, dict) else None
-            raise refuse(f"its format is {got!r}")
+                data = np.load(fh, allow_pickle=False)
+            except _UNREADABLE as exc:
+                raise refuse(f"it cannot be read as one ({type(exc).__name__})") from None
+            if not isinstance(data, np.lib.npyio.NpzFile):
+                raise refuse("it holds a single array (.npy), not an archive")
+            with data:
+                meta, fields = _npz_entries(data, refuse)
         problem = _npz_problem(fields, meta)
         if problem:
             raise refuse(problem)
@@ -455,28 +468,177 @@ class SimulationResult:
         return fig
 
 
+def _npz_path(path: object) -> str | bytes:
+    """``path`` as a file system path (str or bytes), or a ParameterError naming ``path``."""
+    if isinstance(path, (str, bytes, os.PathLike)):
+        try:
+            return os.fspath(path)
+        except TypeError:  # a PathLike whose __fspath__ returns no path
+            pass
+    raise ParameterError("path", path, "a path (str or os.PathLike) to an .npz file")
+
+
+def _file_problem(info: os.stat_result) -> str:
+    """What makes the file ``info`` describes unfit to read ('' if nothing)."""
+    mode = info.st_mode
+    if not stat.S_ISREG(mode):
+        kind = ("a directory" if stat.S_ISDIR(mode) else "a FIFO" if stat.S_ISFIFO(mode)
+                else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode)
+                else "a socket" if stat.S_ISSOCK(mode) else "not a file")
+        return f"it is {kind}, not a regular file"
+    if info.st_size > MAX_NPZ_BYTES:
+        return f"it has {info.st_size:.4g} bytes, over {MAX_NPZ_BYTES:.4g}"
+    return ""
+
+
+def _open_regular(path: str | bytes, refuse: Callable[[str], ParameterError]) -> BinaryIO:
+    """``path`` opened for reading, once it is known to be a regular file of bounded size.
+
+    Opening a FIFO blocks until a writer comes, and a device such as ``/dev/zero``
+    never ends: both are refused from ``os.stat`` before the open. The open itself
+    cannot block (``O_NONBLOCK``, no effect on a regular file), and ``fstat`` of what
+    was opened catches a file swapped for a FIFO in between.
+    """
+    try:
+        problem = _file_problem(os.stat(path))
+    except (OSError, ValueError) as exc:  # ValueError: a NUL in the path
+        raise refuse(f"it cannot be read as one ({type(exc).__name__})") from None
+    if problem:
+        raise refuse(problem)
+    try:
+        fd = os.open(path, os.O_RDONLY | _OPEN_FLAGS)
+    except OSError as exc:
+        raise refuse(f"it cannot be read as one ({type(exc).__name__})") from None
+    fh = os.fdopen(fd, "rb")
+    problem = _file_problem(os.fstat(fd))
+    if problem:
+        fh.close()
+        raise refuse(problem)
+    return fh
+
+
+def _no_constant(word: str) -> None:
+    """Refuse JSON's ``NaN`` and ``Infinity`` (``to_npz`` writes none)."""
+    raise ValueError(f"{word} is not a JSON number")
+
+
+def _npz_entries(data: Any, refuse: Callable[[str], ParameterError]
+                 ) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The archive's meta (a JSON object) and arrays, read once their sizes are bounded.
+
+    Raises:
+        ParameterError: by ``refuse``: too large unpacked, an entry missing or unreadable,
+            a meta that is not JSON, nests too deep, or is of another format.
+    """
+    unpacked = sum(info.file_size for info in data.zip.infolist())
+    if unpacked > MAX_NPZ_BYTES:  # a small archive may unpack to anything (a zip bomb)
+        raise refuse(f"its arrays unpack to {unpacked:.4g} bytes, over {MAX_NPZ_BYTES:.4g}")
+    missing = [k for k in ("meta", *_ARRAYS) if k not in data.files]
+    if missing:
+        raise refuse(f"it has no {', '.join(missing)}")
+    try:
+        entry = data["meta"]
+        fields: dict[str, Any] = {k: data[k] for k in _ARRAYS}
+        fields.update({k: data[k] if k in data.files else None for k in _OPTIONAL})
+    except (*_UNREADABLE, TypeError) as exc:
+        raise refuse(f"an entry does not read ({exc.__class__.__name__})") from None
+    meta = _meta(entry, refuse)
+    if not isinstance(meta, dict) or type(meta.get("format")) is not int \
+            or meta["format"] != NPZ_FORMAT:
+        got = meta.get("format") if isinstance(meta, dict) else None
+        raise refuse(f"its format is {got!r}")
+    return meta, fields
+
+
+def _meta(entry: np.ndarray, refuse: Callable[[str], ParameterError]) -> Any:
+    """The meta entry's JSON, read once it is known to be a text of bounded nesting."""
+    if entry.dtype.kind != "U" or entry.ndim != 0:
+        raise refuse(f"its meta is not a JSON text (dtype {entry.dtype}, shape {entry.shape})")
+    text = str(entry[()])
+    if not _validate.json_depth_ok(text):
+        raise refuse(f"its meta nests deeper than {_validate.MAX_JSON_DEPTH}")
+    try:
+        return json.loads(text, parse_constant=_no_constant)
+    except ValueError as exc:  # not JSON, NaN or Infinity, an integer of 4300+ digits
+        raise refuse(f"its meta is not JSON ({exc})") from None
+
+
 def _npz_problem(fields: dict[str, Any], meta: dict[str, Any]) -> str:
-    """What is inconsistent in a read result ('' if nothing): kinds, shapes, the time axis."""
-    t = fields["t"]
+    """What is wrong with a read result ('' if nothing): names, arrays, values, meta."""
     names = meta.get("joint_names")
-    if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+    if not isinstance(names, list) or not names or not all(
+            isinstance(n, str) and n for n in names):
         return "its joint_names are not a list of names"
+    if len(set(names)) != len(names):
+        return f"its joint_names name a joint twice ({names})"
     if not all(k in meta for k in ("settings", "segment_starts")):
         return "its meta lacks settings or segment_starts"
-    shapes = {"t": (t.shape[0],) if t.ndim == 1 else None, "target": (len(names),),
-              "torque_limit": (len(names),), "prismatic": (len(names),)}
+    return (_arrays_problem(fields, len(names)) or _values_problem(fields)
+            or _settings_problem(meta["settings"], len(names))
+            or _segments_problem(meta["segment_starts"], len(names), fields["t"]))
+
+
+def _arrays_problem(fields: dict[str, Any], n: int) -> str:
+    """Kinds and shapes: numbers (booleans for the masks), one row per sample, ``n`` columns."""
+    t = fields["t"]
+    rows = t.shape[0] if t.ndim == 1 else -1
+    shapes = {"t": (rows,), "target": (n,), "torque_limit": (n,), "prismatic": (n,)}
     for key, value in fields.items():
         if value is None:
             continue
-        if value.dtype.kind not in "fiub":
+        if key in _MASKS and value.dtype.kind != "b":
+            return f"{key} is not booleans (dtype {value.dtype})"
+        if key not in _MASKS and value.dtype.kind not in "fiu":
             return f"{key} is not numeric (dtype {value.dtype})"
-        want = shapes.get(key, (t.shape[0] if t.ndim == 1 else -1, len(names)))
+        want = shapes.get(key, (rows, n))
         if value.shape != want:
             return f"{key} has shape {value.shape}, not {want} (samples x joints)"
-    if t.size and (not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0)):
+    if t.size == 0:
+        return "it holds no samples"
+    if not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
         return "its time axis t is not finite and increasing"
-    # s is NaN for controllers without a surface; the motion itself is always finite.
-    for key in ("theta", "v", "tau", "theta_pred", "v_pred", "target"):
-        if not np.all(np.isfinite(fields[key])):
+    return ""
+
+
+def _values_problem(fields: dict[str, Any]) -> str:
+    """The motion finite, ``s`` finite or NaN (no surface), torque limits > 0 or inf."""
+    for key in _FINITE:
+        if fields[key] is not None and not np.all(np.isfinite(fields[key])):
             return f"{key} is not finite"
+    if np.any(np.isinf(fields["s"])):
+        return "s is infinite (NaN marks a controller without a surface)"
+    limit = fields["torque_limit"]
+    if limit is not None and not np.all(limit > 0):  # NaN fails the compare too
+        return "torque_limit is not > 0 (inf: no limit)"
+    return ""
+
+
+def _settings_problem(settings: object, n: int) -> str:
+    """A JSON object; its ``settle_tolerance``, if any, one value or ``n`` values > 0."""
+    if not isinstance(settings, dict):
+        return "its settings are not a JSON object"
+    tol = settings.get("settle_tolerance")
+    if tol is None:
+        return ""
+    try:
+        _validate.numbers("settle_tolerance", tol, "numbers")
+        _validate.vector("settle_tolerance", tol, n, broadcast=True, low=0.0)
+    except ParameterError as exc:
+        return f"its settings' {exc}"
+    return ""
+
+
+def _segments_problem(starts: object, n: int, t: np.ndarray) -> str:
+    """Per joint (or none at all), prediction segment starts: increasing times within ``t``."""
+    if not isinstance(starts, list) or (starts and len(starts) != n):
+        return f"its segment_starts are not one list per joint ({n}) or none"
+    for j, joint in enumerate(starts):
+        if not isinstance(joint, list) or any(
+                isinstance(x, bool) or not isinstance(x, (int, float)) for x in joint):
+            return f"its segment_starts[{j}] is not a list of times [s]"
+        times = np.array(joint, dtype=float)
+        if times.size and not (np.all(np.isfinite(times)) and np.all(np.diff(times) >= 0)
+                               and t[0] <= times[0] and times[-1] <= t[-1]):
+            return (f"its segment_starts[{j}] are not increasing times within the time axis "
+                    f"[{t[0]:g}, {t[-1]:g}] s")
     return ""

@@ -10,6 +10,7 @@ it within a sample or two, ``docs/friction.md``).
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -32,26 +33,15 @@ class SwitchedPlant(Plant):
     Args:
         phases: ``(start time [s], plant)`` pairs; the first starts at 0, the
             times increase, and every plant simulates the same robot.
+
+    Raises:
+        ParameterError: ``phases`` is not such a list (naming the phase and its part).
+        PartError: a phase's plant is not an :class:`~ivsrc.Plant`.
     """
 
     def __init__(self, phases: Sequence[tuple[float, Plant]]) -> None:
-        if isinstance(phases, (str, bytes)) or not isinstance(phases, (list, tuple)):
-            raise ParameterError("phases", phases, "a list of (time [s], plant) pairs")
-        phases = list(phases)
-        if not phases:
-            raise ParameterError("phases", phases, "at least one (time, plant) pair")
-        times = []
-        for i, item in enumerate(phases):
-            if not (isinstance(item, (tuple, list)) and len(item) == 2):
-                raise ParameterError(f"phases[{i}]", item, "a (time [s], plant) pair")
-            times.append(_validate.scalar(f"phases[{i}] time", item[0], unit="s", low=0.0,
-                                          low_open=False))
-            _validate.instance(f"phases[{i}] plant", item[1], Plant, "an ivsrc.Plant")
-        if times[0] != 0.0:
-            raise ParameterError("phases[0] time", times[0], "0 (the first phase starts the run)")
-        if any(b <= a for a, b in zip(times, times[1:], strict=False)):
-            raise ParameterError("phases", times, "start times in increasing order [s]")
-        self.plants: tuple[Plant, ...] = tuple(p for _, p in phases)
+        times, parts = _phases("phases", phases, "plant", Plant, "an ivsrc.Plant")
+        self.plants: tuple[Plant, ...] = tuple(parts)
         self.robot = self.plants[0].robot
         if any(p.robot is not self.robot for p in self.plants):
             raise ParameterError("phases", "plants of different robots", "plants of one robot")
@@ -62,10 +52,22 @@ class SwitchedPlant(Plant):
     def from_parameters(cls, robot: Robot, schedule: Sequence[tuple[float, ParameterSet]], *,
                         coulomb_velocity: float = COULOMB_VELOCITY,
                         friction_model: str = DEFAULT_FRICTION_MODEL) -> SwitchedPlant:
-        """One :class:`~ivsrc.sim.plant.PinocchioPlant` per ``(time [s], parameters)`` phase."""
+        """One :class:`~ivsrc.sim.plant.PinocchioPlant` per ``(time [s], parameters)`` phase.
+
+        Raises:
+            ParameterError: ``schedule`` is not a list of such pairs, the first at 0 and
+                the times increasing (naming the pair and its part), or a plant's
+                setting is refused.
+            PartError: ``robot`` is not an :class:`~ivsrc.Robot`, or a phase's
+                parameters are not an :class:`~ivsrc.ParameterSet`.
+        """
+        # Checked before any plant is made: each costs its friction's stiffness rate (the
+        # robot and the settings are checked by the first).
+        times, sets = _phases("schedule", schedule, "parameters", ParameterSet,
+                              "an ivsrc.ParameterSet")
         return cls([(t, PinocchioPlant(robot, p, coulomb_velocity=coulomb_velocity,
                                        friction_model=friction_model))
-                    for t, p in schedule])
+                    for t, p in zip(times, sets, strict=True)])
 
     @property
     def active(self) -> int:
@@ -94,3 +96,32 @@ class SwitchedPlant(Plant):
     def step(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float) -> PlantState:
         """The phase in force's step."""
         return self._step(q, v, tau, dt)
+
+
+def _phases(name: str, pairs: object, part: str, cls: type, expected: str
+            ) -> tuple[list[float], list[Any]]:
+    """The start times [s] and the parts of ``(time, part)`` pairs, checked.
+
+    The first time is 0, the times increase, every part is a ``cls``.
+
+    Raises:
+        ParameterError: naming ``name``, or ``name[i] time`` / ``name[i]``.
+        PartError: naming ``name[i] <part>``.
+    """
+    if isinstance(pairs, (str, bytes)) or not isinstance(pairs, (list, tuple)):
+        raise ParameterError(name, pairs, f"a list of (time [s], {part}) pairs")
+    if not pairs:
+        raise ParameterError(name, pairs, f"at least one (time, {part}) pair")
+    times, parts = [], []
+    for i, item in enumerate(pairs):
+        if not (isinstance(item, (tuple, list)) and len(item) == 2):
+            raise ParameterError(f"{name}[{i}]", item, f"a (time [s], {part}) pair")
+        times.append(_validate.scalar(f"{name}[{i}] time", item[0], unit="s", low=0.0,
+                                      low_open=False))
+        _validate.instance(f"{name}[{i}] {part}", item[1], cls, expected)
+        parts.append(item[1])
+    if times[0] != 0.0:
+        raise ParameterError(f"{name}[0] time", times[0], "0 (the first phase starts the run)")
+    if any(b <= a for a, b in zip(times, times[1:], strict=False)):
+        raise ParameterError(name, times, "start times in increasing order [s]")
+    return times, parts
