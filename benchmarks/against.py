@@ -1,14 +1,21 @@
-"""The Panda closed loop against an earlier revision, paired in one process.
+"""The hot paths against an earlier revision, paired in one process.
 
-    python benchmarks/against.py REV [--repeats 25]
+    python benchmarks/against.py REV [--repeats 25] [--md FILE]
 
 Copies ``src/ivsrc`` of git revision REV into a temporary folder as the
-package ``ivsrc_base`` (its imports are relative), then times the 3 s Panda
-case of ``run.py`` (+10 % masses, h = 1 ms) on both, alternating runs so
-that the machine's drift hits both alike, and prints the median of the
-per-pair ratios. The current code runs twice: with the URDF's damping
-(0.003 N m s/rad, applied by default since friction exists) and without it
-(``viscous=0``), which is the same physics as a revision before friction.
+package ``ivsrc_base`` (its imports are relative), then times on both, alternating
+runs so that the machine's drift hits both alike, and prints the median of the
+per-pair ratios (now / base):
+
+- the 3 s Panda case of ``run.py`` (+10 % masses, h = 1 ms); the current code
+  runs twice: with the URDF's damping (0.003 N m s/rad, applied by default
+  since friction exists) and without it (``viscous=0``), which is the same
+  physics as a revision before friction;
+- the paper's case 2 on two_link (3 s at h = 2 ms);
+- the controller step alone: 2000 IVSRC steps on Panda over a fixed cycle of
+  64 measurements.
+
+``--md`` writes the table as Markdown.
 """
 
 from __future__ import annotations
@@ -25,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 import ivsrc
+from ivsrc.constants import PAPER_H
 
 ROOT = Path(__file__).resolve().parent.parent
 PANDA_MOVES = np.array([0.5, 0.4, -0.6, 0.3, 0.7, -0.5, 0.8])
@@ -56,29 +64,82 @@ def _case(module, viscous=None):
     return run
 
 
+def _two_link(module):
+    robot = module.load_robot("two_link")
+    truth = module.ParameterSet.from_errors(0.1)
+
+    def run():
+        ctrl = module.IVSRC(robot, [np.pi / 2, -np.pi / 3], h=PAPER_H,
+                            surfaces=module.surfaces_from_poles(6.0, robot.nv))
+        return module.simulate(module.PinocchioPlant(robot, truth), ctrl, [0.0, 0.0], 3.0)
+
+    return run
+
+
+def _steps(module, steps: int = 2000):
+    robot = module.load_robot("panda")
+    rng = np.random.default_rng(0)
+    qs = [robot.configuration(robot.theta_ref + 0.2 * rng.normal(size=robot.nv))
+          for _ in range(64)]
+    vs = [0.3 * rng.normal(size=robot.nv) for _ in range(64)]
+    ctrl = module.IVSRC(robot, robot.theta_ref + 0.3, h=0.001,
+                        surfaces=module.surfaces_from_poles(6.0, robot.nv))
+    times = (np.arange(steps) * 0.001).tolist()
+
+    def run():
+        ctrl.reset(robot.q_ref, np.zeros(robot.nv))
+        step = ctrl.step
+        for k in range(steps):
+            step(times[k], qs[k & 63], vs[k & 63])
+        return ctrl
+
+    return run
+
+
+def _paired(cases: dict, repeats: int) -> dict[str, list[float]]:
+    for f in cases.values():
+        f()  # warm-up: compiled kernels loaded, caches filled
+    times: dict[str, list[float]] = {k: [] for k in cases}
+    for _ in range(repeats):
+        for k, f in cases.items():
+            t0 = time.perf_counter()
+            f()
+            times[k].append(time.perf_counter() - t0)
+    return times
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("rev", help="git revision to compare against")
     parser.add_argument("--repeats", type=int, default=25)
+    parser.add_argument("--md", help="write the table here as Markdown")
     args = parser.parse_args()
+    rows = []
     with tempfile.TemporaryDirectory() as tmp:
         base = _load_base(args.rev, Path(tmp))
-        cases = {f"{args.rev} (base)": _case(base), "now, URDF damping applied": _case(ivsrc),
-                 "now, viscous=0": _case(ivsrc, 0.0)}
-        runs = {k: f() for k, f in cases.items()}
-        same = np.array_equal(runs[f"{args.rev} (base)"].theta, runs["now, viscous=0"].theta)
-        times: dict[str, list[float]] = {k: [] for k in cases}
-        for _ in range(args.repeats):
-            for k, f in cases.items():
-                t0 = time.perf_counter()
-                f()
-                times[k].append(time.perf_counter() - t0)
-    b = np.array(times[f"{args.rev} (base)"])
-    print(f"base and viscous=0 trajectories bit-identical: {same}")
-    for k, v in times.items():
-        ratio = float(np.median(np.array(v) / b))
-        print(f"{k:28s} median {statistics.median(v) * 1e3:7.2f} ms, min {min(v) * 1e3:7.2f} ms, "
-              f"paired ratio to base {ratio:.3f}")
+        groups = {
+            "Panda closed loop, 3 s at 1 ms": {"base": _case(base), "now": _case(ivsrc),
+                                               "now, viscous=0": _case(ivsrc, 0.0)},
+            "two_link case 2, 3 s at 2 ms": {"base": _two_link(base), "now": _two_link(ivsrc)},
+            "IVSRC step on Panda, 2000 steps": {"base": _steps(base), "now": _steps(ivsrc)},
+        }
+        panda = {k: f() for k, f in groups["Panda closed loop, 3 s at 1 ms"].items()}
+        same = np.array_equal(panda["base"].theta, panda["now, viscous=0"].theta)
+        for group, cases in groups.items():
+            times = _paired(cases, args.repeats)
+            b = np.array(times["base"])
+            for k, v in times.items():
+                ratio = float(np.median(np.array(v) / b))
+                rows.append((group, k, statistics.median(v) * 1e3, min(v) * 1e3, ratio))
+    lines = [f"# Hot paths against {args.rev}", "",
+             f"Median of {args.repeats} alternating runs each; ratio = median of the per-pair "
+             f"ratios now / base. Panda base and viscous=0 trajectories bit-identical: {same}.",
+             "", "| case | code | median [ms] | min [ms] | paired ratio to base |",
+             "|---|---|---|---|---|"]
+    lines += [f"| {g} | {k} | {m:.2f} | {lo:.2f} | {r:.3f} |" for g, k, m, lo, r in rows]
+    print("\n".join(lines))
+    if args.md:
+        Path(args.md).write_text("\n".join(lines) + "\n")
 
 
 if __name__ == "__main__":

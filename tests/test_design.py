@@ -182,7 +182,7 @@ def test_infeasible_accuracy_says_what_fails(two_link):
 
 @pytest.mark.parametrize("bad,match", [({"eps1": 0.0}, "eps1 must be > 0"),
                                        ({"bound": "loose"}, "bound must be"),
-                                       ({"samples": -1}, "samples must be an integer >= 0")])
+                                       ({"samples": -1}, "samples must be an integer from 0 to")])
 def test_design_rejects_bad_input(bad, match):
     """Bad design inputs raise ParameterError naming the parameter."""
     kwargs = dict(eps1=math.radians(0.2))

@@ -319,7 +319,17 @@ def interrupted(exc: BaseException) -> bool:
     return False
 
 
+#: Longest value an error message shows; the rest is elided (a message is one line).
+MAX_SHOWN = 200
+
+
 def _show(value: Any) -> str:
-    if isinstance(value, float):
-        return repr(value)
-    return repr(value) if isinstance(value, str) else str(value)
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 256:
+        # str() of an int of over 4300 digits raises; its size is what matters here.
+        return f"an integer of {value.bit_length()} bits"
+    try:
+        text = repr(value) if isinstance(value, (float, str)) else str(value)
+    except Exception:  # noqa: BLE001 - a value whose own str() fails still gets a message
+        text = f"a {type(value).__name__}"
+    text = " ".join(text.split())  # one line, whatever the value holds
+    return text if len(text) <= MAX_SHOWN else f"{text[:MAX_SHOWN - 3]}..."

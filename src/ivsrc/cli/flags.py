@@ -35,7 +35,6 @@ from ivsrc import (
     ShapeError,
     TDEObserverSpec,
     TorqueLimitSpec,
-    _validate,
     controller_spec,
     is_mjcf,
     read_scenario,
@@ -46,7 +45,7 @@ from ivsrc.constants import PAPER_ROBOT
 from ivsrc.model.parameters import MAX_JOINT_VALUE, MAX_PAYLOAD
 
 from .common import number
-from .motion import reference, start_and_target
+from .motion import reference, settle_tolerance, start_and_target
 from .order import JointOrder
 
 __all__ = ["Flags", "read", "SCENARIO_DESTS", "PER_JOINT"]
@@ -129,16 +128,8 @@ def read(args: argparse.Namespace) -> Flags:
         actuator=_actuator(args, values), h=args.h, duration=args.duration,
         substeps=getattr(args, "substeps", 1),
         seed=getattr(args, "seed", 0) if args.command != "sweep" else 0,
-        settle_tolerance=_settle_tolerance(robot, values["settle_tol"]))
+        settle_tolerance=settle_tolerance(robot, values["settle_tol"]))
     return Flags(scenario, order, robot)
-
-
-def _settle_tolerance(robot: Robot, degrees: Any) -> tuple[float, ...] | None:
-    """--settle-tol in SI, its bounds checked (and said) in the degrees it was given in."""
-    if degrees is None:
-        return None
-    _validate.vector("--settle-tol", degrees, robot.nv, unit="deg", broadcast=True, low=0.0)
-    return tuple(robot.from_degrees("--settle-tol", degrees).tolist())
 
 
 def nominal_friction(words: list[str]) -> ParameterSet:

@@ -79,3 +79,13 @@ def reference(args: argparse.Namespace, robot: Robot, q0: np.ndarray, target: np
         ref = ref + SineReference(robot.from_degrees("--sine-deg", values["sine_deg"]),
                                   args.sine_hz)
     return ref
+
+
+def settle_tolerance(robot: Robot, degrees: Any) -> tuple[float, ...] | None:
+    """--settle-tol in SI, its bounds checked (and said) in the degrees it was given in."""
+    if degrees is None:
+        return None
+    si = robot.from_degrees("--settle-tol", degrees)  # one or one per joint, finite
+    for x in degrees:
+        number("--settle-tol", x, unit="deg", low=0.0)
+    return tuple(si.tolist())
