@@ -65,7 +65,8 @@ def _case(module, viscous=None):
 
 
 def _two_link(module):
-    robot = module.load_robot("two_link")
+    # The copied base has no bundled URDF folder: both load the same file.
+    robot = module.load_robot(str(ivsrc.load_robot("two_link").urdf_path))
     truth = module.ParameterSet.from_errors(0.1)
 
     def run():
@@ -124,7 +125,8 @@ def main() -> None:
             "IVSRC step on Panda, 2000 steps": {"base": _steps(base), "now": _steps(ivsrc)},
         }
         panda = {k: f() for k, f in groups["Panda closed loop, 3 s at 1 ms"].items()}
-        same = np.array_equal(panda["base"].theta, panda["now, viscous=0"].theta)
+        same = {k: np.array_equal(panda["base"].theta, panda[k].theta)
+                for k in ("now", "now, viscous=0")}
         for group, cases in groups.items():
             times = _paired(cases, args.repeats)
             b = np.array(times["base"])
@@ -133,7 +135,9 @@ def main() -> None:
                 rows.append((group, k, statistics.median(v) * 1e3, min(v) * 1e3, ratio))
     lines = [f"# Hot paths against {args.rev}", "",
              f"Median of {args.repeats} alternating runs each; ratio = median of the per-pair "
-             f"ratios now / base. Panda base and viscous=0 trajectories bit-identical: {same}.",
+             f"ratios now / base. Panda trajectory bit-identical to the base's: now {same['now']}, "
+             f"viscous=0 {same['now, viscous=0']} (a base before friction matches viscous=0, "
+             "a later one matches now).",
              "", "| case | code | median [ms] | min [ms] | paired ratio to base |",
              "|---|---|---|---|---|"]
     lines += [f"| {g} | {k} | {m:.2f} | {lo:.2f} | {r:.3f} |" for g, k, m, lo, r in rows]

@@ -377,8 +377,8 @@ BAD = [
     ([*MU_BOX, "--epsilon1-deg", "nan"], "--epsilon1-deg must be finite"),
     ([*MU_BOX, "--draws", str(MAX_DRAWS + 1)], "--draws must be at most 1000000 simulations"),
     (["--payload", "0", "1", "--payload-frame", "nope"], "--payload-frame must be a frame of"),
-    (["--mass-uncertainty", "0.1", "--executor", "dask", "--dask", "tcp://127.0.0.1:9"],
-     "--dask must be the address of a"),
+    (["--mass-uncertainty", "0.1", "--executor", "dask", "--dask", "tcp://127.0.0.1:9",
+      "--dask-timeout", "1"], "--dask must be the address of a Dask scheduler that answers"),
 ]
 
 
