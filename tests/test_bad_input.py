@@ -415,6 +415,14 @@ API = [
  (lambda: ivsrc.sampled_loop_check(SURF, PAPER_KX1, PAPER_KX2, PAPER_DELTA, PAPER_H, rho=(0.5, 0.0)), P, "rho must be > 0"),
  (lambda: ivsrc.sampled_loop_check(SURF[0], PAPER_KX1, PAPER_KX2, PAPER_DELTA, PAPER_H), T, "surfaces must be a list of IntegralSlidingSurface"),
  (lambda: ivsrc.sampled_loop_check(SURF, [20, 1, 2], PAPER_KX2, PAPER_DELTA, PAPER_H), SH, "kx1 must have shape"),
+ # an integer past float's range, and sizes that would allocate gigabytes
+ (lambda: ivsrc.QuinticReference([0.0, 10**5000], [[0, 0], [1, 1]]), P, "times must be"),
+ (lambda: ivsrc.SineReference([10**5000, 1.0], 1.0), P, "amplitude must be"),
+ (lambda: ivsrc.TorqueLimit([10**5000, 1.0]), P, "torque_limit must be an array of .* finite numbers"),
+ (lambda: ivsrc.TorqueLimit(5.0, n=10**5000), P, "n must be an integer from 1 to 1000, got an integer of 16610 bits"),
+ (lambda: ivsrc.TorqueLimit(5.0, n=10**9), P, "n must be an integer from 1 to 1000, got 1000000000"),
+ (lambda: ivsrc.JointSensor(R, counts=10**5000), P, "counts must be"),
+ (lambda: ivsrc.ParameterSchedule(tuple((0.001 * i, ivsrc.ParameterSet()) for i in range(1001))), P, "truth.phases must be at most 1000 phases"),
 ]
 
 
@@ -468,9 +476,25 @@ CLI2 = [
  (["compare", "--scenario", "{tmp}/pole.toml"], "the scenario's controller.poles must be > 0"),
  (["compare", "--duration", "0.2", "--out", "/proc/ivsrc-out"], "^ivsrc: error: --out must be a writable folder, '/proc/ivsrc-out' is in a folder that is not writable"),
  (["sweep", "--duration", "0.2", "--mass-uncertainty", "0.1", "--draws", "2", "--out", "/proc/ivsrc-out"], "--out must be a writable folder, '/proc/ivsrc-out'"),
- (["design", "--robot", "two_link", "--executor", "dask", "--dask", ""], "--dask must be local or .*not an empty address"),
+ (["design", "--robot", "two_link", "--executor", "dask", "--dask", ""], "--dask must be a non-empty value"),
  (["compare", "--duration", "0.2", "--executor", "dask", "--dask", "ucx://127.0.0.1:1"], "--dask must be .*the scheme 'ucx' is not supported"),
  (["design", "--robot", "two_link", "--executor", "dask", "--dask-timeout", "3"], "--dask-timeout must be given with --dask"),
+ # found by an independent fuzz of this round
+ (S + ["--mjcf", ""], "^ivsrc: error: --mjcf must be a non-empty value, got ''$"),
+ (["simulate", "--scenario", ""], "--scenario must be a non-empty value"),
+ (S + ["--json", " "], "--json must be a non-empty value"),
+ (S + ["--joints", ""], "--joints must be a non-empty value"),
+ (S + ["--settle-tol", "1e300"], r"--settle-tol must be <= 360 \[deg\]"),
+ (S + ["--record", "{tmp}/r.html", "--fps", "1e-9"], r"--fps must be >= 1 \[1/s\]"),
+ (S + ["--payload", "1", *[x for i in range(1000) for x in ("--payload-at", f"{0.0001 * (i + 1):.4f}", "1")]], "--payload-at must be given at most 999 times"),
+ (["simulate", "--scenario", "{tmp}/phases.toml"], r"truth.phases must be at most 1000 phases"),
+ (["simulate", "--scenario", "{tmp}/nominal.toml"], "^ivsrc: error: mass_scale must be > 0"),
+ (["simulate", "--scenario", "{tmp}/friction.toml"], "^ivsrc: error: plant.friction_model must be 'exact' or 'tanh'"),
+ (["simulate", "--scenario", "{tmp}/delay.toml"], "the scenario's sensor.delay_samples must be < the run's 1500 samples"),
+ (["simulate", "--scenario", "{tmp}/gravity.toml"], "^ivsrc: error: robot.gravity must be a real number"),
+ (["simulate", "--scenario", "{tmp}/viscous.toml"], r"^ivsrc: error: viscous must be >= 0 \[N m s/rad\]"),
+ (S + ["--robot", "{tmp}/deep.xml"], "--robot MJCF .* nests elements over 512 deep"),
+ (["sweep", "--mass-uncertainty", "0.1", "--executor", "dask", "--dask", "tcp://127.0.0.1:" + "9" * 5000, "--out", "{tmp}/never"], "--dask must be .*a port from 1 to 65535"),
 ]
 
 
@@ -494,6 +518,14 @@ def files(tmp_path_factory):
     (tmp / "duration.toml").write_text("duration = -1.0\n")
     (tmp / "h.toml").write_text("h = 0.0\n")
     (tmp / "settle.toml").write_text("settle_tolerance = [-0.01, 0.01]\n")
+    (tmp / "phases.toml").write_text("[truth]\n" + "".join(
+        f"[[truth.phases]]\ntime = {i * 0.001}\n" for i in range(1001)))
+    (tmp / "nominal.toml").write_text("[nominal]\nmass_scale = -1.0\n")
+    (tmp / "friction.toml").write_text('[plant]\nkind = "pinocchio"\nfriction_model = "nope"\n')
+    (tmp / "delay.toml").write_text('[sensor]\nkind = "joint"\ndelay_samples = 99999\n')
+    (tmp / "gravity.toml").write_text('[robot]\nname = "two_link"\ngravity = "x"\n')
+    (tmp / "viscous.toml").write_text("[truth]\nviscous = -1.0\n")
+    (tmp / "deep.xml").write_text("<mujoco>" + "<body>" * 600 + "</body>" * 600 + "</mujoco>")
     return tmp
 
 

@@ -44,6 +44,9 @@ TIMEOUT = 1.0
     ("tcp://h:8786/path", "a port from 1 to 65535"),
     ("tcp://[::1]:8786x", "a port from 1 to 65535"),
     ("tcp://h:\u0661\u0662", "a port from 1 to 65535"),
+    ("tcp://h:" + "9" * 5000, "a port from 1 to 65535"),
+    ("tcp://h:", "a port from 1 to 65535"),
+    ("[::1]:", "a port from 1 to 65535"),
 ])
 def test_a_malformed_dask_address_is_refused_by_name(address: str, match: str) -> None:
     """Scheme, host and port are checked before any connection: one ParameterError each."""
@@ -66,6 +69,8 @@ def test_a_well_formed_dask_address_is_normalized(address: str, expected: str) -
 @pytest.mark.parametrize("kwargs, match", [
     ({"dask": 8786}, "dask must be local or"),
     ({"dask": None}, "dask must be local or"),
+    ({"dask": ["tcp://127.0.0.1:8786"]}, "dask must be local or"),
+    ({"dask": "tcp://127.0.0.1:8786", "dask_timeout": 10**5000}, "dask_timeout must be finite"),
     ({"dask": "tcp://127.0.0.1:8786", "dask_timeout": 0}, "dask_timeout must be > 0"),
     ({"dask": "tcp://127.0.0.1:8786", "dask_timeout": -1}, "dask_timeout must be > 0"),
     ({"dask": "tcp://127.0.0.1:8786", "dask_timeout": float("nan")}, "dask_timeout must be finite"),
@@ -176,7 +181,7 @@ def test_a_real_scheduler_with_a_worker_is_joined() -> None:
 
 
 @pytest.mark.parametrize("extra, match", [
-    (["--dask", ""], "--dask must be local or .*not an empty address"),
+    (["--dask", ""], "--dask must be a non-empty value"),
     (["--dask", "ucx://127.0.0.1:8786"], "--dask must be .*the scheme 'ucx' is not supported"),
     (["--dask", "tls://127.0.0.1:8786"], "--dask must be .*the scheme 'tls' is not supported"),
     (["--dask", "tcp://127.0.0.1:0"], "--dask must be .*a port from 1 to 65535"),

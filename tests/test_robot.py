@@ -253,3 +253,46 @@ def test_urdf_path_reference_lies_inside_the_ranges():
     assert np.all((theta >= robot.lower_limits) & (theta <= robot.upper_limits))
     j4 = robot.joint_names.index("panda_joint4")
     assert theta[j4] == pytest.approx(0.5 * (robot.lower_limits[j4] + robot.upper_limits[j4]))
+
+
+def _chain_urdf(links: int) -> str:
+    inertia = '<inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/>'
+    body = "".join(f'<link name="l{i}"><inertial><mass value="1"/>{inertia}</inertial></link>'
+                   for i in range(links + 1))
+    joints = "".join(f'<joint name="j{i}" type="revolute"><parent link="l{i}"/><child '
+                     f'link="l{i + 1}"/><axis xyz="0 0 1"/><limit effort="1" velocity="1" '
+                     f'lower="-1" upper="1"/></joint>' for i in range(links))
+    return f'<robot name="chain">{body}{joints}</robot>'
+
+
+@pytest.mark.parametrize("name, text, match", [
+    ("deep.xml", "<mujoco><worldbody>" + "<body>" * 20000 + "</body>" * 20000
+     + "</worldbody></mujoco>", "robot MJCF .* nests elements over 512 deep"),
+    ("deep.urdf", '<robot name="r">' + "<link>" * 600 + "</link>" * 600 + "</robot>",
+     "robot URDF .* nests elements over 512 deep"),
+    ("many.urdf", _chain_urdf(1001), "robot URDF .* declares over 1000 joints"),
+    ("broken.urdf", '<robot name="r"><link', "robot URDF .* could not be parsed"),
+])
+def test_a_model_file_too_deep_or_too_large_is_refused_before_parsing(tmp_path, name, text,
+                                                                      match):
+    """Nesting and joint count are bounded before Pinocchio's parser (which crashed on them)."""
+    (tmp_path / name).write_text(text)
+    with pytest.raises(ivsrc.URDFError, match=match):
+        ivsrc.load_robot(tmp_path / name)
+
+
+def test_a_model_file_over_the_size_bound_is_refused_unread(tmp_path):
+    """A sparse 65 MiB file: refused by its size, not read."""
+    from ivsrc.model.robot import MAX_MODEL_BYTES
+
+    path = tmp_path / "huge.urdf"
+    with path.open("wb") as fh:
+        fh.truncate(MAX_MODEL_BYTES + 1)
+    with pytest.raises(ivsrc.URDFError, match=f"is {MAX_MODEL_BYTES + 1} bytes, over the"):
+        ivsrc.load_robot(path)
+
+
+def test_a_thirty_link_chain_still_loads(tmp_path):
+    """The bounds leave real arms alone: a generated 30-link chain loads with 30 joints."""
+    (tmp_path / "chain.urdf").write_text(_chain_urdf(30))
+    assert ivsrc.load_robot(tmp_path / "chain.urdf").nv == 30

@@ -679,6 +679,12 @@ TAMPERED = {
         {"draw": r["draw"], "params": r["params"], "error": "@", "outside_sampled_limit": None}
     ).encode().replace(b"@", b"\xff") + b"\n"),
     "a truncated last line": _cut_last,
+    "a lone surrogate in an error": _replace_line(lambda r: json.dumps(
+        {"draw": r["draw"], "params": r["params"], "error": "@", "outside_sampled_limit": None}
+    ).replace("@", "\\ud800") + "\n"),
+    "a line break in an error": _replace_line(lambda r: json.dumps(
+        {"draw": r["draw"], "params": r["params"], "error": "a\nb",
+         "outside_sampled_limit": None}) + "\n"),
 }
 
 

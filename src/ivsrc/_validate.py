@@ -19,7 +19,10 @@ def scalar(name: str, value: object, *, unit: str = "", low: float | None = None
     suffix = f" [{unit}]" if unit else ""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
         raise ParameterError(name, value, f"a real number{suffix}")
-    x = float(value)
+    try:
+        x = float(value)
+    except OverflowError:  # an int past float's range (10**400): not a finite number
+        raise ParameterError(name, value, f"finite{suffix}") from None
     if not math.isfinite(x):
         raise ParameterError(name, x, f"finite{suffix}")
     if low is not None and (x <= low if low_open else x < low):
@@ -63,7 +66,7 @@ def array(name: str, value: object, unit: str) -> np.ndarray:
     numbers(name, value, valid)
     try:
         return np.array(value, dtype=float)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise ParameterError(name, value, valid) from None
 
 
@@ -82,6 +85,8 @@ def vector(name: str, value: object, n: int, *, unit: str = "",
     numbers(name, value, f"an array of {n} real numbers{suffix}, not text, booleans or None")
     try:
         arr = np.array(value, dtype=float)
+    except OverflowError:  # an int past float's range (10**400)
+        raise ParameterError(name, value, f"an array of {n} finite numbers{suffix}") from None
     except (TypeError, ValueError):
         raise ParameterError(name, value, f"an array of {n} real numbers{suffix}") from None
     if broadcast and arr.size == 1:

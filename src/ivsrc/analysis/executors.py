@@ -126,6 +126,8 @@ def dask_address(address: str) -> str:
         ParameterError: (named ``dask``) an empty address, another scheme (``tls``,
             ``ucx``, ``inproc``...), a malformed host, or a port outside 1-65535.
     """
+    if not isinstance(address, str):
+        raise ParameterError("dask", address, _VALID_ADDRESS)
     if not address.strip():
         raise ParameterError("dask", address, f"{_VALID_ADDRESS} (not an empty address)")
     scheme, sep, rest = address.partition("://")
@@ -156,9 +158,11 @@ def _host_port(rest: str) -> tuple[str | None, int | None]:
     else:
         host, _, port = rest.partition(":")
         host = host if _HOST.fullmatch(host) else None
-    if port == "":
+    if port == "" and not rest.endswith(":"):
         return host, DASK_PORT
-    return host, int(port) if port.isascii() and port.isdigit() else None
+    # Five digits at most: int() of thousands of digits is slow, and of 4300 refused.
+    ok = port.isascii() and port.isdigit() and len(port) <= 5
+    return host, int(port) if ok else None
 
 
 def _dask_handshake(address: str, timeout: float) -> None:

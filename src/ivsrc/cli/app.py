@@ -53,8 +53,27 @@ def _names(args: argparse.Namespace) -> dict[str, str]:
     if getattr(args, "mjcf", None):  # the robot is the --mjcf file
         out["robot"] = "--mjcf"
     if getattr(args, "scenario", None):  # the file is what to mend, not a flag
+        out = {k: v for k, v in out.items() if not _in_the_file(v, args.command)}
         out.update({k: f"the scenario's {v}" for k, v in SCENARIO_KEYS.items()})
     return out
+
+
+def _in_the_file(flag: str, command: str) -> bool:
+    """Whether ``flag`` (a FLAGS value) sets what a scenario file holds on ``command``."""
+    from .flags import SCENARIO_DESTS
+
+    truth = ("mass_error", "payload", "payload_at", "viscous", "coulomb", "noise_q", "seed")
+    dests = SCENARIO_DESTS + (truth if command in ("simulate", "compare") else ())
+    return not flag.startswith("--") or any(
+        part.strip()[2:].replace("-", "_") in dests for part in flag.split(","))
+
+
+def _check_empty(args: argparse.Namespace) -> None:
+    """An empty text given to a flag (``--mjcf ''``) is refused, never read as left out."""
+    for dest, value in vars(args).items():
+        texts = value if isinstance(value, list) else [value]
+        if dest != "command" and any(isinstance(x, str) and not x.strip() for x in texts):
+            raise ParameterError(f"--{dest.replace('_', '-')}", value, "a non-empty value")
 
 
 def _check_needs(args: argparse.Namespace) -> None:
@@ -90,6 +109,7 @@ def _say_warnings(caught: list[warnings.WarningMessage]) -> None:
 def run_args(args: argparse.Namespace) -> int:
     """Run the command ``args`` names (parsed by :func:`ivsrc._parser.parse`); the exit status."""
     try:
+        _check_empty(args)
         _check_needs(args)
         # Only the command that runs is imported: a simulate loads no sweep, no design.
         command = importlib.import_module(f"{__package__}.{args.command}")

@@ -70,7 +70,7 @@ SCENARIO_KEYS: dict[str, str] = {
     **{f"controller.{k}": f"controller.{k}" for k in ("kx1", "kx2", "delta", "switching")},
     "controller": "controller", "h": "h", "duration": "duration", "substeps": "substeps",
     "theta0": "theta0", "target": "reference.target", "reference": "reference",
-    **{k: "truth.mass_scale" for k in ("mass_error", "mass_scale", "truth.mass_scale")},
+    "truth.mass_scale": "truth.mass_scale", "nominal.mass_scale": "nominal.mass_scale",
     **{k: f"sensor.{k}" for k in ("counts", "noise_q", "noise_v", "velocity", "delay_samples",
                                   "dropout")},
     **{f"sensor.{k}": f"sensor.{k}" for k in ("counts", "noise_q", "noise_v", "velocity",

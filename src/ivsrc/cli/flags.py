@@ -42,7 +42,7 @@ from ivsrc import (
 from ivsrc._choices import COULOMB_VELOCITY, DEFAULT_OBSERVER_BANDWIDTH
 from ivsrc._parser import defaults
 from ivsrc.constants import PAPER_ROBOT
-from ivsrc.model.parameters import MAX_JOINT_VALUE, MAX_PAYLOAD
+from ivsrc.model.parameters import MAX_JOINT_VALUE, MAX_PAYLOAD, MAX_PHASES
 
 from .common import number
 from .motion import reference, settle_tolerance, start_and_target
@@ -235,6 +235,9 @@ def _truth(args: argparse.Namespace, values: dict[str, Any]) -> ParameterSet | P
                                     coulomb=_one_or_all(values["coulomb"]), armature=armature)
     if not args.payload_at:
         return base
+    if len(args.payload_at) >= MAX_PHASES:
+        raise ParameterError("--payload-at", f"{len(args.payload_at)} changes",
+                             f"given at most {MAX_PHASES - 1} times")
     phases: list[tuple[float, ParameterSet]] = [(0.0, base)]
     for t, kg in sorted(args.payload_at):
         number("--payload-at T", t, unit="s", low=0.0)

@@ -86,6 +86,6 @@ def settle_tolerance(robot: Robot, degrees: Any) -> tuple[float, ...] | None:
     if degrees is None:
         return None
     si = robot.from_degrees("--settle-tol", degrees)  # one or one per joint, finite
-    for x in degrees:
-        number("--settle-tol", x, unit="deg", low=0.0)
+    for x in degrees:  # more than a turn is no tolerance of a final error
+        number("--settle-tol", x, unit="deg", low=0.0, high=360.0)
     return tuple(si.tolist())

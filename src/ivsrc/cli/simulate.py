@@ -41,6 +41,8 @@ def names(args: argparse.Namespace) -> dict[str, str]:
     return {}
 
 
+#: Slowest frame rate of a recording [1/s]: below it, an animation is a still.
+MIN_FPS = 1.0
 #: A reference may end this many samples after the last one and the run still count as
 #: whole (its last segment ends between two samples).
 CUT_SHORT_SLACK = 1.0
@@ -49,7 +51,8 @@ CUT_SHORT_SLACK = 1.0
 def _check_record(args: argparse.Namespace) -> float | None:
     """--fps and --no-loop: given with --record, and a frame rate the samples can feed."""
     if args.record:
-        fps = number("--fps", RECORD_FPS if args.fps is None else args.fps, unit="1/s", low=0.0)
+        fps = number("--fps", RECORD_FPS if args.fps is None else args.fps, unit="1/s",
+                     low=MIN_FPS, low_open=False)
         h = number("--h", args.h, unit="s", low=0.0)
         if fps * h > 1.0 + 1e-9:
             raise ParameterError("--fps", fps, f"<= the sample rate 1/h = {1 / h:g} 1/s")
@@ -103,8 +106,8 @@ def run(args: argparse.Namespace) -> tuple[SimulationResult, Flags]:
     samples = scenario.check_size(parts)
     delay = int(getattr(scenario.sensor, "delay_samples", 0))
     if delay >= samples:
-        raise ParameterError("--delay-samples", delay,
-                             f"< the run's {samples} samples (--duration / --h)")
+        raise ParameterError("sensor.delay_samples", delay,
+                             f"< the run's {samples} samples (duration / h)")
     if args.record:
         parts.robot.visual_model()  # meshes that cannot load fail here, before the simulation
     return scenario.run(parts=parts, settings=preflight(args, scenario, parts)), flags

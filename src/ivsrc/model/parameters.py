@@ -33,7 +33,7 @@ from ..errors import ParameterError, UnknownJointError
 from .robot import Robot
 
 __all__ = ["Payload", "ParameterSet", "ParameterSchedule", "build_model", "MAX_JOINT_VALUE",
-           "MAX_MASS_ERROR", "MAX_PAYLOAD"]
+           "MAX_MASS_ERROR", "MAX_PAYLOAD", "MAX_PHASES"]
 
 
 @dataclass(frozen=True)
@@ -142,6 +142,9 @@ class ParameterSchedule:
                 or not self.phases:
             raise ParameterError("truth.phases", self.phases, "a non-empty list of (time [s], "
                                  "ParameterSet) pairs")
+        if len(self.phases) > MAX_PHASES:  # each phase is a model built before the run
+            raise ParameterError("truth.phases", f"{len(self.phases)} phases",
+                                 f"at most {MAX_PHASES} phases")
         phases = []
         for i, item in enumerate(self.phases):
             if not (isinstance(item, Sequence) and len(item) == 2
@@ -168,6 +171,9 @@ MAX_JOINT_VALUE = 1e6
 MAX_MASS_ERROR = 10.0
 #: Largest payload [kg].
 MAX_PAYLOAD = 1e6
+#: Most phases a schedule of true parameters may have (``--payload-at``, ``truth.phases``):
+#: each is a Pinocchio model built before the run.
+MAX_PHASES = 1000
 #: Those fields -> the Pinocchio model attribute they set.
 _MODEL_FIELDS = {"viscous": "damping", "coulomb": "friction", "armature": "armature"}
 

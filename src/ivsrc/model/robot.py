@@ -42,7 +42,16 @@ from .registry import STANDARD_GRAVITY, RobotEntry, entry, robot_names
 from .registry import version as _registry_version
 
 __all__ = ["Robot", "RobotSpec", "load_robot", "robot_names", "example_robot_data_dir", "is_mjcf",
-           "STANDARD_GRAVITY"]
+           "STANDARD_GRAVITY", "MAX_JOINTS", "MAX_MODEL_BYTES", "MAX_MODEL_DEPTH"]
+
+#: Most joints a model file may declare (a 30-link chain runs; the parsers' memory and
+#: Pinocchio's algorithms grow with it, and a file of 30 000 exhausts them).
+MAX_JOINTS = 1000
+#: Largest URDF or MJCF file read [bytes] (meshes are files of their own).
+MAX_MODEL_BYTES = 64 << 20
+#: Deepest nesting of XML elements a model file may have: Pinocchio's MJCF parser
+#: recurses once per level and crashes the interpreter some 20 000 levels down.
+MAX_MODEL_DEPTH = 512
 
 
 #: Pinocchio's prismatic joint models along an axis (others say "Prismatic").
@@ -394,6 +403,8 @@ def _parse(urdf: Path) -> pin.Model:
     urdfdom prints its reason to fd 2, which is captured for the message.
     """
     build = pin.buildModelFromMJCF if is_mjcf(urdf) else pin.buildModelFromUrdf
+    fmt = "MJCF" if build is pin.buildModelFromMJCF else "URDF"
+    _check_model_size(urdf, fmt)
     with tempfile.TemporaryFile(mode="w+b") as log:
         saved = os.dup(2)
         try:
@@ -411,10 +422,35 @@ def _parse(urdf: Path) -> pin.Model:
             # Pinocchio's MJCF parser says where it failed first and why after "message:".
             why = text.split("message:", 1)[1].strip().splitlines() if "message:" in text else []
             reason = why[0] if why else said[0] if said else text.splitlines()[0]
-            raise URDFError(str(urdf), f"could not be parsed: {reason}",
-                            "MJCF" if build is pin.buildModelFromMJCF else "URDF") from None
+            raise URDFError(str(urdf), f"could not be parsed: {reason}", fmt) from None
         finally:
             os.close(saved)
+
+
+def _check_model_size(path: Path, fmt: str) -> None:
+    """Refuse a model file too large, too deep or with too many joints before a parser sees it.
+
+    Read with expat incrementally (it does not recurse), each element dropped once read.
+    """
+    size = path.stat().st_size
+    if size > MAX_MODEL_BYTES:
+        raise URDFError(str(path), f"is {size} bytes, over the {MAX_MODEL_BYTES} a model may "
+                        "have", fmt)
+    depth = joints = 0
+    try:
+        for event, element in ElementTree.iterparse(path, events=("start", "end")):
+            if event == "start":
+                depth += 1
+                joints += element.tag == "joint"
+                if depth > MAX_MODEL_DEPTH or joints > MAX_JOINTS:
+                    what = (f"nests elements over {MAX_MODEL_DEPTH} deep" if depth >
+                            MAX_MODEL_DEPTH else f"declares over {MAX_JOINTS} joints")
+                    raise URDFError(str(path), f"{what} (the most a model may)", fmt)
+            else:
+                depth -= 1
+                element.clear()
+    except ElementTree.ParseError as exc:
+        raise URDFError(str(path), f"could not be parsed: {exc}", fmt) from None
 
 
 def _unclash(full: pin.Model) -> pin.Model:

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import IvsrcError, ParameterError, PartError
-from ..model.parameters import ParameterSchedule, ParameterSet, Payload
+from ..model.parameters import MAX_PHASES, ParameterSchedule, ParameterSet, Payload
 from ..model.robot import RobotSpec
 from .kinds import PART_FIELDS, ROLES, kind_of, resolve
 
@@ -106,6 +106,9 @@ def _parameters(data: Any, name: str) -> ParameterSet | ParameterSchedule:
         if set(data) != {"phases"} or not isinstance(data["phases"], list):
             raise ParameterError(name, sorted(data), "a table with phases only (a list of "
                                  "tables, each a time and its parameters)")
+        if len(data["phases"]) > MAX_PHASES:  # refused before any is made
+            raise ParameterError(f"{name}.phases", f"{len(data['phases'])} phases",
+                                 f"at most {MAX_PHASES} phases")
         phases = []
         for i, ph in enumerate(data["phases"]):
             if not isinstance(ph, Mapping) or "time" not in ph:

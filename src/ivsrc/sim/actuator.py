@@ -21,7 +21,7 @@ import numpy as np
 
 from .. import _validate
 from .._equality import FieldEquality
-from ..model.robot import Robot
+from ..model.robot import MAX_JOINTS, Robot
 from . import _kernels
 
 if TYPE_CHECKING:
@@ -107,12 +107,12 @@ class TorqueLimit(FieldEquality, Actuator):
     def __post_init__(self) -> None:
         _validate.numbers("torque_limit", self.limit, _LIMIT)
         if self.n is not None:
-            size = _validate.integer("n", self.n, low=1)
+            size = _validate.integer("n", self.n, low=1, high=MAX_JOINTS)
         else:
             try:
                 # At least one: an empty limit is then refused as not one value.
                 size = max(1, np.asarray(self.limit, dtype=float).size)
-            except (TypeError, ValueError):
+            except (TypeError, ValueError, OverflowError):
                 size = 1  # not numbers: the check below says so
         lim = _validate.vector("torque_limit", self.limit, size, unit="N m", broadcast=True,
                                low=0.0, allow_inf=True)

@@ -224,6 +224,8 @@ def record_ok(rec: object, spec: SweepSpec, pts: np.ndarray, joints: Sequence[st
     draw, params, error = rec.get("draw"), rec.get("params"), rec.get("error")
     if type(draw) is not int or not 0 <= draw < len(pts) or type(error) is not str:
         return False
+    if not error.isprintable() or not _encodes(error):  # one line of the table, in UTF-8
+        return False
     if not isinstance(params, dict) or len(params) != len(spec.dimensions) or not all(
             type(params.get(d.name)) is float and params[d.name].hex() == float(x).hex()
             for d, x in zip(spec.dimensions, pts[draw], strict=True)):
@@ -240,9 +242,22 @@ def record_ok(rec: object, spec: SweepSpec, pts: np.ndarray, joints: Sequence[st
                for key, kind in PER_JOINT.items())
 
 
+def _encodes(text: str) -> bool:
+    """Whether ``text`` encodes as UTF-8 (a lone surrogate, which JSON can spell, does not)."""
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        return False
+    return True
+
+
 def _error_text(exc: BaseException) -> str:
-    """A draw's error as its row says it: ivsrc's own message, else the type and message."""
-    return str(exc) if isinstance(exc, IvsrcError) else f"{type(exc).__name__}: {exc}"
+    """A draw's error as its row says it: ivsrc's own message, else the type and message.
+
+    One printable line (a cell of the table), as :func:`record_ok` wants it back.
+    """
+    text = str(exc) if isinstance(exc, IvsrcError) else f"{type(exc).__name__}: {exc}"
+    return "".join(c if c.isprintable() else " " for c in " ".join(text.split()))
 
 
 def theory_bound(result: SimulationResult, controller: Any) -> np.ndarray:

@@ -7,13 +7,14 @@
 - **Nothing lost.** Each finished draw is appended to ``draws.jsonl`` in the
   output folder as one whole line; a sweep started again with
   ``resume=True`` reads it back and computes only the missing draws.
-- **Nothing trusted.** A line read back is a record only if it is whole,
+- **Nothing trusted unchecked.** A line read back is a record only if it is whole,
   UTF-8, at most :data:`MAX_LINE_BYTES`, nested at most
   :data:`~ivsrc._validate.MAX_JSON_DEPTH` deep, and one the sweep's draws
   write (:func:`~ivsrc.analysis.sweep.draw.record_ok`: its point bit for
   bit, its joints, every value of its type); a draw recorded twice counts as
   neither. Anything else is recomputed, so the table is the one an
-  undamaged record gives. A ``spec.json`` of other settings, or one that
+  undamaged record gives (a well-formed line edited to other values cannot
+  be told from the sweep's own). A ``spec.json`` of other settings, or one that
   cannot be read, is refused.
 - **Batches.** Draws that differ only in the controller's gains
   (:data:`~ivsrc.analysis.sweep.spec.CONTROLLER_DIMENSIONS`) share the true

@@ -76,14 +76,7 @@ MAX_SEED = 2**63 - 1 - MAX_DRAWS
 
 
 def _whole(name: str, value: object, low: int, high: int | None) -> int:
-    """:func:`~ivsrc._validate.integer`, an integer of more than 64 bits refused by its size.
-
-    Such a number could not be a count or a seed here, and its thousands of digits
-    would not even print in the message.
-    """
-    if isinstance(value, int) and value.bit_length() > 64:
-        raise ParameterError(name, f"an integer of {value.bit_length()} bits",
-                             f"an integer from {low} to {high if high is not None else 2**64}")
+    """:func:`~ivsrc._validate.integer` (an integer too long to print is said by its size)."""
     return _validate.integer(name, value, low=low, high=high)
 
 
