@@ -166,7 +166,7 @@ CLI = [
  (S + ["--json", "{tmp}/same.out", "--record", "{tmp}/same.out"], "is the output --json"),
  (S + ["--robot", "{tmp}/mine.urdf", "--json", "{tmp}/mine.urdf"], "is the input --robot"),
  (S + ["--record", "/no/such/dir/r.html"], "--record must be a writable file path"),
- (S + ["--record", "{tmp}/r.html", "--fps", "0"], "--fps must be > 0"),
+ (S + ["--record", "{tmp}/r.html", "--fps", "0"], "--fps must be >= 1"),
  (S + ["--record", "{tmp}/r.html", "--fps", "1e6"], "--fps must be <= the sample rate"),
  (S + ["--record", "{tmp}/r.html", "--fps", "nan"], "--fps must be finite"),
  # design
@@ -203,7 +203,7 @@ CLI = [
  (["check", "--json", "/dev/null"], "is a character device"),
  (["check", "--payload-at", "1", "1"], "unrecognized arguments"),
  # reproduce
- (["reproduce", "--out", ""], "--out must be a writable folder, '' is empty"),
+ (["reproduce", "--out", ""], "--out must be a non-empty value"),
  (["reproduce", "--out", "{tmp}/garbage.urdf"], "is a file, not a folder"),
  (["reproduce", "--out", "/no/such/dir/out"], "is in a folder that does not exist"),
  (["reproduce"], "the following arguments are required: --out"),
