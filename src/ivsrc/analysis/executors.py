@@ -27,12 +27,12 @@ __all__ = ["SerialExecutor", "make_executor", "EXECUTORS", "QUIET_CLUSTER", "def
 #: Most worker processes an executor may start (a pool's pipes and a cluster's ports).
 MAX_WORKERS = 1024
 
-#: Longest handshake timeout one may ask for [s] (an hour: a cluster still being queued).
+#: Longest handshake timeout one may ask for [s], an hour (a cluster still being queued).
 MAX_DASK_TIMEOUT = 3600.0
 #: Dask's own default scheduler port, used when an address gives none.
 DASK_PORT = 8786
-#: The one transport a sweep joins: TLS needs certificates and UCX a build of its own,
-#: neither of which a command line can hand over.
+#: The one transport a sweep joins (TLS needs certificates and UCX a build of its own,
+#: neither of which a command line can hand over).
 DASK_SCHEMES = ("tcp",)
 #: A host name (RFC 1123 labels) or an IPv4 address; an IPv6 address comes in brackets.
 _HOST = re.compile(r"(?=.{1,253}$)[A-Za-z0-9]([A-Za-z0-9-]{0,61}[A-Za-z0-9])?"

@@ -54,7 +54,7 @@ class JerkLimitedReference(Reference):
         ParameterError: an argument is not such numbers (text, flags and None refused),
             a waypoint is beyond ``+-MAX_COORDINATE``, a segment ruckig cannot plan, or
             a motion longer than :data:`~ivsrc.control.reference.MAX_REFERENCE_TIME`;
-            a :class:`ShapeError` for arrays of the wrong shape.
+            a :class:`~ivsrc.errors.ShapeError` for arrays of the wrong shape.
     """
 
     waypoints: np.ndarray
@@ -102,7 +102,7 @@ class JerkLimitedReference(Reference):
         Raises:
             ParameterError: a joint has no velocity limit in the URDF, a waypoint is
                 outside a joint's range, or an argument is refused as by the class.
-            PartError: ``robot`` is not an :class:`~ivsrc.Robot`.
+            PartError: ``robot`` is not an :class:`~ivsrc.model.robot.Robot`.
         """
         _validate.instance("robot", robot, Robot, "an ivsrc.Robot (load_robot)")
         scale = _validate.scalar("velocity_scale", velocity_scale, low=0.0, high=1.0)
@@ -185,7 +185,7 @@ def _waypoints(value: object) -> np.ndarray:
     """``value`` as a new float array of ``K >= 2`` finite waypoints within ``+-MAX_COORDINATE``.
 
     Raises:
-        ParameterError: not such numbers (a :class:`ShapeError` for the shape).
+        ParameterError: not such numbers (a :class:`~ivsrc.errors.ShapeError` for the shape).
     """
     w = _validate.array("waypoints", value, "rad")
     if w.ndim != 2 or w.shape[0] < 2:

@@ -44,7 +44,7 @@ MAX_REFERENCE_TIME = 1e6
 #: Largest joint coordinate or amplitude a reference may name [rad or m]
 #: (160 000 turns, or 1000 km): beyond it differences and accelerations overflow.
 MAX_COORDINATE = 1e6
-#: Highest frequency of a sine reference [Hz]: one period per :data:`MIN_SEGMENT_TIME`.
+#: Highest frequency of a sine reference [Hz], one period per :data:`MIN_SEGMENT_TIME`.
 MAX_FREQUENCY = 1.0 / MIN_SEGMENT_TIME
 
 
@@ -212,7 +212,7 @@ class ConstantReference(Reference):
 
     @property
     def end(self) -> float:
-        """0: it rests at its target from the start [s]."""
+        """0 [s], since it rests at its target from the start."""
         return 0.0
 
     def __repr__(self) -> str:
@@ -309,7 +309,7 @@ class QuinticReference(Reference):
 
     Raises:
         ParameterError: ``times`` or ``waypoints`` are not such numbers (text, flags and
-            None refused); a :class:`ShapeError` for waypoints of the wrong shape.
+            None refused); a :class:`~ivsrc.errors.ShapeError` for waypoints of the wrong shape.
     """
 
     times: np.ndarray
@@ -386,7 +386,7 @@ class SineReference(Reference):
 
     Raises:
         ParameterError: an argument is not such numbers (text, flags and None refused);
-            a :class:`ShapeError` for a centre of the wrong length.
+            a :class:`~ivsrc.errors.ShapeError` for a centre of the wrong length.
     """
 
     amplitude: np.ndarray

@@ -97,7 +97,7 @@ class TorqueLimit(FieldEquality, Actuator):
 
     Raises:
         ParameterError: ``limit`` is not positive numbers or ``inf`` (text, flags and None
-            refused; a :class:`ShapeError` for the wrong length), or ``n`` is not an
+            refused; a :class:`~ivsrc.errors.ShapeError` for the wrong length), or ``n`` is not an
             integer >= 1.
     """
 
@@ -125,7 +125,7 @@ class TorqueLimit(FieldEquality, Actuator):
         """The URDF's effort limits, or ``limit`` (one value or one per joint) instead.
 
         Raises:
-            PartError: ``robot`` is not an :class:`~ivsrc.Robot`.
+            PartError: ``robot`` is not an :class:`~ivsrc.model.robot.Robot`.
             ParameterError: ``limit`` is refused as by the class.
         """
         _validate.instance("robot", robot, Robot, "an ivsrc.Robot (load_robot)")

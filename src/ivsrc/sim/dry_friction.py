@@ -59,7 +59,7 @@ class DryFriction:
     Raises:
         PartError: ``model`` is not a ``pinocchio.Model``.
         ParameterError: ``viscous`` or ``coulomb`` not finite numbers >= 0 (text, flags
-            and None refused; a :class:`ShapeError` for the wrong length).
+            and None refused; a :class:`~ivsrc.errors.ShapeError` for the wrong length).
     """
 
     def __init__(self, model: pin.Model, viscous: np.ndarray, coulomb: np.ndarray) -> None:

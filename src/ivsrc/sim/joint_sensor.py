@@ -34,7 +34,7 @@ __all__ = ["JointSensor", "JointSensorSpec", "VELOCITY_SOURCES"]
 
 #: Largest position noise [rad] (half a turn) and velocity noise [rad/s] a sensor may have.
 MAX_NOISE_Q, MAX_NOISE_V = np.pi, 1e3
-#: Most encoder counts per revolution (or metre): 6e-12 rad a count, finer than any
+#: Most encoder counts per revolution (or metre), 6e-12 rad a count, finer than any
 #: encoder, and ``theta / resolution`` stays far from overflow.
 MAX_COUNTS = 1e12
 
@@ -58,8 +58,8 @@ class JointSensor(Sensor):
 
     Raises:
         ParameterError: an argument out of its range, or not a number where one belongs
-            (text, flags and None refused; a :class:`ShapeError` for the wrong length).
-        PartError: ``robot`` is not an :class:`~ivsrc.Robot`.
+            (text, flags and None refused; a :class:`~ivsrc.errors.ShapeError` for the wrong length).
+        PartError: ``robot`` is not an :class:`~ivsrc.model.robot.Robot`.
     """
 
     def __init__(self, robot: Robot, *, counts: _validate.ArrayLike | None = None,

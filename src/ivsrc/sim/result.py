@@ -36,7 +36,7 @@ _ARRAYS = ("t", "theta", "v", "tau", "s", "theta_pred", "v_pred", "target", "sat
 _OPTIONAL = ("torque_limit", "theta_d", "prismatic", "theta_promised")
 _DEG = 180.0 / math.pi
 #: Largest .npz file :meth:`SimulationResult.from_npz` reads, and the most its arrays may
-#: unpack to [bytes]: the longest run :func:`~ivsrc.simulate` makes (1e7 samples) of a
+#: unpack to [bytes]: the longest run :func:`~ivsrc.sim.simulate.simulate` makes (1e7 samples) of a
 #: 7-joint arm, every array present, is 4.6 GB.
 MAX_NPZ_BYTES = 8_000_000_000
 #: The arrays that are the motion itself: finite wherever a result holds them.

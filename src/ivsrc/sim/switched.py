@@ -36,7 +36,7 @@ class SwitchedPlant(Plant):
 
     Raises:
         ParameterError: ``phases`` is not such a list (naming the phase and its part).
-        PartError: a phase's plant is not an :class:`~ivsrc.Plant`.
+        PartError: a phase's plant is not an :class:`~ivsrc.sim.plant.Plant`.
     """
 
     def __init__(self, phases: Sequence[tuple[float, Plant]]) -> None:
@@ -58,8 +58,8 @@ class SwitchedPlant(Plant):
             ParameterError: ``schedule`` is not a list of such pairs, the first at 0 and
                 the times increasing (naming the pair and its part), or a plant's
                 setting is refused.
-            PartError: ``robot`` is not an :class:`~ivsrc.Robot`, or a phase's
-                parameters are not an :class:`~ivsrc.ParameterSet`.
+            PartError: ``robot`` is not an :class:`~ivsrc.model.robot.Robot`, or a phase's
+                parameters are not an :class:`~ivsrc.model.parameters.ParameterSet`.
         """
         # Checked before any plant is made: each costs its friction's stiffness rate (the
         # robot and the settings are checked by the first).

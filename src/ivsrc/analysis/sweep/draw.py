@@ -42,8 +42,8 @@ from .spec import SweepSpec, apply
 __all__ = ["ship", "run_task", "run_draw", "run_draws", "draw_scenario", "theory_bound",
            "outside_sampled_limit", "record_ok", "PER_JOINT", "COMMON"]
 
-#: The fields of every record: the draw, its point, its error ('' when it ran) and
-#: whether its gains are outside the sampled-loop limit (None: not modelled).
+#: The fields of every record (the draw, its point, its error, '' when it ran, and
+#: whether its gains are outside the sampled-loop limit, None where not modelled).
 COMMON = ("draw", "params", "error", "outside_sampled_limit")
 #: A finished draw's per-joint fields (one value per joint, the model's order) beside
 #: ``joint_names``, and what each value is: ``finite`` a finite float >= 0, ``number``
@@ -137,7 +137,7 @@ def run_draw(spec: SweepSpec, index: int, values: Sequence[float]) -> dict[str, 
     """Simulate one draw; its record: index, parameters, per-joint metrics (or the error).
 
     Raises:
-        ParameterError: ``index`` or ``values`` not a draw of ``spec`` (see :func:`_checked`);
+        ParameterError: ``index`` or ``values`` not a draw of ``spec`` (see ``_checked``);
             a draw that fails is a record with its error instead.
     """
     (index,), (point,) = _checked(spec, [index], [values])

@@ -9,7 +9,7 @@
   ``resume=True`` reads it back and computes only the missing draws.
 - **Nothing trusted unchecked.** A line read back is a record only if it is whole,
   UTF-8, at most :data:`MAX_LINE_BYTES`, nested at most
-  :data:`~ivsrc._validate.MAX_JSON_DEPTH` deep, and one the sweep's draws
+  ``ivsrc._validate.MAX_JSON_DEPTH`` (32) deep, and one the sweep's draws
   write (:func:`~ivsrc.analysis.sweep.draw.record_ok`: its point bit for
   bit, its joints, every value of its type); a draw recorded twice counts as
   neither. Anything else is recomputed, so the table is the one an
@@ -60,7 +60,7 @@ BATCH_DRAWS = 32
 CHUNK_SHARE, MAX_CHUNK = 32, 8
 #: The record of finished draws, and the spec it belongs to, in the output folder.
 RECORD, SPEC = "draws.jsonl", "spec.json"
-#: Longest record line read back [bytes]: a draw's line is a few kB (its error's
+#: Longest record line read back [bytes]; a draw's line is a few kB (its error's
 #: message included); a longer one is damage, skipped without holding it in memory.
 MAX_LINE_BYTES = 1 << 20
 #: Largest ``spec.json`` read back [bytes] (a scenario with a long tabulated reference

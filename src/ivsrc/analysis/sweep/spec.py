@@ -64,13 +64,13 @@ METHODS = ("uniform", "lhs", "grid")
 MAX_DRAWS = 1_000_000
 #: Draws when none are asked for.
 DEFAULT_DRAWS = 100
-#: Most parameters one sweep varies: each is a column of the table and of the points
+#: Most parameters one sweep varies; each is a column of the table and of the points
 #: (``count x dimensions`` floats in memory); a grid of two values over more already
 #: has more than MAX_DRAWS points.
 MAX_DIMENSIONS = 32
 #: Longest name of a dimension [characters] (a field path is a few dozen).
 MAX_NAME = 200
-#: Largest seed: every draw's noise seed ``seed + i`` stays a 64-bit integer (and a
+#: Largest seed, so that every draw's noise seed ``seed + i`` stays a 64-bit integer (and a
 #: number spec.json reads back; JSON readers refuse integers of thousands of digits).
 MAX_SEED = 2**63 - 1 - MAX_DRAWS
 
