@@ -49,8 +49,8 @@ __all__ = ["Robot", "RobotSpec", "load_robot", "robot_names", "example_robot_dat
 MAX_JOINTS = 1000
 #: Largest URDF or MJCF file read [bytes] (meshes are files of their own).
 MAX_MODEL_BYTES = 64 << 20
-#: Deepest nesting of XML elements a model file may have: Pinocchio's MJCF parser
-#: recurses once per level and crashes the interpreter some 20 000 levels down.
+#: Deepest nesting of XML elements a model file may have (Pinocchio's MJCF parser
+#: recurses once per level and crashes the interpreter some 20 000 levels down).
 MAX_MODEL_DEPTH = 512
 
 
