@@ -58,7 +58,8 @@ class JointSensor(Sensor):
 
     Raises:
         ParameterError: an argument out of its range, or not a number where one belongs
-            (text, flags and None refused; a :class:`~ivsrc.errors.ShapeError` for the wrong length).
+            (text, flags and None refused; a :class:`~ivsrc.errors.ShapeError` for the
+            wrong length).
         PartError: ``robot`` is not an :class:`~ivsrc.model.robot.Robot`.
     """
 

@@ -318,7 +318,8 @@ class PinocchioPlant(Plant):
         only a wrong argument comes here to find which it is (``dt`` if one is given).
 
         Raises:
-            ParameterError: naming it (a :class:`~ivsrc.errors.ShapeError` for an array of another shape).
+            ParameterError: naming it (a :class:`~ivsrc.errors.ShapeError` for an array of
+                another shape).
         """
         for name, value, shape, what in (("q", q, self._q_shape, "the configuration"),
                                          ("v", v, self._v_shape, "the velocity [rad/s]"),
@@ -338,7 +339,8 @@ class PinocchioPlant(Plant):
 
         Raises:
             ParameterError: ``q``, ``v`` or ``tau`` is not a numpy array of the model's
-                size (a :class:`~ivsrc.errors.ShapeError` for the wrong shape), or ``dt`` is not > 0.
+                size (a :class:`~ivsrc.errors.ShapeError` for the wrong shape), or ``dt``
+                is not > 0.
         """
         try:  # inline, not a call (as in _rk4)
             if q.shape != self._q_shape or v.shape != self._v_shape \
