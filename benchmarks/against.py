@@ -21,6 +21,7 @@ per-pair ratios (now / base):
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import subprocess
 import sys
@@ -110,6 +111,7 @@ def _paired(cases: dict, repeats: int) -> dict[str, list[float]]:
 
 
 def main() -> None:
+    os.environ.setdefault("IVSRC_JIT", "always")  # compiled from the first step (ivsrc._jit)
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("rev", help="git revision to compare against")
     parser.add_argument("--repeats", type=int, default=25)

@@ -18,6 +18,7 @@ Run: ``python benchmarks/batch.py`` (about 2 minutes on 2 cores); writes batch.m
 from __future__ import annotations
 
 import json
+import os
 import platform
 import statistics
 import sys
@@ -69,6 +70,7 @@ def batch(plant: ivsrc.PinocchioPlant, robot: ivsrc.Robot, arms: int, duration: 
 
 
 def main() -> None:
+    os.environ.setdefault("IVSRC_JIT", "always")  # compiled from the first step (ivsrc._jit)
     quick = "--quick" in sys.argv
     arms, repeats, single = (8, 1, 2) if quick else (ARMS, REPEATS, SINGLE)
     duration = 0.1 if quick else DURATION

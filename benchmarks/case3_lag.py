@@ -16,6 +16,7 @@ Run: ``python benchmarks/case3_lag.py`` (about 40 s on 2 cores).
 from __future__ import annotations
 
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -59,6 +60,7 @@ def case3(h: float, warm: bool) -> list[float]:
 
 
 def main() -> int:
+    os.environ.setdefault("IVSRC_JIT", "always")  # compiled from the first step (ivsrc._jit)
     rows = [{"h_ms": h * 1e3, "cold_deg": case3(h, False), "warm_deg": case3(h, True)}
             for h in STEPS]
     lines = ["# Case 3 with the paper's gains: cold and warm start against h", "",

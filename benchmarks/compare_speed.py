@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import tempfile
@@ -57,6 +58,7 @@ def _compare(args: list[str], executor: str, out: Path) -> float:
 
 def main() -> None:
     """Run the six scenarios on both executors; write the tables and the timing."""
+    os.environ.setdefault("IVSRC_JIT", "always")  # compiled from the first step (ivsrc._jit)
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--out", type=Path, default=HERE)
     out = parser.parse_args().out

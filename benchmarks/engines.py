@@ -11,6 +11,7 @@ Run: ``python benchmarks/engines.py`` (about 30 s); writes engines.md and engine
 from __future__ import annotations
 
 import json
+import os
 import statistics
 import sys
 import time
@@ -45,6 +46,7 @@ def run(robot: ivsrc.Robot, plant: ivsrc.Plant, h: float, duration: float
 
 
 def main() -> None:
+    os.environ.setdefault("IVSRC_JIT", "always")  # compiled from the first step (ivsrc._jit)
     quick = "--quick" in sys.argv
     repeats, duration = (1, 0.2) if quick else (REPEATS, DURATION)
     table: dict = {}

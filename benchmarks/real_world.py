@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import sys
 from dataclasses import replace
 from pathlib import Path
@@ -251,6 +252,7 @@ def markdown(res: dict) -> str:
 
 
 def main() -> None:
+    os.environ.setdefault("IVSRC_JIT", "always")  # compiled from the first step (ivsrc._jit)
     out = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).parent
     res = {"friction": friction(), "substeps": substeps(), "tradeoff": tradeoff(),
            "plain_low_pass": plain_low_pass(), "white_noise": white_noise(),

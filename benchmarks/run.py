@@ -236,6 +236,7 @@ def markdown(res: dict) -> str:
 
 
 def main() -> None:
+    os.environ.setdefault("IVSRC_JIT", "always")  # compiled from the first step (ivsrc._jit)
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="smoke run: few steps and repeats")
     parser.add_argument("--out", default=str(Path(__file__).parent), help="output folder")

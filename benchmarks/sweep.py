@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import multiprocessing
+import os
 import sys
 import tempfile
 import time
@@ -129,6 +130,7 @@ def gain_sweep(draws: int = 128) -> dict[str, float]:
 
 
 def main() -> int:
+    os.environ.setdefault("IVSRC_JIT", "always")  # compiled from the first step (ivsrc._jit)
     gains = gain_sweep()
     spec = panda_spec()
     ceiling = machine_ceiling()

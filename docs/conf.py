@@ -14,6 +14,10 @@ by MyST's ``include`` directive (``index.md``), and the notebooks are copied
 into ``docs/notebooks/`` (git-ignored) when this file is read, then executed
 there, so the recordings they write land in ``docs/notebooks/notebook_output/``
 (git-ignored too) and are copied next to the notebook pages on the site.
+The scripts ``examples/*.py`` are run too, into the gallery ``docs/gallery/``
+(git-ignored, sphinx-gallery). The maths is MathJax, copied into the site
+(``_static/mathjax/``), so the site needs no network; ``docs/check_links.py``
+checks its internal links after the build.
 """
 
 from __future__ import annotations
@@ -29,9 +33,12 @@ import shutil
 from pathlib import Path
 from typing import Any
 
+import zmq
 from docutils import nodes
 from docutils.statemachine import StringList
+from jupyter_client.manager import KernelManager
 from sphinx.application import Sphinx
+from sphinx.errors import PycodeError
 from sphinx.pycode import ModuleAnalyzer
 from sphinx.util.docutils import SphinxDirective
 
@@ -52,6 +59,11 @@ extensions = [
     "sphinx.ext.autodoc",
     "sphinx.ext.napoleon",  # Google-style docstrings
     "sphinx.ext.viewcode",
+    "sphinx.ext.mathjax",
+    # MathJax 3 shipped by a pip package and copied into _static/mathjax/ (no CDN: the site
+    # works offline); it sets mathjax_path to its tex-chtml.js.
+    "sphinx-mathjax-offline",
+    "sphinx_gallery.gen_gallery",  # examples/*.py, run, with their output and figures
 ]
 
 # Only pages are sources: the figures are images the pages include, and the
@@ -61,6 +73,8 @@ exclude_patterns = [
     "figures",
     "notebooks/notebook_output",
     "**/.ipynb_checkpoints",
+    # sphinx-gallery's notebook downloads: files to offer, not pages for MyST-NB to read
+    "gallery/*.ipynb",
 ]
 
 # -- HTML --------------------------------------------------------------------
@@ -70,11 +84,37 @@ html_theme = "furo"
 # package layout (a guessed Python lexer would colour their words).
 highlight_language = "text"
 html_title = f"ivsrc {release}"
+html_static_path = ["_static"]
+html_css_files = ["ivsrc.css"]
 
 # -- MyST --------------------------------------------------------------------
 
 # ``## Heading`` gets an anchor for ``page.md#heading`` links, down to ###.
 myst_heading_anchors = 3
+# Maths as control engineers write it: ``$...$`` inline, ``$$...$$`` displayed (the
+# paper's equation number as ``\tag{6}``), and amsmath environments (``align``).
+myst_enable_extensions = ["dollarmath", "amsmath"]
+
+# -- Examples gallery (sphinx-gallery) ----------------------------------------
+
+# Every script in examples/ is run at build time (with ``__name__ == "__main__"``, in
+# its folder, which is on sys.path: they import one another) and shown with what it
+# prints and the figures it draws; ``gallery/`` (git-ignored) holds the pages.
+sphinx_gallery_conf = {
+    "examples_dirs": [str(ROOT / "examples")],
+    "gallery_dirs": ["gallery"],
+    "filename_pattern": r"\.py$",  # run them all, not only plot_*.py
+    "ignore_pattern": r"__init__\.py",
+    "download_all_examples": False,
+    "write_computation_times": False,
+    "show_signature": False,
+    "remove_config_comments": True,
+    "matplotlib_animations": False,
+    "capture_repr": (),  # what a script prints, not the repr of its last expression
+    # ``minigallery`` (docs/examples.md) takes file globs; no API backreferences are written.
+    "backreferences_dir": "gallery/backreferences",
+    "doc_module": (),
+}
 
 # -- Notebooks (myst-nb) -----------------------------------------------------
 
@@ -82,10 +122,17 @@ NOTEBOOKS_SRC = ROOT / "notebooks"
 NOTEBOOKS_DST = DOCS / "notebooks"  # git-ignored copy, executed in place
 
 
+#: A notebook's link to a page, as it works in the repository (``notebooks/`` beside ``docs/``),
+#: and as it works on the site, where the notebooks are pages in ``docs/notebooks/``.
+NOTEBOOK_LINK = ("](../docs/", "](../")
+
+
 def _copy_notebooks() -> None:
     """Mirror ``notebooks/*.ipynb`` into ``docs/notebooks/``, touching only what changed.
 
-    An unchanged copy keeps its time stamp, so an incremental build does not
+    The links to the pages (``[...](../docs/conventions.md)``, which work in
+    JupyterLab and on GitHub) are pointed at the site's pages on the way. An
+    unchanged copy keeps its time stamp, so an incremental build does not
     read (and execute) it again.
     """
     NOTEBOOKS_DST.mkdir(exist_ok=True)
@@ -95,8 +142,10 @@ def _copy_notebooks() -> None:
             stale.unlink()
     for name, src in sources.items():
         dst = NOTEBOOKS_DST / name
-        if not dst.is_file() or dst.read_bytes() != src.read_bytes():
-            shutil.copy2(src, dst)
+        text = src.read_text(encoding="utf-8").replace(*NOTEBOOK_LINK)
+        if not dst.is_file() or dst.read_text(encoding="utf-8") != text:
+            dst.write_text(text, encoding="utf-8")
+            shutil.copystat(src, dst)
 
 
 _copy_notebooks()
@@ -110,6 +159,15 @@ nb_execution_show_tb = True
 # in iframes by that relative path, so they are copied to the site below.
 nb_execution_in_temp = False
 nb_merge_streams = True
+
+# jupyter_client starts a kernel over TCP without CurveZMQ keys unless its manager is told
+# otherwise (``transport_encryption`` is "disabled" by default), and the kernel then logs
+# "Kernel is running over TCP without encryption" for every notebook. MyST-NB passes no
+# settings to the manager it makes, so its default is set here: "auto" gives keys to a
+# kernel whose kernelspec declares Curve support (ipykernel's does) and the notebooks'
+# traffic is encrypted. Without CurveZMQ in libzmq the default stays as it is.
+if zmq.has("curve"):
+    KernelManager.transport_encryption.default_value = "auto"
 
 # The kernel draws inline only when MPLBACKEND does not name another backend
 # (ipykernel sets it to matplotlib-inline when it is unset); CI exports
@@ -162,6 +220,8 @@ nitpick_ignore = [
         "pinocchio.pinocchio_pywrap_default.Model",
         "matplotlib.figure.Figure",
         "Figure",  # matplotlib's, in an annotation autodoc cannot evaluate (TYPE_CHECKING)
+        "pandas.DataFrame",
+        "DataFrame",  # pandas', in an annotation autodoc cannot evaluate (TYPE_CHECKING)
         "meshcat.visualizer.Visualizer",
     )
 ]
@@ -339,6 +399,32 @@ def _reexported_constant_doc(
                 return
 
 
+def _source_module(app: Sphinx, modname: str, attribute: str) -> str | None:
+    """``viewcode-follow-imported``: the module that defines ``attribute``, if it has source.
+
+    viewcode links a documented object to the source of the module its
+    ``__module__`` names. A NamedTuple's generated ``__new__`` names
+    ``namedtuple_<Name>``, and a few objects name ``builtins``: modules without
+    source, which viewcode still lists in ``_modules/index.html``, linked to
+    pages it does not write. Such an object is looked up in the module it is
+    documented in instead (where it has no source of its own, so no link).
+    """
+    try:
+        obj: Any = importlib.import_module(modname)
+        for part in attribute.split("."):
+            obj = getattr(obj, part)
+    except (ImportError, AttributeError):
+        return None
+    home = getattr(obj, "__module__", None)
+    if not isinstance(home, str):
+        return None
+    try:
+        ModuleAnalyzer.for_module(home)
+    except PycodeError:
+        return modname
+    return home
+
+
 def setup(app: Sphinx) -> dict[str, Any]:
     """Connect the README's links, the exports table, the bases and the recordings."""
     app.connect("autodoc-process-bases", _public_bases)
@@ -347,5 +433,6 @@ def setup(app: Sphinx) -> dict[str, Any]:
     app.connect("autodoc-process-docstring", _reexported_constant_doc, priority=400)
     app.connect("include-read", _rewrite_readme_links)
     app.connect("build-finished", _copy_recordings)
+    app.connect("viewcode-follow-imported", _source_module)
     app.add_directive("ivsrc-exports", IvsrcExports)
     return {"parallel_read_safe": True, "parallel_write_safe": True}

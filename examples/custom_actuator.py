@@ -1,5 +1,7 @@
-"""A custom actuator: a drive whose torque can change only so fast (a slew-rate limit).
+"""A custom actuator: a slew-rate-limited drive
+============================================
 
+A drive whose torque can change only so fast (a slew-rate limit).
 The actuator is one subclass of ``ivsrc.Actuator`` (``apply``; ``reset``
 forgets the last torque); its spec, one frozen dataclass subclassing
 ``ivsrc.ActuatorSpec`` (``build``), is what a scenario holds
@@ -70,4 +72,12 @@ def main(duration: float = 3.0) -> ivsrc.SimulationResult:
 
 
 if __name__ == "__main__":
-    main()
+    import matplotlib.pyplot as plt
+
+    result = main()
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    ax.plot(result.t, result.tau, label=["joint1", "joint2"])
+    ax.set(xlabel="time [s]", ylabel="applied torque [N m]", xlim=(0, 0.5),
+           title="the first 0.5 s through a drive of 100 N m/s")
+    ax.legend()
+    plt.show()

@@ -1,5 +1,7 @@
-"""A custom observer: the time-delay estimate through a first-order low-pass filter.
+"""A custom observer: a filtered time-delay estimate
+=================================================
 
+The time-delay estimate through a first-order low-pass filter.
 The observer is one subclass of ``ivsrc.Observer`` (``reset``, ``torque``,
 ``applied``). It estimates the disturbance as the paper does,
 ``d = tau(t-h) - J_N qdd_est``, but smooths it, ``d_f += a (d - d_f)``,
@@ -81,4 +83,15 @@ def main() -> dict[float, ivsrc.SimulationResult]:
 
 
 if __name__ == "__main__":
-    main()
+    import matplotlib.pyplot as plt
+
+    runs = main()
+    fig, axes = plt.subplots(1, 2, sharey=True, figsize=(8, 3.5))
+    for bandwidth, result in runs.items():
+        for j, ax in enumerate(axes):
+            ax.plot(result.t, np.rad2deg(result.deviation[:, j]), label=f"{bandwidth} Hz")
+    for j, ax in enumerate(axes):
+        ax.set(xlabel="time [s]", title=f"joint{j + 1}")
+    axes[0].set_ylabel("q - q_s* [deg]")
+    axes[1].legend()
+    plt.show()

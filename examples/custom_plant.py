@@ -1,5 +1,7 @@
-"""A custom plant: the paper's arm with a spring on every joint that the controller is not told.
+"""A custom plant: springs the controller is not told of
+=====================================================
 
+The paper's arm with a spring on every joint that the controller is not told.
 The plant is one subclass of ``ivsrc.Plant`` (``step``); its spec, one frozen
 dataclass subclassing ``ivsrc.PlantSpec`` (``build``), is what a scenario
 holds, so the same plant runs through ``simulate``, ``design`` and ``sweep``
@@ -72,4 +74,11 @@ def main(duration: float = 3.0) -> ivsrc.SimulationResult:
 
 
 if __name__ == "__main__":
-    main()
+    import matplotlib.pyplot as plt
+
+    result = main()
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    ax.plot(result.t, np.rad2deg(result.deviation), label=["joint1", "joint2"])
+    ax.set(xlabel="time [s]", ylabel="q - q_s* [deg]", title="on springs of 1 N m/rad")
+    ax.legend()
+    plt.show()

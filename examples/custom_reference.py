@@ -1,5 +1,7 @@
-"""A custom reference: the paper's arm tracks a sine, with the prediction known beforehand.
+"""A custom reference: a sine, tracked as predicted
+================================================
 
+The paper's arm tracks a sine, with the prediction known beforehand.
 The reference is one subclass of ``ivsrc.Reference`` with one method, ``at``.
 IVSRC seeds its integral state so that s(0) = 0 on the tracking error, so
 the arm follows the predicted trajectory q_s*(t) = theta_d(t) - e*(t) from
@@ -52,4 +54,15 @@ def main(duration: float = 4.0) -> ivsrc.SimulationResult:
 
 
 if __name__ == "__main__":
-    main()
+    import matplotlib.pyplot as plt
+
+    result = main()
+    fig, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(7, 5.5))
+    top.plot(result.t, np.rad2deg(result.theta), lw=1.6, label=["q1", "q2"])
+    top.plot(result.t, np.rad2deg(result.theta_pred), "k--", lw=0.8, label=["predicted q_s*", None])
+    top.set_ylabel("angle [deg]")
+    top.legend()
+    bottom.plot(result.t, np.rad2deg(result.deviation), label=["joint1", "joint2"])
+    bottom.set(xlabel="time [s]", ylabel="q - q_s* [deg]")
+    bottom.legend()
+    plt.show()

@@ -1,5 +1,7 @@
-"""A custom sensor: incremental encoders, velocity by backward difference.
+"""A custom sensor: encoders
+=========================
 
+Incremental encoders, velocity by backward difference.
 The sensor is one subclass of ``ivsrc.Sensor`` with one method, ``measure``.
 A 17-bit encoder (2^17 counts per revolution) quantizes each angle; the
 velocity is the backward difference of the quantized angles, as many drives
@@ -58,4 +60,11 @@ def main(counts: int = 2**17, h: float = 0.001) -> ivsrc.SimulationResult:
 
 
 if __name__ == "__main__":
-    main()
+    import matplotlib.pyplot as plt
+
+    result = main()
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    ax.plot(result.t, result.tau, lw=0.8, label=["joint1", "joint2"])
+    ax.set(xlabel="time [s]", ylabel="torque [N m]", title="through 17-bit encoders")
+    ax.legend()
+    plt.show()

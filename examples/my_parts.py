@@ -1,5 +1,7 @@
-"""Parts of your own as a scenario names them: a module of frozen dataclasses, importable.
+"""Parts of your own in a scenario file
+====================================
 
+Parts of your own as a scenario names them: a module of frozen dataclasses, importable.
 A scenario file names a part of yours ``kind = "module:Class"`` and gives its
 fields; the module is found on the scenario's ``paths`` and in the file's own
 folder (a sweep's workers get both), so it runs from the command line, in a
@@ -7,8 +9,8 @@ sweep on every executor and in a design. Each part here is a frozen
 dataclass whose fields are its settings, so a sweep changes one with
 ``dataclasses.replace`` (``--dimension reference.amplitude 0.05 0.2``):
 
-- :class:`Chirp`: a reference whose frequency rises from ``f0`` to ``f1``;
-- :class:`LowPassObserverSpec`: the low-pass time-delay observer of
+- ``Chirp``: a reference whose frequency rises from ``f0`` to ``f1``;
+- ``LowPassObserverSpec``: the low-pass time-delay observer of
   ``custom_observer.py``, bound by the controller to its model and ``h``.
 
 ``custom_plant.SpringPlantSpec`` and ``custom_actuator.SlewLimitSpec`` are the

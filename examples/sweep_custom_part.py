@@ -1,5 +1,7 @@
-"""Sweeping a part of your own: the chirp's amplitude, through the Python API and the CLI.
+"""Sweeping a part of your own
+===========================
 
+The chirp's amplitude, through the Python API and the CLI.
 ``custom_scenario.toml`` holds a scenario made of parts defined here, outside
 ivsrc (``my_parts.py``, ``custom_plant.py``, ``custom_actuator.py``,
 ``custom_observer.py``). A sweep's dimension is a field path of the scenario,
@@ -20,7 +22,9 @@ from ivsrc.analysis.executors import make_executor
 from ivsrc.cli import main as cli
 from ivsrc.constants import PAPER_EPS1
 
-HERE = Path(__file__).resolve().parent
+# This script's folder (sphinx-gallery, which runs it for the docs, sets no __file__ but runs
+# it in its folder).
+HERE = Path(globals().get("__file__", "sweep_custom_part.py")).resolve().parent
 SCENARIO = HERE / "custom_scenario.toml"
 #: The chirp's amplitude [rad] over the sweep.
 AMPLITUDE = ("reference.amplitude", 0.05, 0.2)

@@ -2,11 +2,31 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+from collections.abc import Callable
+
 import numpy as np
 import pytest
 
 import ivsrc
 from ivsrc.constants import PAPER_DELTA, PAPER_H, PAPER_KX1, PAPER_KX2, PAPER_TARGET
+
+
+@pytest.fixture
+def without_pandas() -> Callable[[str], str]:
+    """Runs Python code in a fresh interpreter where ``import pandas`` fails; its stdout.
+
+    (None in ``sys.modules`` makes ``import pandas`` an ImportError.) The code prints
+    the ImportError it catches as ``<type name> <message>``.
+    """
+    def run(code: str) -> str:
+        script = ("import sys\nsys.modules['pandas'] = None\n" + code
+                  + "\nexcept ImportError as exc:\n    print(type(exc).__name__, exc)\n")
+        return subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                              check=True, timeout=120).stdout.strip()
+
+    return run
 
 
 @pytest.fixture(scope="session")

@@ -128,6 +128,7 @@ CLI = [
  (S + ["--target-deg", "90", "inf"], "--target-deg must be finite"),
  (S + ["--target-deg", "400", "0"], r"--target-deg must be inside joint joint1's URDF range \[-180, 180\]"),
  (S + ["--q0-deg", "0", "200"], r"--q0-deg must be inside joint joint2's URDF range"),
+ (S + ["--robot", "panda", "--target-deg", "30"], r"panda_joint4's URDF range \[-176, -3.999\] \(at t = 0 s\), or --allow-outside-limits, got 30\.0$"),
  (S + ["--target-deg", "400", "0", "--allow-outside-limits"], "infeasible motion"),
  (["design", "--robot", "panda", "--target-deg", "400", "0", "0", "-100", "0", "100", "0"], "--target-deg must be inside joint panda_joint1"),
  (S + ["--via-deg", "10", "10"], "given with --segment-time S"),
@@ -535,7 +536,25 @@ def test_there_are_over_120_cli_and_80_api_cases():
     assert len(API) >= 80
 
 
-@pytest.mark.parametrize("argv, message", CLI, ids=[" ".join(a)[:60] for a, _ in CLI])
+def _cases(cases: list[tuple[list[str], str]]) -> list:
+    """The cases as parameters, those reading a scenario file slow but FAST_SCENARIO_CASES.
+
+    Such a case costs about 0.9 s under coverage: the CLI builds its parser once per flag of
+    the file (ivsrc._parser.defaults) to see which flags were given.
+    """
+    def slow(argv: list[str]) -> bool:
+        return (" ".join(argv) not in FAST_SCENARIO_CASES and "--scenario" in argv
+                and argv[argv.index("--scenario") + 1].startswith("{tmp}/"))
+
+    return [pytest.param(argv, message, id=" ".join(argv)[:60],
+                         marks=pytest.mark.slow if slow(argv) else ()) for argv, message in cases]
+
+
+#: A default run's cases that read a scenario file: one of each round.
+FAST_SCENARIO_CASES = ("simulate --scenario {tmp}/bad.toml", "simulate --scenario {tmp}/pole.toml")
+
+
+@pytest.mark.parametrize("argv, message", _cases(CLI))
 def test_bad_cli_input_exits_2_with_one_line(files, argv, message, capsys):
     """Exit 2, stderr one line (or argparse's usage and one line) matching the message."""
     before = {p.name: p.read_bytes() if p.is_file() and not p.is_symlink() else None
@@ -555,7 +574,7 @@ def test_bad_cli_input_exits_2_with_one_line(files, argv, message, capsys):
     assert after == before  # nothing written, replaced or left half-written
 
 
-@pytest.mark.parametrize("argv, message", CLI2, ids=[" ".join(a)[:60] for a, _ in CLI2])
+@pytest.mark.parametrize("argv, message", _cases(CLI2))
 def test_bad_cli_input_of_the_second_round_exits_2_with_one_line(files, argv, message, capsys):
     """Exit 2 before any work, stderr one line that names the flag (or file key) as typed."""
     test_bad_cli_input_exits_2_with_one_line(files, argv, message, capsys)
@@ -578,8 +597,13 @@ def test_bad_api_call_raises_the_packages_error(index):
 URDFS = sorted((ivsrc.model.robot.example_robot_data_dir() / "example-robot-data" / "robots")
                .rglob("*.urdf"))
 
+#: A default run's URDFs, one of each outcome: refused at load, a target outside the range, an
+#: infeasible motion, not settled, a floating base. The others are slow.
+FAST_URDFS = ("ur3.urdf", "panda.urdf", "TwoDofs.urdf", "ur5_robot.urdf", "solo12.urdf")
 
-@pytest.mark.parametrize("urdf", URDFS, ids=[p.name for p in URDFS])
+
+@pytest.mark.parametrize("urdf", [pytest.param(p, id=p.name, marks=() if p.name in FAST_URDFS
+                                               else pytest.mark.slow) for p in URDFS])
 def test_every_installed_urdf_runs_or_is_refused_in_one_line(urdf, capsys):
     """A 30 deg move on every joint of every installed URDF: exit 0, 2 or 3, never a traceback.
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 import pytest
 
@@ -9,7 +11,7 @@ import ivsrc
 from ivsrc.constants import PAPER_H
 from ivsrc.control.reference import QuinticReference, SineReference, SumReference
 from ivsrc.sim import batch as batch_module
-from ivsrc.sim.batch import batchable, simulate_batch
+from ivsrc.sim.batch import batch_to_pandas, batchable, simulate_batch
 
 #: Pinocchio's parallel ABA uses its WORLD convention, pin.aba its LOCAL one: the
 #: trajectories agree to this [rad, rad/s], torques to this relative to their size.
@@ -58,6 +60,7 @@ def test_dry_friction_runs_arm_by_arm_with_the_single_loops_results(two_link):
         np.testing.assert_array_equal(a.theta, b.theta)
 
 
+@pytest.mark.slow
 def test_a_batch_with_sub_stepped_coulomb_friction_equals_the_single_loop(two_link):
     """tanh law: friction at every RK4 stage and the plant's sub-steps are the single loop's."""
     plant = ivsrc.PinocchioPlant(two_link, ivsrc.ParameterSet(viscous=0.5, coulomb=1.0),
@@ -202,3 +205,70 @@ def test_bad_batch_input_is_refused_naming_the_parameter(two_link, kwargs, error
             "theta0": two_link.theta_ref, "duration": 0.1, **kwargs}
     with pytest.raises(error, match=match):
         simulate_batch(**args)
+
+
+# --- batch_to_pandas: the runs in one tidy frame -------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def batch_frame():
+    """Two two_link runs with a kept error between them, and their frame."""
+    robot = ivsrc.load_robot("two_link")
+    runs = simulate_batch(ivsrc.PinocchioPlant(robot), _loops(robot, 2), robot.theta_ref, 0.2)
+    results = [runs[0], ivsrc.DivergedError("joint2", 0.1), runs[1]]
+    return results, batch_to_pandas(results)
+
+
+def test_batch_frame_has_a_row_per_run_sample_and_joint(batch_frame):
+    """Rows: each result's T * n, numbered by its place in the list (the error's has none)."""
+    results, frame = batch_frame
+    rows = [r.theta.size for r in (results[0], results[2])]
+    assert frame.shape == (sum(rows), 9) and list(frame.columns)[:2] == ["run", "time"]
+    assert frame["run"].value_counts().to_dict() == {0: rows[0], 2: rows[1]}
+
+
+def test_batch_frame_columns_are_each_runs_arrays(batch_frame):
+    """Run b's rows are results[b]'s own frame: q, q_s_star, tau, ... per joint."""
+    results, frame = batch_frame
+    for b in (0, 2):
+        rows = frame[frame["run"] == b]
+        for j, name in enumerate(results[b].joint_names):
+            joint = rows[rows["joint"] == name]
+            np.testing.assert_array_equal(joint["q"].to_numpy(), results[b].theta[:, j])
+            np.testing.assert_array_equal(joint["q_s_star"].to_numpy(),
+                                          results[b].promised[:, j])
+            np.testing.assert_array_equal(joint["tau"].to_numpy(), results[b].tau[:, j])
+            np.testing.assert_array_equal(joint["time"].to_numpy(), results[b].t)
+
+
+def test_batch_frame_attrs_are_copies_of_each_runs_settings_and_the_errors(batch_frame):
+    """attrs: each run's settings in order (None for the failed one), its error by run; copies."""
+    results, frame = batch_frame
+    before = copy.deepcopy(results[0].settings)
+    assert frame.attrs["settings"] == [results[0].settings, None, results[2].settings]
+    assert frame.attrs["errors"] == {1: str(results[1])}
+    frame.attrs["settings"][0]["q0"].append(99.0)
+    assert results[0].settings == before
+
+
+def test_batch_frame_of_failed_runs_only_is_empty_with_the_columns():
+    """Every run failed: no rows, the columns still there, the errors in attrs."""
+    error = ivsrc.DivergedError("joint1", 0.3)
+    frame = batch_to_pandas([error])
+    assert frame.shape == (0, 9) and frame.attrs["errors"] == {0: str(error)}
+
+
+def test_batch_to_pandas_refuses_what_is_not_a_list_of_results():
+    """A number, or a list holding something else: PartError naming results."""
+    with pytest.raises(ivsrc.PartError, match="results must be a list of SimulationResult"):
+        batch_to_pandas(3)  # type: ignore[arg-type]
+    with pytest.raises(ivsrc.PartError, match="results must be a list of SimulationResult"):
+        batch_to_pandas([3])  # type: ignore[list-item]
+
+
+def test_batch_to_pandas_without_pandas_names_pandas_and_its_extra(without_pandas):
+    """pandas unimportable: a MissingDependencyError (an ImportError) naming ivsrc[pandas]."""
+    out = without_pandas("import ivsrc\nfrom ivsrc.sim.batch import batch_to_pandas\n"
+                         "try:\n    batch_to_pandas([ivsrc.DivergedError('joint1', 0.3)])")
+    assert out == ('MissingDependencyError batch_to_pandas needs pandas, which is not '
+                   'installed: pip install "ivsrc[pandas]" (or pip install pandas)')

@@ -80,8 +80,8 @@ def _ordered_run(tmp_path, capsys, command: str, shuffle: list[int]) -> tuple[di
             *[UR5_ARM[i] for i in shuffle]]
     for flag, values in PER_JOINT.items():
         args += [flag, *[str(values[i]) for i in shuffle]]
-    if command == "design":
-        args += ["--samples", "10", "--mass-uncertainty", "0.1"]
+    if command == "design":  # the corners only: the draws' order is test_verify's
+        args += ["--samples", "10", "--mass-uncertainty", "0.1", "--verify", "0"]
     out = tmp_path / f"{command}{shuffle}.json"
     capsys.readouterr()
     assert main([*args, "--json", str(out)]) in (0, 3)
@@ -221,10 +221,16 @@ def test_design_sampled_loop_flag_follows_h(tmp_path):
     assert data["sampled_loop_ok"] is False
 
 
+@pytest.mark.slow
 def test_design_for_robot_then_simulate_case3(tmp_path):
-    """Designed gains (0.2 deg, 10 %, 1 kg) fed to ivsrc simulate keep case 3 within 0.2 deg."""
+    """Designed gains (0.2 deg, 10 %, 1 kg) fed to ivsrc simulate keep case 3 within 0.2 deg.
+
+    Case 3 is a corner of the box, so the corners suffice (--verify 0: the draws are
+    test_verify's).
+    """
     code, data = design_json(tmp_path, "--robot", "two_link", "--mass-uncertainty", "0.1",
-                             "--payload", "1", "--epsilon1-deg", "0.2", "--samples", "50")
+                             "--payload", "1", "--epsilon1-deg", "0.2", "--samples", "50",
+                             "--verify", "0")
     assert code == 0 and data["ok"]
     assert data["sampled_loop_ok"] and data["observer_ok"]
     assert isinstance(data["certified"], bool)
@@ -334,15 +340,17 @@ def test_check_exits_1_on_an_infeasible_motion_and_writes_json(tmp_path, capsys)
     assert exit_code(["check"]) == 0
 
 
+@pytest.mark.slow
 def test_design_fit_limits_keeps_the_margin(tmp_path, capsys):
     """--fit-limits on case 3 under (15, 6) N m keeps 10 % of the limits, and designs gains.
 
-    Both the predicted and the simulated torque keep the margin at the fitted poles.
+    Both the predicted and the simulated torque keep the margin at the fitted poles (the
+    gains designed on the corners: --verify 0, the draws are test_verify's).
     """
     out = tmp_path / "d.json"
     code = exit_code(["design", "--robot", "two_link", "--torque-limit", "15", "6",
                       "--mass-uncertainty", "0.1", "--payload", "1", "--fit-limits",
-                      "--json", str(out)])
+                      "--verify", "0", "--json", str(out)])
     data = json.loads(out.read_text())
     fit = data["fit"]
     assert code == 0 and data["ok"] and fit["ok"] and "torque" in fit["binding"]
@@ -493,7 +501,7 @@ def test_design_puts_friction_in_the_box(tmp_path):
     """design --coulomb 1: every corner is simulated without and with the friction."""
     out = tmp_path / "d.json"
     status = main(["design", "--robot", "two_link", "--mass-uncertainty", "0.1", "--coulomb", "1",
-                   "--duration", "1", "--json", str(out)])
+                   "--duration", "1", "--verify", "0", "--json", str(out)])
     data = json.loads(out.read_text())
     assert status == 0 and len(data["corners"]) == 6
     assert sum("friction=max" in c for c in data["corners"]) == 3
@@ -535,6 +543,7 @@ def warm_command():
                    capture_output=True, timeout=600, check=False)
 
 
+@pytest.mark.slow
 def test_ctrl_c_exits_130_with_one_line_and_no_partial_file(tmp_path, warm_command):
     """SIGINT during a long run: exit 130, one line on stderr, no JSON (whole or nothing)."""
     import signal

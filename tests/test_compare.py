@@ -19,6 +19,7 @@ def case2() -> ivsrc.Scenario:
     return ivsrc.Scenario(truth=ivsrc.ParameterSet(mass_scale=1.1), duration=1.0)
 
 
+@pytest.mark.slow
 def test_the_table_is_the_same_on_every_executor(case2):
     """Serial, a 2-process pool and a real Dask LocalCluster: identical tables and numbers."""
     texts = {}

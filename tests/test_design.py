@@ -153,6 +153,7 @@ def test_paper_design_certified_eta_covers_every_corner(paper_design, two_link):
     assert max(j.sampled.slope_h for j in paper_design.joints) > 1.0  # the folding case
 
 
+@pytest.mark.slow
 def test_panda_design_certified_eta_covers_every_corner(panda):
     """A Panda design into the folding regime (h ks = 1.42): eta bounds every corner's max |s|."""
     box = UncertaintySet(mass_error=0.1, payload=1.0)
@@ -212,6 +213,7 @@ def test_no_stable_slope_is_said_as_such(two_link):
     assert any("unstable at every switching slope" in p for p in rep.problems), rep.problems
 
 
+@pytest.mark.slow
 def test_a_design_on_a_process_pool_is_the_serial_design(paper_design):
     """Case 3's design with its corners on a 2-process pool: the same report, number for number."""
     from ivsrc.analysis.executors import make_executor
@@ -225,6 +227,7 @@ def test_a_design_on_a_process_pool_is_the_serial_design(paper_design):
     assert pooled.to_dict() == paper_design.to_dict()
 
 
+@pytest.mark.slow
 def test_progress_is_told_of_every_corner_of_every_round():
     """progress(done, corners, label): 1..K per round, 'round r' labels, then the round's worst."""
     calls: list[tuple[int, int, str]] = []

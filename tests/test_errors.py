@@ -26,6 +26,7 @@ EVERY_ERROR = [
     errors.UnknownJointError("joint9", ["joint1", "joint2"]),
     errors.URDFError("/nowhere.urdf", "does not exist"),
     errors.OutputPathError("--json", "/proc/x", "is not a regular file we created"),
+    errors.MissingDependencyError("pandas", "pandas", "SimulationResult.to_pandas"),
 ]
 
 
@@ -56,3 +57,19 @@ def test_a_diverged_error_raised_in_a_worker_arrives_whole():
         with pytest.raises(errors.DivergedError, match="joint joint2 became non-finite") as info:
             future.result()
     assert info.value.joint == "joint2" and info.value.t == 0.562
+
+
+def test_a_missing_extra_is_an_import_error_naming_the_package_and_extra():
+    """require_extra of a module that is not installed: MissingDependencyError, an ImportError."""
+    with pytest.raises(ImportError, match=r'to_thing needs no_such_module_x, which is not '
+                       r'installed: pip install "ivsrc\[thing\]"') as info:
+        errors.require_extra("no_such_module_x", "thing", "to_thing")
+    assert isinstance(info.value, errors.MissingDependencyError)
+    assert (info.value.package, info.value.extra) == ("no_such_module_x", "thing")
+
+
+def test_an_installed_extra_is_the_module_itself():
+    """require_extra of an importable module returns that module."""
+    import json
+
+    assert errors.require_extra("json", "none", "this test") is json

@@ -109,16 +109,21 @@ def test_custom_actuator_limits_the_slew_rate():
     assert np.all(np.abs(np.diff(res.tau, axis=0)) <= rate * (res.t[1] - res.t[0]) + 1e-9)
 
 
-def test_the_readme_python_example_runs_and_gives_the_numbers_it_states(tmp_path, monkeypatch):
-    """The README's Python block runs as written; its stated deviations are what it gives."""
+def test_the_readme_python_example_runs_and_gives_the_numbers_it_states(tmp_path, monkeypatch,
+                                                                       capsys):
+    """The README's Python block runs as written and prints the deviations its comment states."""
     text = (EXAMPLES.parent / "README.md").read_text()
     blocks = [b.split("```", 1)[0] for b in text.split("```python\n")[1:]]
     assert blocks, "the README has a Python block"
     monkeypatch.chdir(tmp_path)  # it writes case2.toml
     found: dict = {}
     exec(compile(blocks[0], "README.md", "exec"), found)
-    stated = text.split("[deg]: ", 1)[1].split("\n", 1)[0]
-    np.testing.assert_allclose(np.rad2deg(found["result"].max_deviation),
-                               [float(x) for x in stated.split(", ")], atol=5e-5)
+    line = next(x for x in blocks[0].splitlines() if x.startswith('print("max |q - q_s*|'))
+    stated = [float(x) for x in line.split("# ", 1)[1].split(", ")]
+    np.testing.assert_allclose(np.rad2deg(found["result"].max_deviation), stated, atol=5e-5)
+    printed = capsys.readouterr().out.splitlines()[0]
+    assert printed.startswith("max |q - q_s*| [deg]: [")
+    shown = [float(x) for x in printed.split("[", 2)[2].rstrip("]").split()]
+    np.testing.assert_allclose(shown, stated, atol=5e-5)
     assert ivsrc.read_scenario(tmp_path / "case2.toml") == found["scenario"]
     assert np.all(found["smc"].max_deviation > found["result"].max_deviation)

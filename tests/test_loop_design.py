@@ -26,6 +26,7 @@ def test_a_sensor_is_noisy_when_it_quantizes_adds_noise_or_differences():
     assert not noisy(ivsrc.Scenario(sensor=ivsrc.JointSensorSpec()))
 
 
+@pytest.mark.slow
 def test_under_a_noise_bound_the_fastest_quiet_observer_is_chosen():
     """At most 1 N m of torque noise: the fastest filtered observer under it is chosen.
 
@@ -46,6 +47,7 @@ def test_under_a_noise_bound_the_fastest_quiet_observer_is_chosen():
     assert max(loop.report.torque_noise) <= 1.0
 
 
+@pytest.mark.slow
 def test_without_a_bound_the_quietest_observer_that_keeps_eps1_is_chosen():
     """No noise bound: of the observers that keep eps1, the one with the least noise."""
     loop = design_for_loop(encoder_case(), BOX, eps1=math.radians(0.2), draws=0, samples=20)
@@ -54,6 +56,7 @@ def test_without_a_bound_the_quietest_observer_that_keeps_eps1_is_chosen():
     assert max(loop.report.torque_noise) == pytest.approx(min(c["torque_noise"] for c in kept))
 
 
+@pytest.mark.slow
 def test_out_of_reach_it_says_the_smallest_eps1_kept_and_what_binds():
     """A 0.001 deg promise on case 3's box is out of reach: the best reached, and why.
 
@@ -73,6 +76,7 @@ def test_out_of_reach_it_says_the_smallest_eps1_kept_and_what_binds():
     assert loop.binding["as designed"] == pytest.approx(loop.best_reached_deg, rel=1e-9)
 
 
+@pytest.mark.slow
 def test_gains_that_keep_eps1_over_the_noise_bound_are_no_design():
     """Every candidate keeps eps1 but none stays under the torque-noise bound: not ok, said.
 

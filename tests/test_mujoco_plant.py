@@ -184,6 +184,7 @@ def test_a_mujoco_plant_switches_its_parameters_as_pinocchio_does(two_link):
     assert np.rad2deg(pn.max_deviation).max() > 0.01  # the payload was felt
 
 
+@pytest.mark.slow
 def test_design_on_mujoco_corners_finds_the_same_gains(two_link):
     """design(plant=MujocoPlant.from_robot) on case 3's box: Pinocchio's gains and deviations.
 

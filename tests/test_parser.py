@@ -141,7 +141,7 @@ def test_mass_uncertainty_is_the_design_box(tmp_path, capsys):
     """design --mass-uncertainty 0.1 spans masses x [0.9, 1.1] (the JSON's box)."""
     out = tmp_path / "d.json"
     main(["design", "--robot", "two_link", "--mass-uncertainty", "0.1", "--samples", "10",
-          "--duration", "1", "--json", str(out)])
+          "--duration", "1", "--verify", "0", "--json", str(out)])
     data = json.loads(out.read_text())
     assert data["settings"]["mass_uncertainty"] == [0.1] and "mass_error" not in data["settings"]
     assert [c.split()[0] for c in data["corners"]] == ["mass_error=-0.1", "mass_error=+0",

@@ -21,9 +21,19 @@ from ivsrc.paper.reproduce import CASES, SURFACES, reproduce, settling_time
 IVSRC_RUNS = ("IVSRC (paper gains)", "IVSRC (designed gains)")
 
 
+#: The reproduction's progress calls, ``(done, total, label)``.
+PROGRESS: list[tuple[int, int, str]] = []
+
+
 @pytest.fixture(scope="module")
 def reproduction():
-    return reproduce(with_design=True)
+    return reproduce(with_design=True, progress=lambda *call: PROGRESS.append(call))
+
+
+def test_the_progress_total_is_known_from_the_first_step(reproduction):
+    """Every progress call carries one total, steps count by one, and the last reaches it."""
+    assert {total for _, total, _ in PROGRESS} == {len(PROGRESS)}
+    assert [done for done, _, _ in PROGRESS] == list(range(1, len(PROGRESS) + 1))
 
 
 def test_ivsrc_has_no_reaching_phase_and_no_overshoot(reproduction):
@@ -64,9 +74,10 @@ def test_designed_gains_meet_eps1_in_every_case(reproduction):
         assert np.all(np.rad2deg(r.max_deviation) <= 0.2), case
 
 
+@pytest.mark.slow
 def test_files_are_written(reproduction, tmp_path):
     """results.json (strict JSON), results.md (one row per run) and the PNG figures."""
-    paths = write_reproduction(reproduction, tmp_path / "out")
+    paths = write_reproduction(reproduction, tmp_path / "out", dpi=50)
     names = {p.name for p in paths}
     for fig in ("fig3_position_errors.png", "fig4_phase.png", "fig5_torque_link1.png",
                 "fig6_torque_link2.png", "fig7_surfaces.png", "fig8_surfaces_phase.png",
@@ -95,6 +106,7 @@ def test_baselines_are_scored_against_their_own_nominal_loop(reproduction):
         assert row["own_ideal"] == "its prediction q_s*"
 
 
+@pytest.mark.slow
 def test_figures_carry_no_baked_title_and_results_md_has_every_caption(reproduction, tmp_path):
     """Captions go to results.md under each figure; the images themselves have no title."""
     from ivsrc.paper.figures import FIGURES

@@ -459,3 +459,78 @@ def test_from_npz_takes_a_bytes_path_and_a_symlink_to_a_file(tmp_path, good_npz)
     (tmp_path / "link.npz").symlink_to(path)
     for name in (os.fsencode(path), tmp_path / "link.npz"):
         assert ivsrc.SimulationResult.from_npz(name).joint_names == ("joint1", "joint2")
+
+
+# --- to_pandas: one tidy frame ------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def tracked():
+    """A tracking run under a torque limit (every optional array set) and its frame."""
+    r = _run_with_everything(ivsrc.load_robot("two_link"))
+    return r, r.to_pandas()
+
+
+def test_frame_has_one_row_per_sample_and_joint(tracked):
+    """T * n rows, the FRAME_COLUMNS in order; rows sample by sample, joints in their order."""
+    from ivsrc.sim.result import FRAME_COLUMNS
+
+    r, frame = tracked
+    samples, n = r.theta.shape
+    assert frame.shape == (samples * n, len(FRAME_COLUMNS))
+    assert tuple(frame.columns) == FRAME_COLUMNS
+    assert list(frame["joint"][:2 * n]) == list(r.joint_names) * 2
+    np.testing.assert_array_equal(frame["time"].to_numpy()[::n], r.t)
+
+
+def test_frame_columns_are_the_results_arrays(tracked):
+    """Per joint, each column is the result's own array: t, theta, promised, theta_d, ..."""
+    r, frame = tracked
+    arrays = {"q": r.theta, "q_s_star": r.promised, "q_d": r.theta_d,
+              "deviation": r.deviation, "tau": r.tau, "s": r.s}
+    for j, name in enumerate(r.joint_names):
+        rows = frame[frame["joint"] == name]
+        np.testing.assert_array_equal(rows["time"].to_numpy(), r.t)
+        for column, values in arrays.items():
+            np.testing.assert_array_equal(rows[column].to_numpy(), values[:, j],
+                                          err_msg=column)
+
+
+def test_frame_q_d_is_nan_without_a_reference():
+    """A result without theta_d has a q_d column of NaN (and its other columns as given)."""
+    r = synthetic(np.array([[0.0, 1.0], [0.5, 2.0]]), np.zeros(2))
+    frame = r.to_pandas()
+    assert frame["q_d"].isna().all()
+    np.testing.assert_array_equal(frame["q"].to_numpy(), r.theta.reshape(-1))
+
+
+def test_frame_attrs_are_a_copy_of_the_settings(tracked):
+    """attrs equal settings; changing them (nested too) leaves the result's settings unchanged."""
+    r, _ = tracked
+    frame = r.to_pandas()
+    assert frame.attrs == r.settings and frame.attrs["h"] == r.settings["h"]
+    before = json.dumps(r.settings)
+    frame.attrs["q0"].append(99.0)
+    frame.attrs["h"] = -1.0
+    assert json.dumps(r.settings) == before
+
+
+def test_changing_the_frame_leaves_the_result_as_it_was(tracked):
+    """The frame holds copies: writing a cell does not write the result's array."""
+    r, _ = tracked
+    frame = r.to_pandas()
+    first = float(r.theta[0, 0])
+    frame.loc[0, "q"] = first + 1.0
+    assert r.theta[0, 0] == first
+
+
+def test_to_pandas_without_pandas_names_pandas_and_its_extra(without_pandas):
+    """pandas missing: a MissingDependencyError (an ImportError and an IvsrcError)."""
+    out = without_pandas(
+        "import numpy as np\nimport ivsrc\nq = np.zeros((2, 1))\n"
+        "r = ivsrc.SimulationResult(t=np.arange(2.0), theta=q, v=q, tau=q, s=q, theta_pred=q,\n"
+        "                           v_pred=q, target=np.zeros(1), joint_names=('j',))\n"
+        "assert issubclass(ivsrc.MissingDependencyError, ivsrc.IvsrcError)\n"
+        "try:\n    r.to_pandas()")
+    assert out == ('MissingDependencyError SimulationResult.to_pandas needs pandas, which '
+                   'is not installed: pip install "ivsrc[pandas]" (or pip install pandas)')

@@ -100,6 +100,7 @@ def test_small_rho_loses_stability_to_a_complex_pair_first():
     assert b.kind == "complex" and 0 < b.ks_max < 0.01 * b.flip_ks
 
 
+@pytest.mark.slow
 def test_boundary_agrees_with_simulation_on_the_grid():
     """250 grid points: simulated stable at 0.97x and 0.99x of ks_max, unstable at 1.01x, 1.03x.
 

@@ -109,6 +109,7 @@ def test_user_parts_run_through_simulate_design_and_the_cli(tmp_path, custom, ca
     assert json.loads(out.read_text())["settings"]["plant"] == "SpringPlant"
 
 
+@pytest.mark.slow
 def test_a_user_part_sweeps_byte_identically_on_every_executor(tmp_path, custom):
     """The chirp's amplitude swept: serial, a process pool, a Dask LocalCluster, the same CSV."""
     spec = ivsrc.SweepSpec(custom, (ivsrc.Dimension("reference.amplitude", 0.05, 0.2),),
@@ -126,6 +127,7 @@ def test_a_user_part_sweeps_byte_identically_on_every_executor(tmp_path, custom)
     assert len(amplitudes) == 4  # every draw its own chirp
 
 
+@pytest.mark.slow
 def test_a_user_part_sweeps_from_the_cli_as_from_python(tmp_path, capsys):
     """ivsrc sweep --scenario FILE --dimension reference.amplitude: the Python API's table."""
     sys.path.insert(0, str(EXAMPLES))

@@ -96,6 +96,7 @@ def test_grid_has_every_combination():
     assert {(-0.1, 0.0), (0.1, 1.0), (-0.1, 1.0), (0.1, 0.0)} <= set(map(tuple, pts.tolist()))
 
 
+@pytest.mark.slow
 def test_tables_are_bitwise_identical_on_every_executor(tmp_path):
     """Serial, a 2-process pool and a real Dask LocalCluster of 2 workers: the same CSV."""
     texts = {}
@@ -168,6 +169,7 @@ def test_batched_draws_equal_the_same_draws_run_alone():
         assert rec["outside_sampled_limit"] is alone["outside_sampled_limit"] is False
 
 
+@pytest.mark.slow
 def test_batched_tables_are_bitwise_identical_on_every_executor(tmp_path):
     """Batched tasks on serial, a 2-process pool and a real Dask LocalCluster: the same CSV."""
     grid = spec(dimensions=GAINS, method="grid", grid=3)
@@ -259,6 +261,7 @@ def test_a_line_cut_by_a_kill_is_recomputed(tmp_path):
     assert sweep(spec(), tmp_path / "out", resume=True).computed == (last,)
 
 
+@pytest.mark.slow
 def test_a_killed_worker_stops_the_sweep_and_resume_finishes_it(tmp_path):
     """SIGKILL to a pool worker mid-sweep: an ExecutorError; the recorded draws are kept."""
     from ivsrc.errors import ExecutorError
@@ -393,6 +396,7 @@ def test_cli_sweep_bad_input_exits_2(tmp_path, capsys, extra, message):
     assert not out.exists()  # refused before the folder is made
 
 
+@pytest.mark.slow
 def test_cli_sweep_ctrl_c_exits_130_and_resumes(tmp_path):
     """SIGINT mid-sweep: exit 130, one line; --resume then finishes it."""
     import time
@@ -1049,3 +1053,61 @@ def test_a_part_that_does_not_pickle_is_refused_before_the_folder(tmp_path):
     with pytest.raises(ParameterError, match="scenario must be made of parts that pickle"):
         sweep(s, tmp_path / "out")
     assert not (tmp_path / "out").exists()
+
+
+# --- SweepResult.to_pandas: the tidy table as a frame --------------------------------------
+
+
+@pytest.fixture(scope="module")
+def swept(finished, tmp_path_factory):
+    """spec()'s finished sweep read back (nothing recomputed), its frame and its folder."""
+    folder = tmp_path_factory.mktemp("swept") / "out"
+    shutil.copytree(finished[0], folder)
+    result = sweep(spec(), folder, resume=True)
+    return result, result.to_pandas(), folder
+
+
+def test_sweep_frame_has_the_tables_columns_and_a_row_per_draw_and_joint(swept):
+    """The columns of sweep.csv and sweep.parquet, in order; draws * joints rows."""
+    result, frame, folder = swept
+    header = (folder / "sweep.csv").read_text().splitlines()[0].split(",")
+    assert list(frame.columns) == header == pq.read_table(folder / "sweep.parquet").column_names
+    assert frame.shape == (len(result.records) * len(result.joint_names), len(header))
+
+
+def test_sweep_frame_values_are_the_tables(swept):
+    """Each column holds columns()'s values (floats bit for bit, flags as booleans)."""
+    result, frame, _ = swept
+    for key, values in result.columns().items():
+        assert frame[key].tolist() == values, key
+    assert str(frame["settled"].dtype) == "boolean" and str(frame["draw"].dtype) == "int64"
+
+
+def test_sweep_frame_attrs_are_a_copy_of_the_spec(swept):
+    """attrs are the spec's to_dict(); changing them leaves the spec's as it was."""
+    result, frame, _ = swept
+    assert frame.attrs == result.spec.to_dict()
+    frame.attrs["dimensions"].append(["kx1", 1.0, 2.0])
+    assert result.to_pandas().attrs == result.spec.to_dict()
+    assert len(result.spec.to_dict()["dimensions"]) == len(BOX)
+
+
+def test_a_failed_draws_rows_are_nan_and_na_with_its_error(tmp_path):
+    """Every draw failing: NaN numbers, <NA> flags (nullable booleans) and the error text."""
+    result = sweep(spec(dimensions=(Dimension("h", 0.05, 0.06),), kx1=(2000.0,), draws=2),
+                   tmp_path / "out")
+    frame = result.to_pandas()
+    assert frame["max_deviation_deg"].isna().all() and frame["settled"].isna().all()
+    assert frame["error"].tolist() == result.columns()["error"]
+    assert all(frame["error"])
+
+
+def test_sweep_to_pandas_without_pandas_names_pandas_and_its_extra(without_pandas):
+    """pandas unimportable: a MissingDependencyError (an ImportError) naming ivsrc[pandas]."""
+    out = without_pandas(
+        "import ivsrc\nfrom ivsrc.analysis.sweep import SweepResult, SweepSpec\n"
+        "s = SweepSpec(ivsrc.Scenario(robot=ivsrc.RobotSpec('two_link'), duration=0.1),\n"
+        "              (ivsrc.Dimension('payload', 0.0, 1.0),), draws=1)\n"
+        "try:\n    SweepResult(s, (), ()).to_pandas()")
+    assert out == ('MissingDependencyError SweepResult.to_pandas needs pandas, which is not '
+                   'installed: pip install "ivsrc[pandas]" (or pip install pandas)')

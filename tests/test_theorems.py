@@ -24,9 +24,37 @@ from ivsrc.constants import PAPER_DELTA, PAPER_KAPPA, PAPER_KX1, PAPER_KX2
 SURFACE_1 = Surface.from_double_pole(6.0)
 
 
+def expm_2x2(a: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """``expm(a t)`` for each t, shape (len(t), 2, 2): the closed form of a 2x2 exponential.
+
+    With ``s = tr(a)/2`` and ``q = sqrt(s^2 - det a)`` (complex when the eigenvalues are),
+    ``expm(a t) = exp(s t) (cosh(q t) I + sinh(q t)/q (a - s I))``, ``sinh(q t)/q = t`` at q = 0.
+    """
+    t = np.asarray(t, dtype=float)
+    s = 0.5 * float(np.trace(a))
+    q = np.sqrt(complex(s * s - float(np.linalg.det(a))))
+    ch = np.cosh(q * t).real
+    sh = t if q == 0 else (np.sinh(q * t) / q).real
+    eye = np.eye(2)
+    return np.exp(s * t)[:, None, None] * (ch[:, None, None] * eye
+                                           + sh[:, None, None] * (a - s * eye))
+
+
 def expm_norms(surface: Surface, t: np.ndarray) -> np.ndarray:
-    lam = surface.lambda_matrix
-    return np.array([np.linalg.norm(scipy.linalg.expm(lam * x), 2) for x in t])
+    """``||expm(Lambda t)||`` (spectral norm) for each t, by the closed form and numpy's SVD."""
+    return np.linalg.norm(expm_2x2(surface.lambda_matrix, t), 2, axis=(1, 2))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_closed_form_expm_2x2_matches_scipy(seed):
+    """expm_2x2 equals scipy's expm on random 2x2 matrices and on a repeated eigenvalue."""
+    rng = np.random.default_rng(seed)
+    mats = [rng.uniform(-5.0, 5.0, (2, 2)) for _ in range(5)] + [SURFACE_1.lambda_matrix]
+    t = np.concatenate([[0.0], rng.uniform(0.0, 2.0, 20)])
+    for a in mats:
+        want = np.array([scipy.linalg.expm(a * x) for x in t])
+        scale = np.abs(want).max(axis=(1, 2))[:, None, None]
+        assert np.all(np.abs(expm_2x2(a, t) - want) <= 1e-11 * scale)
 
 
 def test_k_at_paper_kappa_exceeds_papers_four():
@@ -37,7 +65,7 @@ def test_k_at_paper_kappa_exceeds_papers_four():
 
 
 def test_k_is_attained_not_just_an_upper_bound():
-    """K(kappa) is the supremum: some t reaches it to within 1e-6 (scipy expm)."""
+    """K(kappa) is the supremum: some t reaches it to within 1e-6 (closed-form expm)."""
     k = k_for_kappa(SURFACE_1, PAPER_KAPPA)
     t = np.linspace(0.0, 2.0, 20001)
     assert np.max(expm_norms(SURFACE_1, t[::10]) * np.exp(PAPER_KAPPA * t[::10])) > k * (1 - 1e-6)
@@ -94,8 +122,8 @@ def numerical_l1(surface: Surface) -> tuple[float, float]:
     alpha = -max(p.real for p in surface.poles)
     t = np.linspace(0.0, 40.0 / alpha, 400001)
     # Impulse in s: z(0+) = 0, z'(0+) = 1; position error z', velocity error z''.
-    cols = np.array([scipy.linalg.expm(surface.lambda_matrix * x)[:, 1] for x in t[::100]])
     tt = t[::100]
+    cols = expm_2x2(surface.lambda_matrix, tt)[:, :, 1]
     pos = np.trapezoid(np.abs(cols[:, 1]), tt)
     acc = -surface.ki * cols[:, 0] - surface.kp * cols[:, 1]
     return float(pos), float(1.0 + np.trapezoid(np.abs(acc), tt))

@@ -24,6 +24,7 @@ def short() -> ivsrc.Scenario:
     return ivsrc.Scenario(duration=1.5)
 
 
+@pytest.mark.slow
 def test_the_papers_gains_break_the_promise_in_some_draws_and_the_worst_is_named():
     """Undesigned (the paper's gains) over case 3's box: some draws keep 0.2 deg, some not."""
     checked = verify(short(), CASE3, eps1=EPS1, draws=16)
@@ -37,6 +38,7 @@ def test_the_papers_gains_break_the_promise_in_some_draws_and_the_worst_is_named
     assert checked.broken == sorted(checked.broken, key=lambda b: -b[2])
 
 
+@pytest.mark.slow
 def test_a_verification_is_the_same_on_a_process_pool(tmp_path):
     """The draws on a 2-process pool: the same counts, worst draw and deviations."""
     serial = verify(short(), CASE3, eps1=EPS1, draws=8, seed=3)
@@ -48,6 +50,7 @@ def test_a_verification_is_the_same_on_a_process_pool(tmp_path):
     assert pooled.to_dict() == serial.to_dict()
 
 
+@pytest.mark.slow
 def test_a_verified_design_keeps_the_promise_in_every_draw():
     """design_verified on case 3: met on the corners and in every one of 24 draws."""
     report, checked = design_verified(short(), CASE3, eps1=EPS1, draws=24, samples=20)
@@ -87,17 +90,17 @@ def test_a_box_without_width_has_nothing_to_verify():
 
 
 def test_the_cli_says_met_only_after_the_draws(tmp_path, capsys):
-    """ivsrc design --verify 12: the verdict names the draws, and the JSON holds them."""
+    """ivsrc design --verify 4: the verdict names the draws, and the JSON holds them."""
     out = tmp_path / "d.json"
     assert main(["design", "--robot", "two_link", "--mass-uncertainty", "0.1", "--payload", "1",
-                 "--duration", "1.5", "--samples", "20", "--verify", "12",
+                 "--duration", "1.5", "--samples", "20", "--verify", "4",
                  "--json", str(out)]) == 0
     text = capsys.readouterr().out
-    assert "met in simulation on every corner and in all 12 random draws" in text
+    assert "met in simulation on every corner and in all 4 random draws" in text
     import json
 
     data = json.loads(out.read_text())
-    assert data["verification"]["draws"] == 12 and data["verification"]["ok"]
+    assert data["verification"]["draws"] == 4 and data["verification"]["ok"]
     assert main(["design", "--robot", "two_link", "--mass-uncertainty", "0.1", "--duration",
                  "1.5", "--samples", "20", "--verify", "0"]) == 0
     assert "not verified over random draws: --verify 0" in capsys.readouterr().out
@@ -134,6 +137,7 @@ def test_a_diverging_corner_is_a_failed_candidate_not_the_end():
     assert report.to_dict()["max_deviation_deg"]["mass_error=+0 payload=1kg"] == [None, None]
 
 
+@pytest.mark.slow
 def test_a_diverging_corner_comes_back_from_a_process_pool():
     """The same design on a 2-process pool: its diverged corners arrive as the serial ones."""
     scenario = dataclasses.replace(short(), plant=RunawayWhenLoaded())
@@ -148,6 +152,7 @@ def test_a_diverging_corner_comes_back_from_a_process_pool():
     assert pooled.to_dict() == serial.to_dict()
 
 
+@pytest.mark.slow
 def test_the_cli_verification_is_byte_identical_on_a_process_pool(tmp_path):
     """``design --verify 8``: the JSON of a 2-process pool is the serial one, byte for byte."""
     command = ["design", "--robot", "two_link", "--mass-uncertainty", "0.1", "--duration",

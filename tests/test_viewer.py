@@ -71,7 +71,7 @@ def recordings(tmp_path_factory, two_link, two_link_case3, panda, panda_run):
     return out
 
 
-@pytest.fixture(scope="module", params=["two_link", "panda"])
+@pytest.fixture(scope="module", params=["two_link", pytest.param("panda", marks=pytest.mark.slow)])
 def page(request, browser, recordings):
     """A recording loaded once in the browser: (robot, result, recording, load log)."""
     robot, result, rec = recordings[request.param]
@@ -350,6 +350,7 @@ def alive(pid: int) -> bool:
 
 
 @pytest.mark.browser
+@pytest.mark.slow
 def test_live_viewer_serves_the_animation(browser, two_link, two_link_case3):
     """A browser connected to the live server receives robot, ghost and the animation."""
     with LiveViewer(two_link) as live:
@@ -485,6 +486,7 @@ def motion_after_ready(browser, path, mode: str, ms: float) -> dict:
 
 @pytest.mark.browser
 @pytest.mark.parametrize("name", ["two_link", "panda"])
+@pytest.mark.slow
 def test_recording_plays_when_ready_and_loops(browser, recordings, name):
     """After the page reports ready the robot moves, and still does a whole animation later.
 
@@ -506,6 +508,7 @@ def test_recording_plays_when_ready_and_loops(browser, recordings, name):
 
 
 @pytest.mark.browser
+@pytest.mark.slow
 def test_recording_without_loop_plays_once(browser, two_link, two_link_case3, tmp_path):
     """record(loop=False) plays from the ready page once, then stands still."""
     rec = record(two_link_case3, two_link, tmp_path / "once.html", loop=False)
@@ -517,6 +520,7 @@ def test_recording_without_loop_plays_once(browser, two_link, two_link_case3, tm
 
 
 @pytest.mark.browser
+@pytest.mark.slow
 def test_cli_no_loop_records_an_animation_that_plays_once(browser, tmp_path, capsys):
     """``ivsrc simulate --record F --no-loop``: the page plays once from ready, then stops."""
     path = tmp_path / "cli_once.html"

@@ -1,7 +1,7 @@
 """ivsrc: the Integral Variable Structure Regulation Controller on any URDF arm.
 
 The package is grouped by the roles of the closed loop, imports running one
-way only (``docs/architecture.md``)::
+way only (:doc:`docs/architecture.md </architecture>`)::
 
     model     robot, registry, parameters    what the arm is (and is believed to be)
     control   surface, reference, loop,      what the controller computes from a
@@ -53,6 +53,7 @@ _EXPORTS: dict[str, str] = {
     "MeasurementError": "errors",
     "StateError": "errors",
     "MissingParameterError": "errors",
+    "MissingDependencyError": "errors",
     "DivergedError": "errors",
     "ExecutorError": "errors",
     "Robot": "model.robot",
@@ -130,6 +131,7 @@ _EXPORTS: dict[str, str] = {
     "SimulationResult": "sim.result",
     "simulate": "sim.simulate",
     "simulate_batch": "sim.batch",
+    "batch_to_pandas": "sim.batch",
     "Scenario": "scenario.scenario",
     "Parts": "scenario.scenario",
     "read_scenario": "scenario.files",
@@ -178,7 +180,8 @@ __all__ = [
     "FunctionReference", "ISMCSpec", "IVSRC", "IVSRCSpec", "IdealActuator", "InfeasibleError",
     "IntegralSlidingSurface", "IntegralTimeDelayControl", "IvsrcError", "JerkLimitedReference",
     "JointDesign", "JointLoop", "JointSensor", "JointSensorSpec", "LinearSwitching",
-    "MeasurementError", "MissingParameterError", "MujocoPlant", "MujocoPlantSpec", "NoiseGain",
+    "MeasurementError", "MissingDependencyError", "MissingParameterError", "MujocoPlant",
+    "MujocoPlantSpec", "NoiseGain",
     "NotHurwitzError", "Observer", "ObserverSpec", "OutputPathError", "PDGravity", "PDSpec",
     "PaperSwitching", "ParameterError", "ParameterSchedule", "ParameterSet", "PartError", "Parts",
     "Payload", "PerfectSensor", "PinocchioPlant", "PinocchioPlantSpec", "Plant", "PlantSpec",
@@ -189,7 +192,8 @@ __all__ = [
     "SuperTwisting", "SweepResult", "SweepSpec", "SwitchedPlant", "SwitchingLaw", "TDCPredSpec",
     "TDCSpec", "TDELaw", "TDEObserverSpec", "Telemetry", "Theorem1", "Theorem2",
     "TimeDelayControl", "TimeDelayObserver", "TorqueLimit", "TorqueLimitSpec", "URDFError",
-    "UncertaintySet", "UnknownJointError", "UnknownRobotError", "build_model", "check_feasibility",
+    "UncertaintySet", "UnknownJointError", "UnknownRobotError", "batch_to_pandas", "build_model",
+    "check_feasibility",
     "compare", "controller_spec", "design", "fit_and_design", "fit_surfaces", "integral_smc",
     "is_mjcf", "load_robot", "noise_gain", "observer_check", "predict_trajectory", "read_scenario",
     "register_controller", "register_robot", "robot_names", "sampled_loop_check", "simulate",
@@ -264,6 +268,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
         InfeasibleError,
         IvsrcError,
         MeasurementError,
+        MissingDependencyError,
         MissingParameterError,
         NotHurwitzError,
         OutputPathError,
@@ -288,7 +293,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from .scenario.files import read_scenario, write_scenario
     from .scenario.scenario import Parts, Scenario
     from .sim.actuator import Actuator, ActuatorSpec, IdealActuator, TorqueLimit, TorqueLimitSpec
-    from .sim.batch import simulate_batch
+    from .sim.batch import batch_to_pandas, simulate_batch
     from .sim.joint_sensor import JointSensor, JointSensorSpec
     from .sim.mujoco_plant import MujocoPlant, MujocoPlantSpec
     from .sim.plant import PinocchioPlant, PinocchioPlantSpec, Plant, PlantSpec, PlantState

@@ -16,6 +16,8 @@ walks the parser and holds every command to it).
 from __future__ import annotations
 
 import argparse
+import copy
+import functools
 import math
 import sys
 from collections.abc import Sequence
@@ -391,7 +393,16 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def defaults(command: str) -> dict[str, object]:
-    """Every flag's default of ``command``, by its attribute name (what "not given" reads as)."""
+    """Every flag's default of ``command``, by its attribute name (what "not given" reads as).
+
+    The parser is built once per command and process (a CLI run asks for the defaults once
+    per flag it checks); each caller gets its own copy.
+    """
+    return copy.deepcopy(_defaults(command))
+
+
+@functools.cache
+def _defaults(command: str) -> dict[str, object]:
     parser = build_parser()
     commands = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
     sub = commands.choices[command]

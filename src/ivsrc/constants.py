@@ -1,6 +1,6 @@
 """The paper's numbers, in one place.
 
-Section 3 of the IVSRC paper (``docs/conventions.md`` gives the citation,
+Section 3 of the IVSRC paper (:doc:`docs/conventions.md </conventions>` gives the citation,
 the symbols and the errata) fixes a scenario: the two-link
 arm from rest at ``q = 0`` to ``(90, -60) deg``, sampled every 2 ms for 3 s,
 with the switching gains ``kx1 = 20``, ``kx2 = 10``, ``delta = 0.05`` and the

@@ -9,6 +9,7 @@ example ``"pole must be > 0 [1/s], got -6.0"``.
 
 from __future__ import annotations
 
+import importlib
 from typing import Any
 
 __all__ = [
@@ -28,6 +29,8 @@ __all__ = [
     "ExecutorError",
     "DivergedError",
     "MissingParameterError",
+    "MissingDependencyError",
+    "require_extra",
     "interrupted",
 ]
 
@@ -206,6 +209,37 @@ class ExecutorError(IvsrcError, RuntimeError):
     The draws finished before it are recorded; a sweep started again with
     ``resume=True`` (``--resume``) computes only the missing ones. The CLI exits 4.
     """
+
+
+class MissingDependencyError(IvsrcError, ImportError):
+    """An optional dependency that a call needs is not installed.
+
+    Also an ``ImportError``, so code that already guards an optional import catches it.
+
+    Attributes:
+        package: The missing package, as imported (e.g. ``"pandas"``).
+        extra: The ivsrc extra that installs it (e.g. ``"pandas"``).
+        what: What needs it (e.g. ``"SimulationResult.to_pandas"``).
+    """
+
+    def __init__(self, package: str, extra: str, what: str) -> None:
+        self.package, self.extra, self.what = package, extra, what
+        super().__init__(f"{what} needs {package}, which is not installed: "
+                         f"pip install \"ivsrc[{extra}]\" (or pip install {package})")
+
+
+def require_extra(package: str, extra: str, what: str) -> Any:
+    """The module ``package``, imported; a :class:`MissingDependencyError` if it is missing.
+
+    Args:
+        package: The module to import (e.g. ``"pandas"``).
+        extra: The ivsrc extra that installs it, named in the message.
+        what: What needs it, named in the message.
+    """
+    try:
+        return importlib.import_module(package)
+    except ImportError:
+        raise MissingDependencyError(package, extra, what) from None
 
 
 class StateError(IvsrcError, RuntimeError):

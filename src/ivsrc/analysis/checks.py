@@ -18,9 +18,9 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
-import scipy.linalg
 
 from .. import _validate
+from .._linalg import generalized_eigvalsh
 from ..control.surface import IntegralSlidingSurface
 from ..errors import ParameterError, PartError
 from ..model.parameters import ParameterSet, UncertaintySet, build_model
@@ -141,7 +141,7 @@ def observer_check_pairs(pairs: list[InertiaPair], count: int) -> ObserverCheck:
     worst_e: tuple[float, Any, str] = (-math.inf, None, "")
     rho_min, rho_max = math.inf, -math.inf
     for label, q, j_n, j in pairs:
-        rho = scipy.linalg.eigh(j_n, j, eigvals_only=True)
+        rho = generalized_eigvalsh(j_n, j)
         rho_min, rho_max = min(rho_min, rho[0]), max(rho_max, rho[-1])
         dev = float(np.max(np.abs(1.0 - rho)))
         if dev > worst_w[0]:

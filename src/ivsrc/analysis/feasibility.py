@@ -40,6 +40,7 @@ import numpy as np
 import pinocchio as pin
 
 from .. import _validate
+from .._brent import root
 from .._choices import DEFAULT_MARGIN as DEFAULT_MARGIN
 from ..constants import PAPER_EPS1
 from ..control.controller import IVSRCSpec, surfaces_from_poles
@@ -640,8 +641,6 @@ def arrival_time(poles: _validate.ArrayLike, fraction: float = ARRIVAL_FRACTION)
     A double pole ``p`` from rest leaves ``(1 + p t) exp(-p t)`` of its move: 0.1 % at
     ``p t = 9.2335``.
     """
-    from scipy.optimize import brentq  # loaded here: SciPy's optimize is slow to import
-
     p = np.atleast_1d(np.asarray(poles, dtype=float))
     frac = _validate.scalar("fraction", fraction, low=1e-20, high=0.7)
-    return float(brentq(lambda x: (1 + x) * math.exp(-x) - frac, 1.0, 50.0)) / float(p.min())
+    return root(lambda x: (1 + x) * math.exp(-x) - frac, 1.0, 50.0) / float(p.min())

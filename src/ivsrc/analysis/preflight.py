@@ -64,7 +64,8 @@ def check_inside_limits(robot: Robot, theta0: np.ndarray, reference: Reference,
             joint = robot.joint_names[int(j)]
             scale = 1.0 if robot.prismatic[j] else 180.0 / math.pi
             span = scale * np.array([robot.lower_limits[j], robot.upper_limits[j]])
-            raise ParameterError(name, float(scale * rows[k, j]),
+            # Back in the user's unit, rid of the round trip's last bits (30, not 29.999...).
+            raise ParameterError(name, float(f"{scale * rows[k, j]:.12g}"),
                                  f"inside joint {joint}'s URDF range [{span[0]:.4g}, "
                                  f"{span[1]:.4g}] (at t = {times[k]:.3g} s), or "
                                  "--allow-outside-limits")

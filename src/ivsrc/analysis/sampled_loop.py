@@ -1,39 +1,44 @@
-"""The sampled IVSRC loop, exactly: linearization, stability boundary, limit cycle, Theorem 2.
+r"""The sampled IVSRC loop, exactly: linearization, stability boundary, limit cycle, Theorem 2.
 
-Beyond the paper (``docs/sampled_loop.md`` derives every formula here).
+Beyond the paper (:doc:`docs/sampled_loop.md </sampled_loop>` derives every formula here).
 
 One joint, as the controller computes it at sample ``k`` with sample time
 ``h`` (``ivsrc.control._kernels``): the trapezoidal integral state, the
-surface ``s = X2 + Kp X1 + KI X0`` (Eq. 6), the equivalent acceleration
-``u = ddtheta_d + Kp X2 + KI X1 + f(s)`` with the switching term
-``f(s) = kx1 s + kx2 s / (|s| + delta)``, and the time-delay estimate
-``tau[k] = tau[k-1] + J_N (u[k] - (v[k] - v[k-1]) / h)`` (Eq. 25) on a
-plant ``J dv/dt = tau`` held over the sample (zero-order hold). With
-``rho = J_N / J`` (for an arm: the generalized eigenvalues of ``(J_N, J)``)
-and ``f`` linearized to slope ``ks = kx1 + kx2/delta`` (valid for
-``|s| << delta``), the loop's characteristic polynomial is::
+surface :math:`s = X_2 + K_p X_1 + K_I X_0` (Eq. 6), the equivalent acceleration
+:math:`u = \ddot\theta_d + K_p X_2 + K_I X_1 + f(s)` with the switching term
+:math:`f(s) = k_{x1} s + k_{x2} s / (\lvert s \rvert + \delta)`, and the time-delay estimate
+:math:`\tau[k] = \tau[k-1] + J_N \left(u[k] - (v[k] - v[k-1]) / h\right)` (Eq. 25) on a
+plant :math:`J \dot v = \tau` held over the sample (zero-order hold). With
+:math:`\rho = J_N / J` (for an arm: the generalized eigenvalues of :math:`(J_N, J)`)
+and :math:`f` linearized to slope :math:`k_s = k_{x1} + k_{x2}/\delta` (valid for
+:math:`\lvert s \rvert \ll \delta`), the loop's characteristic polynomial is
 
-    (z - (1 - rho)) (z - 1)^3 + rho z [ (Kp + ks) h (z - 1)^2
-        + (KI + ks Kp) (h^2 / 2) (z^2 - 1) + ks KI (h^3 / 4) (z + 1)^2 ] = 0
+.. math::
+   :nowrap:
 
-Its value at ``z = -1`` gives the flip (period-2) boundary
-``h (Kp + ks) = 4/rho - 2``; for small ``rho`` (roughly ``rho < 2 h p``) a
+   \begin{multline*}
+   \bigl(z - (1 - \rho)\bigr) (z - 1)^3 + \rho z \Bigl[ (K_p + k_s) h (z - 1)^2 \\
+     + (K_I + k_s K_p) \tfrac{h^2}{2} (z^2 - 1) + k_s K_I \tfrac{h^3}{4} (z + 1)^2 \Bigr] = 0
+   \end{multline*}
+
+Its value at :math:`z = -1` gives the flip (period-2) boundary
+:math:`h (K_p + k_s) = 4/\rho - 2`; for small :math:`\rho` (roughly :math:`\rho < 2 h p`) a
 complex pair leaves the unit circle first, so :func:`boundary` finds the
 first crossing from the eigenvalues of :func:`loop_matrix` instead of trusting
 the closed form. A one-sample computation (or measurement) delay adds
 ``delay`` blocks of state.
 
-Beyond the flip boundary the loop does not diverge: ``f(s)/s`` falls from
-``ks`` to ``kx1`` as ``|s|`` grows, and a period-2 sequence ``s = +-A`` sees
-the exact gain ``kx1 + kx2/(A + delta)``. The period-2 limit cycle therefore
-has ``h (Kp + kx1 + kx2/(A + delta)) = 4/rho - 2`` exactly
+Beyond the flip boundary the loop does not diverge: :math:`f(s)/s` falls from
+:math:`k_s` to :math:`k_{x1}` as :math:`\lvert s \rvert` grows, and a period-2 sequence
+:math:`s = \pm A` sees the exact gain :math:`k_{x1} + k_{x2}/(A + \delta)`. The period-2
+limit cycle therefore has :math:`h (K_p + k_{x1} + k_{x2}/(A + \delta)) = 4/\rho - 2` exactly
 (:func:`flip_amplitude`).
 
 :func:`sampled_eta` is Theorem 2 for the sampled surface: with
-``s[k+1] = s[k] - h f(s[k]) + h n1[k]`` and ``|n1| <= N``, the smallest
-``eta`` whose interval ``[-eta, eta]`` the map keeps invariant. For
-``h ks <= 1`` the map is monotone and ``eta`` is the paper's (Eq. 40); beyond,
-the map folds near ``s = 0`` and ``eta`` grows.
+:math:`s[k+1] = s[k] - h f(s[k]) + h\, n_1[k]` (Eq. 35) and :math:`\lvert n_1 \rvert \le N`,
+the smallest :math:`\eta` whose interval :math:`[-\eta, \eta]` the map keeps invariant. For
+:math:`h k_s \le 1` the map is monotone and :math:`\eta` is the paper's (Eq. 40); beyond,
+the map folds near :math:`s = 0` and :math:`\eta` grows.
 """
 
 from __future__ import annotations
@@ -43,9 +48,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
 from .. import _validate
+from .._brent import root
 from ..errors import ParameterError
 from .theorems import theorem2
 
@@ -219,9 +224,8 @@ def _boundary(rho: float, h: float, kp: float, ki: float, delay: int) -> Sampled
         lo, hi = float(_SCAN[unstable[0] - 1]), float(_SCAN[unstable[0]])
         # The exact crossing of 1, unless rounding already lifts the stable end above it.
         level = 1.0 if radius[unstable[0] - 1] < 1.0 else _UNSTABLE
-        x = float(brentq(lambda y: float(_radius_at(rho, kp, ki, h, delay,
-                                                    np.array([y]))[0]) - level,
-                         lo, hi, xtol=1e-14, rtol=1e-10))
+        x = root(lambda y: float(_radius_at(rho, kp, ki, h, delay, np.array([y]))[0]) - level,
+                 lo, hi, xtol=1e-14, rtol=1e-10)
     kind, freq = _critical(rho, kp, ki, h, delay, max(x, float(_SCAN[0])))
     return SampledBoundary(rho=rho, h=h, kp=kp, ki=ki, delay=delay, ks_max=x / h,
                            slope_h_max=x, kind="none" if x == 0.0 else kind, frequency=freq,

@@ -1,14 +1,16 @@
-"""Theorems 1 and 2, and a tight bound beyond them.
+r"""Theorems 1 and 2, and a tight bound beyond them.
 
 These are the numbers that turn an accuracy wish into gains.
 
-All per joint. Conventions and errata: ``docs/conventions.md`` items 5-7.
+All per joint. Conventions and errata: :doc:`docs/conventions.md </conventions>` items 5-7.
 
-Theorem 1 (Eqs. 11, 14). With ``Lambda = [[0, 1], [-KI, -Kp]]`` and
-``||expm(Lambda t)|| <= K exp(-kappa t)`` for all ``t >= 0``, a surface kept
-within ``|s| <= gamma`` keeps the error to the predicted trajectory within
-``eps1 = (K / kappa) gamma`` and its derivative within
-``eps2 = gamma (1 + Z K / kappa)``, ``Z = ||[Kp, KI]||``. ``K`` is computed
+Theorem 1 (Eqs. 11, 14). With
+:math:`\Lambda = \left[\begin{smallmatrix} 0 & 1 \\ -K_I & -K_p \end{smallmatrix}\right]` and
+:math:`\lVert e^{\Lambda t} \rVert \le K e^{-\kappa t}` for all :math:`t \ge 0`, a surface
+kept within :math:`\lvert s \rvert \le \gamma` keeps the error to the predicted trajectory
+within :math:`\varepsilon_1 = (K / \kappa)\, \gamma` and its derivative within
+:math:`\varepsilon_2 = \gamma\, (1 + Z K / \kappa)`,
+:math:`Z = \lVert [K_p, K_I] \rVert`. :math:`K` is computed
 (the paper's K = 4 at kappa = 2.715 for a double pole at -6 is an
 underestimate: the smallest valid K there is 4.176, errata 5).
 
@@ -21,15 +23,22 @@ impulse response, which is the total variation of the homogeneous solution
 error adds the direct feed-through: ``1 + TV(phi')``, ``2 + 2 / e^2`` for a
 double pole. Both are in closed form for every pole pattern.
 
-Theorem 2 (Eqs. 39-40, sign of errata 6). For ``|n1| <= N``,
-``eta = sqrt(alpha1^2 + beta1) - alpha1`` with
-``alpha1 = delta/2 + (kx2 - N)/(2 kx1)``, ``beta1 = delta N / kx1``: ``dV/dt < 0``
-while ``|s| > eta``, so a surface that starts at 0 stays within ``eta``.
+Theorem 2 (Eqs. 39-40, sign of errata 6). For :math:`\lvert n_1 \rvert \le N`,
+
+.. math::
+
+   \eta = \sqrt{\alpha_1^2 + \beta_1} - \alpha_1, \qquad
+   \alpha_1 = \frac{\delta}{2} + \frac{k_{x2} - N}{2 k_{x1}}, \qquad
+   \beta_1 = \frac{\delta N}{k_{x1}} \tag{40}
+
+:math:`\dot V < 0` while :math:`\lvert s \rvert > \eta`, so a surface that starts at 0
+stays within :math:`\eta`.
 
 Sampled loop (beyond the paper). Both theorems are continuous-time. The
-sampled loop's stability boundary (``h (Kp + kx1 + kx2/delta) < 4/rho - 2``
-at the flip, with complex pairs first at small ``rho``) and Theorem 2's
-counterpart for the sampled surface are in :mod:`ivsrc.analysis.sampled_loop`.
+sampled loop's stability boundary
+(:math:`h (K_p + k_{x1} + k_{x2}/\delta) < 4/\rho - 2` at the flip, with complex pairs
+first at small :math:`\rho`) and Theorem 2's counterpart for the sampled surface are in
+:mod:`ivsrc.analysis.sampled_loop`.
 """
 
 from __future__ import annotations
@@ -38,9 +47,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 from .. import _validate
+from .._brent import minimize_bounded
 from ..control.surface import IntegralSlidingSurface, homogeneous_response
 from ..errors import ParameterError
 
@@ -124,10 +133,10 @@ def k_for_kappa(surface: IntegralSlidingSurface, kappa: float) -> float:
     best = float(np.max(f))
     interior = np.flatnonzero((f[1:-1] >= f[:-2]) & (f[1:-1] >= f[2:])) + 1
     for i in interior[np.argsort(f[interior])[::-1][:3]]:
-        res = minimize_scalar(
+        _, low = minimize_bounded(
             lambda x: -float(_scaled_expm_norm(surface, np.array([x]), kappa)[0]),
-            bounds=(t[i - 1], t[i + 1]), method="bounded", options={"xatol": 1e-12})
-        best = max(best, -float(res.fun))
+            t[i - 1], t[i + 1], xatol=1e-12)
+        best = max(best, -low)
     return best
 
 
@@ -147,9 +156,8 @@ def optimal_kappa(surface: IntegralSlidingSurface) -> tuple[float, float]:
     i = int(np.argmin(ratios))
     lo = grid[i - 1] if i > 0 else 1e-6 * alpha
     hi = grid[i + 1] if i + 1 < grid.size else alpha * (1 - 1e-6)
-    res = minimize_scalar(lambda k: k_for_kappa(surface, k) / k, bounds=(lo, hi),
-                          method="bounded", options={"xatol": 1e-7 * alpha})
-    kappa = float(res.x)
+    kappa, _ = minimize_bounded(lambda k: k_for_kappa(surface, k) / k, lo, hi,
+                                xatol=1e-7 * alpha)
     return kappa, k_for_kappa(surface, kappa)
 
 

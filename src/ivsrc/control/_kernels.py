@@ -1,4 +1,4 @@
-"""Compiled element-wise kernels of the control step (private; numba).
+"""Element-wise kernels of the control step, compiled by numba once hot (private; ivsrc._jit).
 
 The control step runs every sample, and at the sizes of robot arms (2-30
 joints) numpy's per-call overhead, not arithmetic, dominates it: the
@@ -10,13 +10,14 @@ element-wise, so joints cannot couple through these kernels.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from .._jit import kernel, register
 
-@numba.njit(cache=True)
+
+@kernel()
 def loop_command(x1: np.ndarray, x2: np.ndarray, acc_d: np.ndarray, gains: np.ndarray,
-                 half_h: float, state: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover
+                 half_h: float, state: np.ndarray, out: np.ndarray) -> None:
     """One sample of every joint loop (see :class:`ivsrc.control.loop.LoopBank`).
 
     ``gains`` rows: ``Kp, KI, kx1, kx2, delta`` and the switching law's code;
@@ -28,10 +29,10 @@ def loop_command(x1: np.ndarray, x2: np.ndarray, acc_d: np.ndarray, gains: np.nd
         out[i] = _joint(x1[i], x2[i], acc_d[i], gains, half_h, state, i)
 
 
-@numba.njit(cache=True)
+@kernel()
 def loop_command_flat(ref: np.ndarray, theta: np.ndarray, v: np.ndarray, gains: np.ndarray,
                       half_h: float, state: np.ndarray, out: np.ndarray,
-                      last: np.ndarray) -> bool:  # pragma: no cover - compiled
+                      last: np.ndarray) -> bool:
     """:func:`loop_command` with ``X1 = theta_d - theta`` and ``X2 = dtheta_d - v`` fused in.
 
     ``ref`` rows: ``theta_d, dtheta_d, ddtheta_d``. For a flat configuration
@@ -53,9 +54,9 @@ def loop_command_flat(ref: np.ndarray, theta: np.ndarray, v: np.ndarray, gains: 
     return True
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline=True)
 def _joint(e: float, x2: float, acc_d: float, gains: np.ndarray, half_h: float,
-           state: np.ndarray, i: int) -> float:  # pragma: no cover - compiled
+           state: np.ndarray, i: int) -> float:
     kp, ki, kx1, kx2, delta = gains[0, i], gains[1, i], gains[2, i], gains[3, i], gains[4, i]
     state[0, i] += half_h * (state[1, i] + e)
     state[1, i] = e
@@ -71,10 +72,10 @@ def _joint(e: float, x2: float, acc_d: float, gains: np.ndarray, half_h: float,
     return acc_d + kp * x2 + ki * e  # a law computed after the kernel
 
 
-@numba.njit(cache=True)
+@kernel(eager=True)
 def batch_command(ref: np.ndarray, theta: np.ndarray, v: np.ndarray, gains: np.ndarray,
                   half_h: float, state: np.ndarray, v_prev: np.ndarray, inv_h: float,
-                  out: np.ndarray, ok: np.ndarray) -> None:  # pragma: no cover - compiled
+                  out: np.ndarray, ok: np.ndarray) -> None:
     """:func:`loop_command_flat` then :func:`acceleration_error` for a batch of arms.
 
     Row ``b`` of every array is arm ``b``, as one arm's arrays are in the single
@@ -100,27 +101,27 @@ def batch_command(ref: np.ndarray, theta: np.ndarray, v: np.ndarray, gains: np.n
             v_prev[b, i] = v[b, i]
 
 
-@numba.njit(cache=True)
+@kernel()
 def acceleration_error(accel: np.ndarray, dq: np.ndarray, dq_prev: np.ndarray, inv_h: float,
-                       out: np.ndarray) -> None:  # pragma: no cover - compiled
+                       out: np.ndarray) -> None:
     """``out = accel - (dq - dq_prev) / h``, then ``dq_prev = dq`` (Eqs. 26-27)."""
     for i in range(dq.shape[0]):
         out[i] = accel[i] - (dq[i] - dq_prev[i]) * inv_h
         dq_prev[i] = dq[i]
 
 
-@numba.njit(cache=True)
-def accumulate(tau: np.ndarray, tau_prev: np.ndarray) -> None:  # pragma: no cover - compiled
+@kernel()
+def accumulate(tau: np.ndarray, tau_prev: np.ndarray) -> None:
     """``tau += tau_prev``, then ``tau_prev = tau`` (Eq. 25's ``tau(t-h) + ...``, remembered)."""
     for i in range(tau.shape[0]):
         tau[i] += tau_prev[i]
         tau_prev[i] = tau[i]
 
 
-@numba.njit(cache=True)
+@kernel(eager=True)
 def jerk_phases(local: np.ndarray, begin: np.ndarray, end: np.ndarray, jerk: np.ndarray,
                 acc: np.ndarray, vel: np.ndarray, pos: np.ndarray,
-                out: np.ndarray) -> None:  # pragma: no cover - compiled
+                out: np.ndarray) -> None:
     """State of seven-phase constant-jerk profiles at times ``local`` (one segment).
 
     ``begin``, ``end``, ``jerk``, ``acc``, ``vel``, ``pos``: shape ``(n, 7)``, each
@@ -138,3 +139,6 @@ def jerk_phases(local: np.ndarray, begin: np.ndarray, end: np.ndarray, jerk: np.
             out[0, k, i] = p + dt * (v + dt * (a / 2 + dt * j / 6))
             out[1, k, i] = v + dt * (a + dt * j / 2)
             out[2, k, i] = a + dt * j
+
+
+register(globals())

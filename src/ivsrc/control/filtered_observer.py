@@ -6,7 +6,7 @@ and its loops use that velocity too: on an encoder whose velocity is a
 backward difference, every count becomes a torque step of roughly
 ``J_N (1/h + Kp + kx1 + kx2/delta)`` times the velocity noise. This observer
 keeps the time-delay estimate and adds two first-order filters from the
-time-delay-control literature (``docs/sensors.md`` for the trade-off):
+time-delay-control literature (:doc:`docs/sensors.md </sensors>` for the trade-off):
 
 1. **Velocity** (``bandwidth``): an acceleration-aided complementary filter.
    Between samples the velocity is predicted from the acceleration the

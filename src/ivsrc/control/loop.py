@@ -1,11 +1,14 @@
-"""Per-joint IVSRC loops: one joint's surface, switching term and integral state.
+r"""Per-joint IVSRC loops: one joint's surface, switching term and integral state.
 
-Each joint ``i`` runs its own loop (``docs/conventions.md``, last open
-point; paper Eqs. 31-33). From the sampled errors ``X1 = theta_d - theta``
-and ``X2 = dtheta_d - dtheta`` and the reference acceleration ``ddtheta_d``
-it returns the acceleration command::
+Each joint ``i`` runs its own loop (:doc:`docs/conventions.md </conventions>`, last open
+point; paper Eqs. 31-33). From the sampled errors :math:`X_1 = \theta_d - \theta`
+and :math:`X_2 = \dot\theta_d - \dot\theta` and the reference acceleration
+:math:`\ddot\theta_d` it returns the acceleration command
 
-    v = ddtheta_d + Kp X2 + KI X1 + kx1 s + kx2 sigma,   sigma = s / (|s| + delta)
+.. math::
+
+   v = \ddot\theta_d + K_p X_2 + K_I X_1 + k_{x1} s + k_{x2} \sigma, \qquad
+   \sigma = \frac{s}{\lvert s \rvert + \delta}
 
 (the modified equivalent control of Eq. 32 as corrected by errata 3, plus
 the continuous switching term of Eq. 33 divided by ``J_N``, which the
@@ -13,7 +16,7 @@ observer multiplies back). For regulation ``ddtheta_d = 0``.
 
 Discretization of the integral state ``X0`` (the one choice that decides
 whether the sampled loop follows the prediction): the trapezoidal rule
-``X0[k] = X0[k-1] + h (X1[k-1] + X1[k]) / 2``. Under the zero-order hold
+:math:`X_0[k] = X_0[k-1] + \tfrac{h}{2} \left(X_1[k-1] + X_1[k]\right)`. Under the zero-order hold
 the plant's acceleration is nearly constant over a sample, so ``X1`` is
 nearly quadratic in time and the trapezoid is exact to ``O(h^3)`` per
 step; the rectangle rule ``X0 += h X1`` lags by ``h X1 / 2``, which the loop

@@ -1,10 +1,15 @@
-"""Observers: acceleration commands -> torque, estimating what the model misses.
+r"""Observers: acceleration commands -> torque, estimating what the model misses.
 
 The default is the paper's time-delay disturbance observer on the nominal
-inertia ``J_N``, Eqs. (25)-(30) with errata 2: at sample ``t``::
+inertia ``J_N``, Eqs. (25)-(30) with errata 2: at sample :math:`t`
 
-    qdd_est(t) = (dq(t) - dq(t-h)) / h                       (27, errata 2)
-    tau(t)     = tau(t-h) + J_N (v(t) - qdd_est(t))          (25, 26, 31-33)
+.. math::
+   :nowrap:
+
+   \begin{align*}
+   \hat{\ddot q}(t) &= \frac{\dot q(t) - \dot q(t-h)}{h} \tag{27, errata 2} \\
+   \tau(t) &= \tau(t-h) + J_N \left(v(t) - \hat{\ddot q}(t)\right) \tag{25, 26, 31-33}
+   \end{align*}
 
 where ``v`` stacks the joints' acceleration commands (:mod:`ivsrc.control.loop`).
 ``tau(t-h) - J_N qdd_est`` estimates everything but ``J_N qdd`` (gravity,
@@ -33,11 +38,11 @@ where the command has brought the velocity, because friction acts on the
 velocity the joint has over the sample, not the one measured at its start:
 on a light, heavily damped joint (z1's wrist: ``h b/J = 2.6`` at 2 ms) the
 velocity changes within the sample as much as the whole motion's friction
-torque is worth (``docs/friction.md`` measures both choices). A nominal model
+torque is worth (:doc:`docs/friction.md </friction>` measures both choices). A nominal model
 without friction gives the paper's observer, bit for bit.
 
 At the first sample ``tau(t-h)`` and ``dq(t-h)`` do not exist; as the paper
-leaves open (``docs/conventions.md``: it computes ``tau_c(0)`` "off-line
+leaves open (:doc:`docs/conventions.md </conventions>`: it computes ``tau_c(0)`` "off-line
 from the model") they are the nominal model's generalized force at the
 initial state, ``rnea_N(q0, dq0, 0)``, and ``dq(0)``.
 

@@ -1,10 +1,12 @@
-"""The ideal sliding ("predicted") trajectory, known before the motion.
+r"""The ideal sliding ("predicted") trajectory, known before the motion.
 
-While ``s = 0`` each joint's error ``e = theta_d - theta`` solves Eq. (8),
-``e'' + Kp e' + KI e = 0``, from the error and its rate at the instant the
+While :math:`s = 0` each joint's error :math:`e = \theta_d - \theta` solves Eq. (8),
+:math:`\ddot e + K_p \dot e + K_I e = 0`, from the error and its rate at the instant the
 surface was seeded (Eq. 7), so the joint follows
 
-    q_s*(t) = theta_d(t) - e*(t)                              (8, 9)
+.. math::
+
+   q_s^*(t) = \theta_d(t) - e^*(t) \tag{8, 9}
 
 in closed form (:func:`ivsrc.control.surface.error_responses`). The paper
 seeds once, at ``t = 0``. A controller that re-seeds a joint's surface later

@@ -3,7 +3,7 @@
 A :class:`Reference` gives, at time ``t``, the desired joint coordinates
 ``theta_d`` [rad or m], velocities ``dtheta_d`` and accelerations
 ``ddtheta_d`` of every controlled joint. The controller's errors are
-``X1 = theta_d - theta`` and ``X2 = dtheta_d - v`` (``docs/conventions.md``,
+``X1 = theta_d - theta`` and ``X2 = dtheta_d - v`` (:doc:`docs/conventions.md </conventions>`,
 Symbols) and its command carries the reference acceleration of Eq. (32)
 (errata 3), so tracking and regulation are one loop: the paper's regulation
 is :class:`ConstantReference`, with ``dtheta_d = ddtheta_d = 0``.

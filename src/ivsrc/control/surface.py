@@ -1,25 +1,31 @@
-"""The integral sliding surface and its ideal sliding ("predicted") trajectory.
+r"""The integral sliding surface and its ideal sliding ("predicted") trajectory.
 
-Per joint (``docs/conventions.md``, Symbols; paper Eqs. 6-10), with the
-reference ``theta_d(t)`` (:mod:`ivsrc.control.reference`; a constant ``qd``
-in the paper)::
+Per joint (:doc:`docs/conventions.md </conventions>`, Symbols; paper Eqs. 6-10), with the
+reference :math:`\theta_d(t)` (:mod:`ivsrc.control.reference`; a constant :math:`q_d`
+in the paper):
 
-    X1 = theta_d - theta,  X2 = dtheta_d - dtheta,  X0 = X0(0) + integral of X1
-    s  = X2 + Kp X1 + KI X0                                   (6)
-    X0(0) = -(X2(0) + Kp X1(0)) / KI   =>  s(0) = 0           (7)
-    e'' + Kp e' + KI e = 0,  e = theta_d - q_s*               (8)
-    Lambda = [[0, 1], [-KI, -Kp]]                             (10, errata 1)
+.. math::
+   :nowrap:
+
+   \begin{align*}
+   & X_1 = \theta_d - \theta, \quad X_2 = \dot\theta_d - \dot\theta, \quad
+     X_0 = X_0(0) + \textstyle\int_0^t X_1 \\
+   & s = X_2 + K_p X_1 + K_I X_0 \tag{6} \\
+   & X_0(0) = -\frac{X_2(0) + K_p X_1(0)}{K_I} \;\Rightarrow\; s(0) = 0 \tag{7} \\
+   & \ddot e + K_p \dot e + K_I e = 0, \quad e = \theta_d - q_s^* \tag{8} \\
+   & \Lambda = \begin{bmatrix} 0 & 1 \\ -K_I & -K_p \end{bmatrix} \tag{10, errata 1}
+   \end{align*}
 
 Eq. (10) as printed swaps ``Kp`` and ``KI``; this module uses the convention
-of Eqs. (6) and (8) throughout (errata 1): a double pole at ``-p`` is
-``Kp = 2p``, ``KI = p^2``.
+of Eqs. (6) and (8) throughout (errata 1): a double pole at :math:`-p` is
+:math:`K_p = 2p`, :math:`K_I = p^2`.
 
 The ideal sliding error is computed in closed form,
-``e(t) = exp(m t) [e0 C(t) + (de0 - m e0) t S(t)]`` with ``m = -Kp/2``,
-``d^2 = Kp^2/4 - KI``, ``C = cosh(d t)`` and ``S = sinh(d t)/(d t)`` (their
-trigonometric forms when ``d^2 < 0``). ``S`` is evaluated by a series near
-``d t = 0``, so the formula is exact and smooth through the repeated pole,
-where an eigen-decomposition of ``Lambda`` is defective.
+:math:`e(t) = e^{m t} \left[e_0 C(t) + (\dot e_0 - m e_0)\, t\, S(t)\right]` with
+:math:`m = -K_p/2`, :math:`d^2 = K_p^2/4 - K_I`, :math:`C = \cosh(d t)` and
+:math:`S = \sinh(d t)/(d t)` (their trigonometric forms when :math:`d^2 < 0`). :math:`S` is
+evaluated by a series near :math:`d t = 0`, so the formula is exact and smooth through the
+repeated pole, where an eigen-decomposition of :math:`\Lambda` is defective.
 """
 
 from __future__ import annotations
@@ -107,7 +113,10 @@ class IntegralSlidingSurface:
 
     @property
     def lambda_matrix(self) -> np.ndarray:
-        """``Lambda = [[0, 1], [-KI, -Kp]]`` of Eq. (10) (errata 1)."""
+        r"""The state matrix of Eq. (10), as errata 1 reads it.
+
+        .. math:: \Lambda = \begin{bmatrix} 0 & 1 \\ -K_I & -K_p \end{bmatrix}
+        """
         return np.array([[0.0, 1.0], [-self.ki, -self.kp]])
 
     def initial_integral(self, x1: float, x2: float) -> float:
@@ -121,7 +130,7 @@ class IntegralSlidingSurface:
         return -(x2 + self.kp * x1) / self.ki
 
     def value(self, x0: float, x1: float, x2: float) -> float:
-        """Surface value ``s = X2 + Kp X1 + KI X0`` [rad/s] (Eq. 6)."""
+        """Surface value :math:`s = X_2 + K_p X_1 + K_I X_0` [rad/s] (Eq. 6)."""
         return x2 + self.kp * x1 + self.ki * x0
 
     def error_response(self, t: np.ndarray, e0: float, de0: float

@@ -1,14 +1,17 @@
-"""Switching laws: the term that pulls the sliding variable ``s`` back to 0 (a loop's part).
+r"""Switching laws: the term that pulls the sliding variable ``s`` back to 0 (a loop's part).
 
 Each joint's acceleration command is the equivalent control plus a switching
-term (:mod:`ivsrc.control.loop`)::
+term (:mod:`ivsrc.control.loop`):
 
-    v = ddtheta_d + Kp X2 + KI X1 + term(s)
+.. math::
 
-The paper's term (Eq. 33, divided by ``J_N``) is ``kx1 s + kx2 s / (|s| + delta)``:
-linear near ``s = 0`` with slope ``kx1 + kx2/delta`` and bounded by ``kx1 |s| + kx2``
-far from it, so the loop's gain falls when ``|s|`` is much larger than
-``delta``. Other laws are one subclass of :class:`SwitchingLaw`:
+   v = \ddot\theta_d + K_p X_2 + K_I X_1 + \mathrm{term}(s)
+
+The paper's term (Eq. 33, divided by :math:`J_N`) is
+:math:`k_{x1} s + k_{x2} \frac{s}{\lvert s \rvert + \delta}`: linear near :math:`s = 0` with
+slope :math:`k_{x1} + k_{x2}/\delta` and bounded by :math:`k_{x1} \lvert s \rvert + k_{x2}`
+far from it, so the loop's gain falls when :math:`\lvert s \rvert` is much larger than
+:math:`\delta`. Other laws are one subclass of :class:`SwitchingLaw`:
 
 - :class:`PaperSwitching` (the default): the paper's continuous term;
 - :class:`LinearSwitching`: ``(kx1 + kx2/delta) s``, the paper's slope everywhere;
@@ -68,7 +71,7 @@ class SwitchingLaw(ABC):
 
 @dataclass(frozen=True)
 class PaperSwitching(SwitchingLaw):
-    """The paper's continuous switching, ``kx1 s + kx2 s / (|s| + delta)`` (Eq. 33)."""
+    r"""The paper's continuous switching (Eq. 33), :math:`k_{x1} s + k_{x2} s/(|s| + \delta)`."""
 
     code: ClassVar[int | None] = 0
     kind: ClassVar[str] = "paper"

@@ -1,13 +1,18 @@
-"""Time-delay estimation plus a law on an integral surface: what IVSRC's rivals share.
+r"""Time-delay estimation plus a law on an integral surface: what IVSRC's rivals share.
 
 IVSRC's rivals that use the same time-delay estimate (:mod:`ivsrc.control.observer`)
 differ from it only in the acceleration command they hand the observer. Each
 is a :class:`TDELaw`: from the sampled errors ``X1 = theta_d - theta``,
 ``X2 = dtheta_d - dtheta`` and the integral state ``X0`` it forms the integral
-surface of Eq. (6) and the command::
+surface of Eq. (6) and the command
 
-    s = X2 + Kp X1 + KI X0
-    v = ddtheta_d + Kp X2 + KI X1 + term(s)
+.. math::
+   :nowrap:
+
+   \begin{align*}
+   s &= X_2 + K_p X_1 + K_I X_0 \tag{6} \\
+   v &= \ddot\theta_d + K_p X_2 + K_I X_1 + \mathrm{term}(s)
+   \end{align*}
 
 ``term`` is the rival's (zero for time-delay control, super-twisting,
 an adaptive switching gain). The integral state starts where ``s = 0``

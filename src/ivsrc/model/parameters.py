@@ -5,7 +5,7 @@ scales masses and rotational inertias (globally or per link) and adds point
 -mass payloads; :func:`build_model` applies it to a copy of the robot's model.
 The paper's "10 % modeling error" is ``ParameterSet(mass_scale=1.1)`` on the
 plant, its "1 kg unknown payload" a :class:`Payload` of 1 kg at the tip of
-link 2 (``docs/conventions.md``, "What the paper leaves open").
+link 2 (:doc:`docs/conventions.md </conventions>`, "What the paper leaves open").
 
 A parameter set also holds the joints' friction (viscous and Coulomb, the
 URDF's ``<dynamics damping friction>``) and rotor inertia (Pinocchio's

@@ -1,6 +1,6 @@
 """The paper's Section 3, reproduced: cases 1-3, surfaces 1-3, four baselines.
 
-Scenario definitions follow ``docs/conventions.md`` ("What the paper leaves
+Scenario definitions follow :doc:`docs/conventions.md </conventions>` ("What the paper leaves
 open"), with the numbers of :mod:`ivsrc.constants`: ``two_link``, ``q0 = 0``,
 target (90, -60) deg, h = 2 ms, 3 s, cold
 start (the observer's first sample is the nominal model's force). Case 1: no
@@ -239,25 +239,27 @@ def reproduce(*, with_design: bool = True, progress: Progress | None = None) -> 
         with_design: Also run IVSRC with gains from :func:`ivsrc.analysis.design.design`
             (eps1 = 0.2 deg over +-10 % masses and a 0-1 kg payload).
         progress: Called as ``progress(done, total, label)`` after each step; the
-            total grows by the designed gains' runs once a design is found.
+            total is fixed before the first (a design that finds no gains counts its
+            runs as skipped).
     """
     scenarios = {**CASES, **SURFACES}
     runner = _Runner(progress or silent,
-                     total=len(scenarios) + 4 * len(CASES) + (1 if with_design else 0)
-                     + len(TRACKERS) * len(TRACKING))
+                     total=len(scenarios) + 4 * len(CASES)
+                     + ((1 + len(CASES)) if with_design else 0) + len(TRACKERS) * len(TRACKING))
     runner.ivsrc(CONTROLLERS[0], scenarios, PAPER_GAINS)
     report = None
     if with_design:
         report = design(runner.base, eps1=PAPER_EPS1,
                         uncertainty=UncertaintySet(mass_error=PAPER_MASS_ERROR,
                                                    payload=PAPER_PAYLOAD))
-        if report.ok:
-            runner.total += len(CASES)
         runner.tick(f"design (eps1 = {math.degrees(PAPER_EPS1):g} deg, "
                     f"+-{PAPER_MASS_ERROR:.0%}, 0-{PAPER_PAYLOAD:g} kg)")
         if report.ok:
             runner.ivsrc(CONTROLLERS[1], CASES, {"kx1": report.kx1, "kx2": report.kx2,
                                                  "delta": report.delta})
+        else:
+            for scen in CASES:
+                runner.tick(f"{CONTROLLERS[1]}, {scen}: skipped (no design)")
     tuning = runner.baselines()
     runner.tracking()
     return Reproduction(results=runner.runs, design=report, baseline_tuning=tuning)

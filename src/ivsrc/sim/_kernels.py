@@ -1,4 +1,4 @@
-"""Compiled stage arithmetic of the plant's RK4 step (private; numba).
+"""Stage arithmetic of the plant's RK4 step, compiled by numba once hot (private; ivsrc._jit).
 
 On a flat configuration space (``nq == nv``) ``pin.integrate`` is an
 addition, and the dozen numpy operations of an RK4 step cost more than the
@@ -7,37 +7,40 @@ arithmetic they do at arm sizes; each kernel is one compiled loop.
 
 from __future__ import annotations
 
-import numba
+import math
+
 import numpy as np
 
+from .._jit import kernel, register
 
-@numba.njit(cache=True)
+
+@kernel()
 def rk4_stage(q: np.ndarray, v: np.ndarray, dq: np.ndarray, a: np.ndarray,
-              c: float) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - compiled
+              c: float) -> tuple[np.ndarray, np.ndarray]:
     """An RK4 stage state on a flat configuration space: ``(q + c dq, v + c a)``."""
     return q + c * dq, v + c * a
 
 
-@numba.njit(cache=True)
+@kernel()
 def rk4_stage_into(q: np.ndarray, v: np.ndarray, dq: np.ndarray, a: np.ndarray, c: float,
-                   q_out: np.ndarray, v_out: np.ndarray) -> None:  # pragma: no cover - compiled
+                   q_out: np.ndarray, v_out: np.ndarray) -> None:
     """:func:`rk4_stage` written into ``q_out``, ``v_out`` (no arrays allocated)."""
     for i in range(q.shape[0]):
         q_out[i] = q[i] + c * dq[i]
         v_out[i] = v[i] + c * a[i]
 
 
-@numba.njit(cache=True)
+@kernel()
 def rk4_finish(q: np.ndarray, v: np.ndarray, v2: np.ndarray, v3: np.ndarray, v4: np.ndarray,
                a1: np.ndarray, a2: np.ndarray, a3: np.ndarray, a4: np.ndarray,
-               sixth: float) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - compiled
+               sixth: float) -> tuple[np.ndarray, np.ndarray]:
     """The RK4 update ``q + dt/6 (v + 2 v2 + 2 v3 + v4)``, ``v + dt/6 (a1 + 2 a2 + 2 a3 + a4)``."""
     return (q + sixth * (v + 2.0 * (v2 + v3) + v4),
             v + sixth * (a1 + 2.0 * (a2 + a3) + a4))
 
 
-@numba.njit(cache=True)
-def exceeds(tau: np.ndarray, limit: np.ndarray) -> bool:  # pragma: no cover - compiled
+@kernel()
+def exceeds(tau: np.ndarray, limit: np.ndarray) -> bool:
     """Whether any ``|tau_i| > limit_i``."""
     for i in range(tau.shape[0]):
         if abs(tau[i]) > limit[i]:
@@ -46,9 +49,9 @@ def exceeds(tau: np.ndarray, limit: np.ndarray) -> bool:  # pragma: no cover - c
 
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline=True)
 def _joint_friction(tau: float, w: float, b: float, c: float,
-                    inv_vc: float) -> float:  # pragma: no cover - compiled
+                    inv_vc: float) -> float:
     """``tau - b w - c tanh(w / v_c)``, skipping ``tanh`` where ``c = 0``.
 
     The same number (subtracting ``0 tanh`` changes nothing), and the common case:
@@ -57,22 +60,22 @@ def _joint_friction(tau: float, w: float, b: float, c: float,
     """
     out = tau - b * w
     if c != 0.0:
-        out = out - c * np.tanh(w * inv_vc)
+        out = out - c * math.tanh(w * inv_vc)  # libm's, as Python's: the same in both forms
     return out
 
 
-@numba.njit(cache=True)
+@kernel()
 def friction_into(tau: np.ndarray, v: np.ndarray, law: np.ndarray,
-                  out: np.ndarray) -> None:  # pragma: no cover - compiled
+                  out: np.ndarray) -> None:
     """``out = tau - b v - c tanh(v / v_c)`` with ``law = [b, c, 1/v_c]`` (rows, per joint)."""
     for i in range(tau.shape[0]):
         out[i] = _joint_friction(tau[i], v[i], law[0, i], law[1, i], law[2, i])
 
 
-@numba.njit(cache=True)
+@kernel()
 def rk4_stage_friction_into(q: np.ndarray, v: np.ndarray, dq: np.ndarray, a: np.ndarray,
                             c: float, tau: np.ndarray, law: np.ndarray,
-                            out: np.ndarray) -> None:  # pragma: no cover - compiled
+                            out: np.ndarray) -> None:
     """An RK4 stage and the torque its bodies feel, into the rows of ``out = [q, v, tau]``.
 
     One call with few arguments: a compiled call's cost grows with its arguments.
@@ -84,19 +87,19 @@ def rk4_stage_friction_into(q: np.ndarray, v: np.ndarray, dq: np.ndarray, a: np.
         out[2, i] = _joint_friction(tau[i], w, law[0, i], law[1, i], law[2, i])
 
 
-@numba.njit(cache=True)
+@kernel(eager=True)
 def batch_friction(tau: np.ndarray, v: np.ndarray, law: np.ndarray,
-                   out: np.ndarray) -> None:  # pragma: no cover - compiled
+                   out: np.ndarray) -> None:
     """:func:`friction_into` for a batch: ``(B, n)`` arrays, one arm per row."""
     for b in range(tau.shape[0]):
         for i in range(tau.shape[1]):
             out[b, i] = _joint_friction(tau[b, i], v[b, i], law[0, i], law[1, i], law[2, i])
 
 
-@numba.njit(cache=True)
+@kernel(eager=True)
 def batch_stage_friction(q: np.ndarray, v: np.ndarray, dq: np.ndarray, a: np.ndarray,
                          c: float, tau: np.ndarray, law: np.ndarray, q_out: np.ndarray,
-                         v_out: np.ndarray, t_out: np.ndarray) -> None:  # pragma: no cover
+                         v_out: np.ndarray, t_out: np.ndarray) -> None:
     """:func:`rk4_stage_friction_into` for a batch (2-D arrays, one arm per row)."""
     for b in range(q.shape[0]):
         for i in range(q.shape[1]):
@@ -106,10 +109,10 @@ def batch_stage_friction(q: np.ndarray, v: np.ndarray, dq: np.ndarray, a: np.nda
             t_out[b, i] = _joint_friction(tau[b, i], w, law[0, i], law[1, i], law[2, i])
 
 
-@numba.njit(cache=True)
+@kernel(eager=True)
 def batch_finish(q: np.ndarray, v: np.ndarray, v2: np.ndarray, v3: np.ndarray,
                  v4: np.ndarray, a1: np.ndarray, a2: np.ndarray, a3: np.ndarray,
-                 a4: np.ndarray, sixth: float) -> None:  # pragma: no cover - compiled
+                 a4: np.ndarray, sixth: float) -> None:
     """:func:`rk4_finish` for a batch, written into ``q`` and ``v`` (2-D, one arm per row)."""
     for i in range(q.shape[0]):
         for b in range(q.shape[1]):
@@ -117,9 +120,9 @@ def batch_finish(q: np.ndarray, v: np.ndarray, v2: np.ndarray, v3: np.ndarray,
             v[i, b] = v[i, b] + sixth * (a1[i, b] + 2.0 * (a2[i, b] + a3[i, b]) + a4[i, b])
 
 
-@numba.njit(cache=True)
+@kernel(eager=True)
 def batch_exceeds(tau: np.ndarray, limit: np.ndarray,
-                  ok: np.ndarray) -> None:  # pragma: no cover - compiled
+                  ok: np.ndarray) -> None:
     """``ok[b] = False`` for every arm (row of ``tau``) with some ``|tau_i| > limit_i``."""
     for b in range(tau.shape[0]):
         for i in range(tau.shape[1]):
@@ -127,9 +130,9 @@ def batch_exceeds(tau: np.ndarray, limit: np.ndarray,
                 ok[b] = False
 
 
-@numba.njit(cache=True)
+@kernel()
 def _dry_sweep(a: np.ndarray, r: np.ndarray, t: np.ndarray,
-               v: np.ndarray) -> float:  # pragma: no cover - compiled
+               v: np.ndarray) -> float:
     """One coordinate-descent sweep on ``0.5 v'Av - r'v + sum t_i |v_i|``; the largest change.
 
     Each joint's exact minimizer with the others held is a soft threshold, so a
@@ -155,9 +158,9 @@ def _dry_sweep(a: np.ndarray, r: np.ndarray, t: np.ndarray,
     return change
 
 
-@numba.njit(cache=True)
+@kernel()
 def _dry_polish(a: np.ndarray, r: np.ndarray, t: np.ndarray, v: np.ndarray,
-                out: np.ndarray) -> bool:  # pragma: no cover - compiled
+                out: np.ndarray) -> bool:
     """The exact minimizer for ``v``'s stick/slip pattern, into ``out``, if it is consistent.
 
     Slipping joints keep their direction and carry ``-t_i sign(v_i)``; stuck ones
@@ -196,9 +199,9 @@ def _dry_polish(a: np.ndarray, r: np.ndarray, t: np.ndarray, v: np.ndarray,
     return True
 
 
-@numba.njit(cache=True)
+@kernel()
 def _dry_solve(a: np.ndarray, r: np.ndarray, t: np.ndarray, v: np.ndarray, scale: float,
-               max_sweeps: int) -> int:  # pragma: no cover - compiled
+               max_sweeps: int) -> int:
     """Sweeps from ``v`` (in place), polished after 1, 2, 4, ... sweeps; the sweeps used.
 
     Negative: the polish found the exact minimizer; else the sweeps stopped changing
@@ -218,10 +221,10 @@ def _dry_solve(a: np.ndarray, r: np.ndarray, t: np.ndarray, v: np.ndarray, scale
     return max_sweeps
 
 
-@numba.njit(cache=True)
+@kernel(eager=True)
 def dry_friction_step(m: np.ndarray, q: np.ndarray, q1: np.ndarray, v0: np.ndarray,
                       v1: np.ndarray, viscous: np.ndarray, coulomb: np.ndarray, dt: float,
-                      max_sweeps: int) -> tuple[np.ndarray, np.ndarray, int]:  # pragma: no cover
+                      max_sweeps: int) -> tuple[np.ndarray, np.ndarray, int]:
     """Implicit viscous and exact dry friction over ``dt`` after the smooth step ``(q1, v1)``.
 
     The friction torque ``f`` is held over the step and taken at the end velocity:
@@ -270,3 +273,6 @@ def dry_friction_step(m: np.ndarray, q: np.ndarray, q1: np.ndarray, v0: np.ndarr
         else:
             q_out[i] = q1[i] + 0.5 * dt * (v[i] - v1[i])
     return q_out, v, used
+
+
+register(globals())

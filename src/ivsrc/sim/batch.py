@@ -28,8 +28,9 @@ again on its own: its result or error is exactly :func:`~ivsrc.sim.simulate.simu
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Callable, Sequence
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 import pinocchio as pin
@@ -39,15 +40,18 @@ from .._cores import default_workers
 from ..control import _kernels as _ckernels
 from ..control.controller import IVSRC, Controller, Lookahead
 from ..control.observer import TimeDelayObserver
-from ..errors import IvsrcError, ParameterError, PartError
+from ..errors import IvsrcError, ParameterError, PartError, require_extra
 from ..model.friction import friction_torque
 from . import _kernels
 from .actuator import Actuator, IdealActuator, TorqueLimit
 from .plant import PinocchioPlant, Plant
-from .result import SimulationResult
+from .result import FRAME_COLUMNS, SimulationResult
 from .simulate import PROGRESS_EVERY, Record, check_run_size, make_result, simulate
 
-__all__ = ["simulate_batch", "batchable", "BATCH_ERRORS", "REFERENCE_CHUNK"]
+if TYPE_CHECKING:
+    from pandas import DataFrame
+
+__all__ = ["simulate_batch", "batchable", "batch_to_pandas", "BATCH_ERRORS", "REFERENCE_CHUNK"]
 
 #: What ``simulate_batch(errors=...)`` accepts.
 BATCH_ERRORS = ("raise", "keep")
@@ -138,6 +142,54 @@ def simulate_batch(plant: Plant, controllers: Sequence[Controller],
         else:  # limited or diverged: alone, it does and says what simulate does
             out.append(_alone(plant, c, starts[b], vels[b], duration, substeps, actuator,
                               errors))
+    return out
+
+
+def batch_to_pandas(results: Sequence[SimulationResult | IvsrcError]) -> DataFrame:
+    """A batch's time series as one tidy pandas frame: one row per run, sample and joint.
+
+    The frame is each result's :meth:`~ivsrc.sim.result.SimulationResult.to_pandas`
+    (same columns, same units: ``time`` [s], ``q``, ``q_s_star``, ``q_d``,
+    ``deviation`` [rad], ``tau`` [N m], ``s`` [rad/s]) after a first column ``run``:
+    the result's index in ``results`` (the controller's in
+    :func:`simulate_batch`'s list), so ``frame.groupby("run")`` gives the runs back.
+    A run that failed (an error kept by ``errors="keep"``) has no rows.
+
+    ``DataFrame.attrs`` (deep copies: changing them leaves the results as they were):
+    ``"settings"``, each run's :attr:`~ivsrc.sim.result.SimulationResult.settings`
+    in order (None for a failed run), and ``"errors"``, ``{run: message}`` of the
+    failed runs.
+
+    Args:
+        results: What :func:`simulate_batch` returned (or any list of results).
+
+    Raises:
+        PartError: ``results`` is not a list of results and errors.
+        MissingDependencyError: pandas is not installed (``pip install
+            "ivsrc[pandas]"``); it is an ``ImportError`` too.
+    """
+    if not isinstance(results, Sequence) or isinstance(results, str):
+        raise PartError("results", results, "a list of SimulationResult (simulate_batch's)")
+    for item in results:
+        _validate.instance("results", item, (SimulationResult, IvsrcError),
+                           "a list of SimulationResult or IvsrcError (simulate_batch's)")
+    pd = require_extra("pandas", "pandas", "batch_to_pandas")
+    frames = []
+    for run, res in enumerate(results):
+        if isinstance(res, SimulationResult):
+            frame = res.to_pandas()
+            frame.insert(0, "run", np.full(len(frame), run, dtype=np.int64))
+            frames.append(frame)
+    if frames:
+        out = pd.concat(frames, ignore_index=True)
+    else:
+        out = pd.DataFrame({"run": np.zeros(0, dtype=np.int64),
+                            **{c: np.zeros(0, dtype=object if c == "joint" else float)
+                               for c in FRAME_COLUMNS}})
+    out.attrs = {"settings": [copy.deepcopy(r.settings) if isinstance(r, SimulationResult)
+                              else None for r in results],
+                 "errors": {run: str(r) for run, r in enumerate(results)
+                            if not isinstance(r, SimulationResult)}}
     return out
 
 

@@ -15,7 +15,7 @@ Pinocchio's CRBA adds it). A joint at rest whose net torque stays under its
 friction level stays exactly at rest; a slipping one feels exactly ``c``;
 the viscous part is implicit. Neither has a stiffness limit, so one step per
 sample suffices however light the link (the regularised ``tanh`` law needs
-up to thousands of RK4 sub-steps there, ``docs/friction.md``).
+up to thousands of RK4 sub-steps there, :doc:`docs/friction.md </friction>`).
 
 ``v+`` is the minimizer of the strictly convex
 ``0.5 v'(M + dt B)v - (M v1)'v + dt sum_i c_i |v_i|``: the primal of the box

@@ -1,7 +1,7 @@
 """A joint drive's measurement: encoders, noise, velocity by difference, delay, dropouts.
 
 :class:`JointSensor` turns the true state into what a real drive reports,
-in this order every sample ``k`` (``docs/sensors.md``)::
+in this order every sample ``k`` (:doc:`docs/sensors.md </sensors>`)::
 
     theta_m = quantize(theta + noise_q N(0, 1))         encoder (counts per revolution)
     dq_m    = dq + noise_v N(0, 1)                      velocity="measured"

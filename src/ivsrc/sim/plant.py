@@ -22,7 +22,7 @@ sign of ``v``, which has no value at rest, by a smooth curve that reaches
 stiff on a light link, so the plant splits each step into as many RK4
 sub-steps as keep ``dt x rate <= STIFF_STEP`` (``rate``: the largest
 eigenvalue of ``M^-1 diag(b + c / v_c)``, sampled over the joint ranges);
-``docs/friction.md`` gives the accuracy this buys. Rotor
+:doc:`docs/friction.md </friction>` gives the accuracy this buys. Rotor
 inertia (``model.armature``) is part of Pinocchio's ABA itself.
 
 A second engine (MuJoCo) is one subclass of :class:`Plant`; a plant whose
@@ -37,11 +37,11 @@ from typing import ClassVar, NamedTuple
 
 import numpy as np
 import pinocchio as pin
-import scipy.linalg
 
 from .. import _validate
 from .._choices import COULOMB_VELOCITY as COULOMB_VELOCITY
 from .._choices import DEFAULT_FRICTION_MODEL, FRICTION_MODELS
+from .._linalg import generalized_eigvalsh
 from ..errors import ParameterError, ShapeError
 from ..model.friction import friction_torque as friction_torque
 from ..model.parameters import ParameterSet, build_model
@@ -274,7 +274,7 @@ class PinocchioPlant(Plant):
         for th in thetas:
             m = pin.crba(model, data, robot.configuration(th))
             m = 0.5 * (m + m.T)
-            rate = max(rate, float(scipy.linalg.eigh(slope, m, eigvals_only=True)[-1]))
+            rate = max(rate, float(generalized_eigvalsh(slope, m)[-1]))
         return rate
 
     def substeps(self, dt: float) -> int:

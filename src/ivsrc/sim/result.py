@@ -6,6 +6,7 @@ downstream re-simulates, and nothing rewrites one.
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 import os
@@ -19,15 +20,18 @@ from typing import TYPE_CHECKING, Any, BinaryIO
 import numpy as np
 
 from .. import _validate
-from ..errors import ParameterError
+from ..errors import ParameterError, require_extra
 from ..outputs import write_atomic, write_text_atomic
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
+    from pandas import DataFrame
 
 __all__ = ["SimulationResult", "SETTLE_TOLERANCE", "SETTLE_FRACTION", "NPZ_FORMAT",
-           "MOVING_SPEED", "MAX_NPZ_BYTES"]
+           "MOVING_SPEED", "MAX_NPZ_BYTES", "FRAME_COLUMNS"]
 
+#: The columns of :meth:`SimulationResult.to_pandas`, one row per sample and joint.
+FRAME_COLUMNS = ("time", "joint", "q", "q_s_star", "q_d", "deviation", "tau", "s")
 #: Version of the ``.npz`` layout :meth:`SimulationResult.to_npz` writes.
 NPZ_FORMAT = 1
 #: The arrays of a result, always present.
@@ -297,7 +301,7 @@ class SimulationResult:
         """Standard deviation of the sample-to-sample torque increment per joint [N m].
 
         Over the whole run, the motion included: chatter, the noise the measurement
-        puts into the torque (``docs/sensors.md``), with the smooth motion's own
+        puts into the torque (:doc:`docs/sensors.md </sensors>`), with the smooth motion's own
         rate of change in quadrature (0.011 N m on two_link's case 1 at 1 ms, exact
         measurements). What :func:`~ivsrc.analysis.noise.noise_gain` predicts.
         """
@@ -394,6 +398,43 @@ class SimulationResult:
         arrays["meta"] = np.array(json.dumps(meta, allow_nan=False))
         save: Any = np.savez_compressed  # numpy's stubs cannot type **arrays
         write_atomic(path, lambda fh: save(fh, **arrays), name="path")
+
+    def to_pandas(self) -> DataFrame:
+        """The time series as one tidy (long) pandas frame: one row per sample and joint.
+
+        Rows run sample by sample, the joints in the order of ``joint_names`` within
+        each sample, so the frame has ``T * n`` rows and the columns
+        :data:`FRAME_COLUMNS`:
+
+        - ``time``: the sample time ``t`` [s];
+        - ``joint``: the joint's name;
+        - ``q``: the joint coordinate ``theta`` [rad] (m for a prismatic joint);
+        - ``q_s_star``: the ideal sliding trajectory ``q_s*`` predicted before the
+          motion, :attr:`promised` [rad];
+        - ``q_d``: the reference ``theta_d`` [rad] (NaN if the result has none);
+        - ``deviation``: ``q - q_s*``, :attr:`deviation` [rad];
+        - ``tau``: the applied torque [N m] (N for a prismatic joint);
+        - ``s``: the sliding surface [rad/s] (NaN for a controller without one).
+
+        ``DataFrame.attrs`` holds a deep copy of :attr:`settings`: changing one
+        leaves the other as it was. ``frame.pivot(index="time", columns="joint",
+        values="q")`` gives back the wide ``(T, n)`` layout.
+
+        Raises:
+            MissingDependencyError: pandas is not installed (``pip install
+                "ivsrc[pandas]"``); it is an ``ImportError`` too.
+        """
+        pd = require_extra("pandas", "pandas", "SimulationResult.to_pandas")
+        samples, n = self.theta.shape
+        ref = np.full(self.theta.shape, np.nan) if self.theta_d is None else self.theta_d
+        frame = pd.DataFrame({
+            "time": np.repeat(np.asarray(self.t, dtype=float), n),
+            "joint": np.tile(np.array(self.joint_names, dtype=object), samples),
+            **{name: np.asarray(values, dtype=float).reshape(-1) for name, values in (
+                ("q", self.theta), ("q_s_star", self.promised), ("q_d", ref),
+                ("deviation", self.deviation), ("tau", self.tau), ("s", self.s))}})
+        frame.attrs = copy.deepcopy(self.settings)
+        return frame
 
     @classmethod
     def from_npz(cls, path: str | os.PathLike[str]) -> SimulationResult:

@@ -4,7 +4,7 @@
 one to the next at the sample boundary: phase ``i`` starts at the first
 sample ``t_k = k h >= T_i``. The controller is not told; it sees the change
 only through the measurements (the time-delay observer's estimate absorbs
-it within a sample or two, ``docs/friction.md``).
+it within a sample or two, :doc:`docs/friction.md </friction>`).
 """
 
 from __future__ import annotations

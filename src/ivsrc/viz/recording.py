@@ -19,7 +19,6 @@ import meshcat
 import numpy as np
 import umsgpack
 from meshcat.servers.tree import SceneTree, find_node, walk
-from meshcat.servers.zmqserver import VIEWER_ROOT
 
 from ..errors import ParameterError
 from ..model.robot import Robot
@@ -28,6 +27,10 @@ from ..sim.result import SimulationResult
 from .scene import VIEW, Scene, y_up
 
 __all__ = ["RecordingWindow", "Recording", "record", "check_recording_path"]
+
+#: meshcat's viewer bundle (as ``meshcat.servers.zmqserver.VIEWER_ROOT``, whose module
+#: imports a pyzmq event loop deprecated since pyzmq 17, warning at every import).
+VIEWER_ROOT = Path(meshcat.__file__).parent / "viewer" / "dist"
 
 
 class RecordingWindow:

@@ -9,26 +9,35 @@ with :data:`DRAW_COLUMNS` (the draw's, on each of its rows) before ``error``.
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ...columns import RECORDED, RESULTS
-from ...errors import ParameterError
+from ...errors import ParameterError, require_extra
 from ...outputs import write_text_atomic
 from .spec import SweepSpec
 
+if TYPE_CHECKING:
+    from pandas import DataFrame
+
 __all__ = ["SweepResult", "check_tables", "TABLES", "FIGURES", "DRAW_COLUMNS",
-           "table_columns"]
+           "FRAME_DTYPES", "table_columns"]
 
 #: The tables written at the end, and the figures of ``ivsrc sweep --plot``.
 TABLES = ("sweep.csv", "sweep.parquet", "summary.json")
 FIGURES = ("sweep_cdf.png", "sweep_scatter.png")
+#: The pandas dtypes of :meth:`SweepResult.to_pandas`'s columns; every other column
+#: (the swept dimensions, the per-joint numbers) is ``float64``.
+FRAME_DTYPES = {"draw": "int64", "joint": "str", "settled": "boolean",
+                "promise_kept": "boolean", "outside_sampled_limit": "boolean",
+                "error": "str"}
 #: Result columns of the draw rather than of a joint, repeated on each of its rows:
 #: ``outside_sampled_limit``, whether its gains are outside the sampled loop's stability
 #: limit (what ``ivsrc simulate`` warns on; empty where the check does not model the loop).
@@ -91,6 +100,32 @@ class SweepResult:
                     cols[key].append(rec[key])
                 cols["error"].append(rec["error"])
         return cols
+
+    def to_pandas(self) -> DataFrame:
+        """The tidy table as a pandas frame: one row per draw and joint.
+
+        The columns are exactly those of ``sweep.csv`` and ``sweep.parquet``
+        (:meth:`columns`, :func:`table_columns`): ``draw``, the swept dimensions,
+        ``joint``, the results of :data:`ivsrc.columns.RESULTS` (angles in
+        degrees, ``*_deg``; ``peak_torque`` [N m]) with ``outside_sampled_limit``
+        before ``error``. Types are :data:`FRAME_DTYPES`: the yes/no columns are
+        pandas' nullable ``boolean`` (``<NA>`` where the CSV has an empty cell),
+        every number ``float64`` (NaN for an empty cell), ``error`` ``""`` for a
+        draw that ran.
+
+        ``DataFrame.attrs`` holds the sweep's settings, a deep copy of
+        :meth:`SweepSpec.to_dict() <ivsrc.analysis.sweep.spec.SweepSpec.to_dict>`:
+        changing one leaves the other as it was.
+
+        Raises:
+            MissingDependencyError: pandas is not installed (``pip install
+                "ivsrc[pandas]"``); it is an ``ImportError`` too.
+        """
+        pd = require_extra("pandas", "pandas", "SweepResult.to_pandas")
+        frame = pd.DataFrame({k: pd.Series(v, dtype=FRAME_DTYPES.get(k, "float64"))
+                              for k, v in self.columns().items()})
+        frame.attrs = copy.deepcopy(self.spec.to_dict())
+        return frame
 
     def _kept(self, rec: dict[str, Any], j: int) -> bool | None:
         """Whether joint ``j`` of a draw stayed within eps1 (None: an error, or no eps1)."""
