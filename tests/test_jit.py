@@ -91,6 +91,7 @@ def _caches(folder: Path) -> set[Path]:
     return {p for p in folder.rglob("*") if p.suffix in (".nbi", ".nbc")}
 
 
+@pytest.mark.slow  # compiles every kernel afresh; tests/test_install.py too
 def test_the_cache_goes_to_the_user_folder_not_the_package(tmp_path: Path) -> None:
     """Compiled kernels are cached under ``IVSRC_CACHE_DIR``; the package's folder gets none."""
     package = Path(ivsrc.__file__).parent

@@ -196,6 +196,7 @@ def test_page_loads_without_script_errors(browser, page):
     assert not severe, severe
 
 
+@pytest.mark.slow
 @pytest.mark.browser
 def test_clip_duration_and_tracks(browser, page):
     """One action per animated node of both robots, two tracks each, lasting the simulation."""
@@ -263,6 +264,7 @@ def geometry_distance(robot, result, t: float, geom: int) -> float:
     return float(np.linalg.norm(pos[0] - pos[1]))
 
 
+@pytest.mark.slow
 @pytest.mark.browser
 @pytest.mark.parametrize("t", [0.1, 0.5, 1.5])
 def test_robots_apart_by_simulated_deviation(browser, page, t):
@@ -539,6 +541,7 @@ def base_node(robot, rec) -> list[str]:
     return ["meshcat", *rec.nodes[index].split("/")]
 
 
+@pytest.mark.slow
 @pytest.mark.browser
 def test_floor_lies_under_the_robot_base(browser, page):
     """The floor (/Grid) lies at the base's lowest point, under it, and is drawn around it.
